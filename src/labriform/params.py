@@ -1,0 +1,392 @@
+"""Parameters of the fish, its fins and joints, the gait and the model options.
+
+Every quantity is SI (m, kg, s, rad, N, N m). Each field names its unit and its source; the
+defaults are the paper's robot (Behbahani & Tan 2016, Table 1 and sections 4.2, 5). Parameter
+objects are frozen dataclasses validated in ``__post_init__``: an invalid value raises
+:class:`ParameterError`, whose message names the field, the value and the valid range. Use
+:func:`dataclasses.replace` (or :meth:`Fish.replace` for flat names) to vary a parameter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Literal, Union
+
+from . import design
+
+__all__ = [
+    "ParameterError",
+    "Fluid",
+    "Body",
+    "Fin",
+    "RigidJoint",
+    "FeatheringJoint",
+    "Joint",
+    "Gait",
+    "ModelOptions",
+    "Fish",
+    "JOINTS",
+    "joint_preset",
+    "paper_fish",
+    "PARAMETER_NAMES",
+    "OPTION_CHOICES",
+]
+
+
+class ParameterError(ValueError):
+    """An invalid parameter value or name; the message says which field and the valid range."""
+
+
+def _check(owner: str, name: str, value, *, lo: float | None = 0.0, lo_open: bool = True,
+           hi: float | None = None, hi_open: bool = True, unit: str = "") -> None:
+    """Raise ParameterError unless ``value`` is a finite real in the stated range."""
+    rng = []
+    if lo is not None:
+        rng.append(f"{'>' if lo_open else '>='} {lo:g}")
+    if hi is not None:
+        rng.append(f"{'<' if hi_open else '<='} {hi:g}")
+    expect = "a finite number" + (" " + " and ".join(rng) if rng else "") + (f" ({unit})" if unit else "")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{owner}.{name} = {value!r} is invalid: must be {expect}") from None
+    ok = math.isfinite(v)
+    if ok and lo is not None:
+        ok = v > lo if lo_open else v >= lo
+    if ok and hi is not None:
+        ok = v < hi if hi_open else v <= hi
+    if not ok:
+        raise ParameterError(f"{owner}.{name} = {value!r} is invalid: must be {expect}")
+
+
+def _validate_positive(obj, names_units: dict[str, str]) -> None:
+    for name, unit in names_units.items():
+        _check(type(obj).__name__, name, getattr(obj, name), unit=unit)
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """The water."""
+
+    rho: float = 1000.0  # kg m^-3 — water density, Table 1
+
+    def __post_init__(self) -> None:
+        _validate_positive(self, {"rho": "kg m^-3"})
+
+
+@dataclass(frozen=True)
+class Body:
+    """The rigid body of the robot (Table 1, section 4.1–4.2).
+
+    Added masses are stored as the positive numbers Table 1 lists for ``-m_ax``, ``-m_ay``,
+    ``-I_az`` (DESIGN §3 item 9, Fossen's sign convention): the effective inertias of eqs 23–25
+    are ``mass + added_mass_x`` etc.
+    """
+
+    mass: float = 0.295  # kg — m_b, Table 1
+    I_z: float = 4.26e-4  # kg m^2 — yaw inertia, Table 1 (printed "kg m^-2", a typo)
+    added_mass_x: float = 0.095  # kg — -m_ax, Table 1
+    added_mass_y: float = 0.1794  # kg — -m_ay, Table 1
+    added_inertia_z: float = 2.7e-5  # kg m^2 — -I_az, Table 1
+    S_A: float = 0.0325  # m^2 — wetted surface area, Table 1
+    C_D: float = 0.42  # 1 — body drag coefficient, eq 20, identified in section 4.2
+    C_L: float = 4.86  # 1 (per rad) — body lift coefficient, eq 21, section 4.2
+    C_M: float = 7.6e-4  # kg m^2 — yaw damping coefficient, eq 22, section 4.2 (printed "Kg m^-2")
+    c_p: float = 0.025  # m — centre of mass to servo base A0, Table 1
+    length: float = 0.15  # m — body length, section 4.1 ("about 15 cm"); used for BL/s only
+
+    def __post_init__(self) -> None:
+        _validate_positive(self, {"mass": "kg", "I_z": "kg m^2", "S_A": "m^2", "c_p": "m",
+                                  "length": "m"})
+        for name, unit in (("added_mass_x", "kg"), ("added_mass_y", "kg"),
+                           ("added_inertia_z", "kg m^2"), ("C_D", "1"), ("C_L", "1/rad"),
+                           ("C_M", "kg m^2")):
+            _check("Body", name, getattr(self, name), lo=0.0, lo_open=False, unit=unit)
+
+    @property
+    def m_x(self) -> float:
+        """Effective surge inertia ``m_b - m_ax`` [kg], eq 23."""
+        return self.mass + self.added_mass_x
+
+    @property
+    def m_y(self) -> float:
+        """Effective sway inertia ``m_b - m_ay`` [kg], eq 24."""
+        return self.mass + self.added_mass_y
+
+    @property
+    def J_z(self) -> float:
+        """Effective yaw inertia ``I_z - I_az`` [kg m^2], eq 25."""
+        return self.I_z + self.added_inertia_z
+
+
+@dataclass(frozen=True)
+class Fin:
+    """A rigid rectangular pectoral fin on its servo arm (Table 1, figs 4–5)."""
+
+    S: float = 0.035  # m — span length, Table 1
+    C: float = 0.02  # m — chord (depth), Table 1
+    l1: float = 0.01  # m — servo arm length, Table 1
+    m_p: float = 0.0166  # kg — effective mass (fin + added mass), Table 1
+    I_p: float = 3.32e-6  # kg m^2 — effective feathering inertia, Table 1 (printed "kg m^-2")
+    C_n_max: float = 3.4  # 1 — normal-force coefficient at 90 deg, section 3.1 (after [41])
+
+    def __post_init__(self) -> None:
+        _validate_positive(self, {"S": "m", "C": "m", "l1": "m", "m_p": "kg", "I_p": "kg m^2",
+                                  "C_n_max": "1"})
+        _check("Fin", "l1", self.l1, lo=0.0, lo_open=False, unit="m")
+
+
+@dataclass(frozen=True)
+class RigidJoint:
+    """A rigid connection between servo arm and fin: the fin never feathers (section 4.3)."""
+
+    name: str = "rigid"
+
+    @property
+    def flexible(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class FeatheringJoint:
+    """Passive flexible feathering joint: torsion spring and damper, eq 16, with a stopper at 0.
+
+    ``max_feathering`` is an optional upper stop [rad] modelling the fabrication limit the
+    paper invokes for fig 9 above 1.5 Hz (section 4.4); ``None`` (default) is no limit.
+    """
+
+    K_S: float = 1.31e-4  # N m / rad — spring constant, JF1, section 4.2
+    K_D: float = 4.64e-5  # N m s / rad — damper constant, JF1, section 4.2
+    name: str = "custom"
+    max_feathering: float | None = None  # rad — optional upper stop; None = unlimited
+
+    def __post_init__(self) -> None:
+        _check("FeatheringJoint", "K_S", self.K_S, lo=0.0, lo_open=False, unit="N m/rad")
+        _check("FeatheringJoint", "K_D", self.K_D, lo=0.0, lo_open=False, unit="N m s/rad")
+        if self.max_feathering is not None:
+            _check("FeatheringJoint", "max_feathering", self.max_feathering, lo=0.0,
+                   hi=math.pi, hi_open=False, unit="rad")
+
+    @property
+    def flexible(self) -> bool:
+        return True
+
+    @property
+    def kappa(self) -> float:
+        """Damping-to-stiffness ratio ``K_D / K_S`` [s] (section 5)."""
+        return self.K_D / self.K_S if self.K_S > 0 else math.inf
+
+
+Joint = Union[RigidJoint, FeatheringJoint]
+
+
+@dataclass(frozen=True)
+class Gait:
+    """The servo trajectory of one fin (eq 32; asymmetric strokes of DESIGN §3 item 14).
+
+    ``frequency`` is the effective fin-beat frequency ``1 / (T_p + T_R)`` [Hz]; ``amplitude``
+    is gamma_A [rad]; ``pr`` is the power-to-recovery stroke *speed* ratio, so the recovery
+    stroke lasts ``pr`` times the power stroke. ``pr = 1`` is the sinusoid of eq 32.
+    """
+
+    frequency: float = 1.0  # Hz — effective fin-beat frequency
+    amplitude: float = math.radians(25.0)  # rad — gamma_A, section 4.2/4.4 use 25 deg
+    pr: float = 1.0  # 1 — power/recovery stroke speed ratio P/R, section 4.2
+
+    def __post_init__(self) -> None:
+        _check("Gait", "frequency", self.frequency, unit="Hz")
+        _check("Gait", "amplitude", self.amplitude, hi=math.pi / 2, unit="rad, i.e. (0, 90) deg")
+        _check("Gait", "pr", self.pr, unit="1")
+
+    @classmethod
+    def from_deg(cls, frequency: float = 1.0, amplitude_deg: float = 25.0, pr: float = 1.0) -> "Gait":
+        """Gait from the edge units: frequency [Hz], amplitude [deg]."""
+        try:
+            a = math.radians(float(amplitude_deg))
+        except (TypeError, ValueError):
+            raise ParameterError(f"Gait.amplitude_deg = {amplitude_deg!r} is invalid: must be a "
+                                 "finite number > 0 and < 90 (deg)") from None
+        if not (math.isfinite(a) and 0.0 < a < math.pi / 2):
+            raise ParameterError(f"Gait.amplitude_deg = {amplitude_deg!r} is invalid: must be a "
+                                 "finite number > 0 and < 90 (deg)")
+        return cls(frequency=frequency, amplitude=a, pr=pr)
+
+    @property
+    def period(self) -> float:
+        """Fin-beat period ``T0 = T_p + T_R`` [s]."""
+        return 1.0 / self.frequency
+
+    @property
+    def T_p(self) -> float:
+        """Power-stroke duration [s]."""
+        return self.period / (1.0 + self.pr)
+
+    @property
+    def T_R(self) -> float:
+        """Recovery-stroke duration ``(P/R) T_p`` [s]."""
+        return self.pr * self.T_p
+
+    @property
+    def peak_rate(self) -> float:
+        """Largest servo rate |gamma_dot| of the gait [rad/s] (half-cosine strokes)."""
+        return math.pi * self.amplitude / min(self.T_p, self.T_R)
+
+
+StopperMode = Literal["reset", "contact"]
+AoAMode = Literal["paper", "signed", "3d"]
+FlowMode = Literal["anchored", "relative"]
+MomentMode = Literal["paper", "full"]
+
+OPTION_CHOICES: dict[str, tuple[str, ...]] = {
+    "stopper": ("reset", "contact"),
+    "aoa": ("paper", "signed", "3d"),
+    "flow": ("anchored", "relative"),
+    "body_moment": ("paper", "full"),
+}
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """The readings of the paper's gaps (DESIGN §3); defaults are the first reading of each.
+
+    stopper
+        ``"reset"``: Lambda and its rate are set to 0 at the start of each power stroke and the
+        fin is held there until the recovery starts (section 3.1 taken literally, item 6);
+        ``"contact"``: a one-sided stop all cycle long, no reset.
+    aoa
+        Angle of attack for ``C_n = C_n_max sin(alpha)`` (item 2): ``"paper"`` uses
+        ``|sin(atan(v.n / v.m))|``; ``"signed"`` keeps the sign; ``"3d"`` uses ``|v.n| / |v|``.
+    flow
+        ``"anchored"`` (paper, item 12): element velocities ignore the body's motion;
+        ``"relative"``: velocities relative to the water, including body translation and yaw.
+    body_moment
+        ``"paper"``: ``M_h = (±c_p j) x F_A1`` (eq 19, item 8); ``"full"``: the moment of the
+        fin loads about the centre of mass with their true lever arms.
+    servo_rate_limit
+        ``None`` (default, as the paper's model runs) or the servo's rate limit [rad/s]; a gait
+        whose peak rate exceeds it is rejected as infeasible (the paper's servos run "up to the
+        limit of 200 deg/s", section 4.3).
+    n_span, n_chord
+        Gauss–Legendre points along span and chord for the blade-element integrals (eqs 7, 13,
+        15); defaults chosen by the convergence study in ``tests/test_convergence.py``.
+    """
+
+    stopper: StopperMode = "reset"
+    aoa: AoAMode = "paper"
+    flow: FlowMode = "anchored"
+    body_moment: MomentMode = "paper"
+    servo_rate_limit: float | None = None  # rad/s
+    n_span: int = 8
+    n_chord: int = 8
+
+    def __post_init__(self) -> None:
+        for name, choices in OPTION_CHOICES.items():
+            value = getattr(self, name)
+            if value not in choices:
+                raise ParameterError(f"ModelOptions.{name} = {value!r} is invalid: valid choices "
+                                     f"are {', '.join(choices)}")
+        if self.servo_rate_limit is not None:
+            _check("ModelOptions", "servo_rate_limit", self.servo_rate_limit, unit="rad/s")
+        for name in ("n_span", "n_chord"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 256:
+                raise ParameterError(f"ModelOptions.{name} = {v!r} is invalid: must be an "
+                                     "integer from 1 to 256")
+
+
+@dataclass(frozen=True)
+class Fish:
+    """The whole robot: body, one fin design used on both sides, the joint and the water."""
+
+    body: Body = field(default_factory=Body)
+    fin: Fin = field(default_factory=Fin)
+    joint: Joint = field(default_factory=FeatheringJoint)
+    fluid: Fluid = field(default_factory=Fluid)
+
+    def __post_init__(self) -> None:
+        for name, typ in (("body", Body), ("fin", Fin), ("fluid", Fluid),
+                          ("joint", (RigidJoint, FeatheringJoint))):
+            if not isinstance(getattr(self, name), typ):
+                raise ParameterError(f"Fish.{name} must be a {typ}, got {getattr(self, name)!r}")
+
+    def replace(self, **values) -> "Fish":
+        """Copy with flat parameter names replaced, e.g. ``fish.replace(K_S=2e-4, C_D=0.5)``.
+
+        Setting ``K_S`` on a feathering joint keeps its ``kappa = K_D / K_S`` unless ``K_D`` is
+        given too (paper section 5). Names are listed in :data:`PARAMETER_NAMES`.
+        """
+        groups: dict[str, dict[str, float]] = {}
+        for name, value in values.items():
+            if name not in PARAMETER_NAMES:
+                raise ParameterError(f"unknown parameter {name!r}; valid names: "
+                                     f"{', '.join(sorted(PARAMETER_NAMES))}")
+            groups.setdefault(PARAMETER_NAMES[name], {})[name] = value
+        new = {}
+        for group, vals in groups.items():
+            current = getattr(self, group)
+            if group == "joint":
+                if not isinstance(current, FeatheringJoint):
+                    current = FeatheringJoint(name="custom")
+                if "K_S" in vals and "K_D" not in vals and current.K_S > 0:
+                    vals = dict(vals, K_D=current.kappa * float(vals["K_S"]))
+                vals = dict(vals, name="custom")
+            new[group] = replace(current, **vals)
+        return replace(self, **new)
+
+    def get(self, name: str) -> float:
+        """Value of a flat parameter name (see :data:`PARAMETER_NAMES`)."""
+        if name not in PARAMETER_NAMES:
+            raise ParameterError(f"unknown parameter {name!r}; valid names: "
+                                 f"{', '.join(sorted(PARAMETER_NAMES))}")
+        group = getattr(self, PARAMETER_NAMES[name])
+        if not hasattr(group, name):
+            raise ParameterError(f"parameter {name!r} does not apply to a {type(group).__name__}")
+        return getattr(group, name)
+
+
+def _names(cls) -> list[str]:
+    return [f.name for f in fields(cls) if f.name not in ("name",)]
+
+
+#: flat parameter name -> the Fish component that holds it
+PARAMETER_NAMES: dict[str, str] = {
+    **{n: "body" for n in _names(Body)},
+    **{n: "fin" for n in _names(Fin)},
+    **{n: "joint" for n in ("K_S", "K_D", "max_feathering")},
+    **{n: "fluid" for n in _names(Fluid)},
+}
+
+#: Joint depths of the paper's FLX980 joints [m], section 2
+JF_DEPTHS = {"JF1": 0.5e-3, "JF2": 1.0e-3, "JF3": 1.5e-3}
+
+
+def _flx_joint(name: str) -> FeatheringJoint:
+    # JF1–JF3: eq 33 with FLX980's E and kappa (themselves from JF1), DESIGN §3 item 13
+    K_S, K_D = design.joint_coefficients(design.FLX980, JF_DEPTHS[name])
+    return FeatheringJoint(K_S=K_S, K_D=K_D, name=name)
+
+
+JOINTS: dict[str, Joint] = {
+    "JF1": _flx_joint("JF1"),
+    "JF2": _flx_joint("JF2"),
+    "JF3": _flx_joint("JF3"),
+    # JF4 (DM9850, 0.5 mm) as printed in section 5; its kappa (3.56 s) is ten times JF1's and may
+    # be a misprint of K_D = 6.4e-4 — shipped as printed (DESIGN §3 item 13).
+    "JF4": FeatheringJoint(K_S=0.0018, K_D=0.0064, name="JF4"),
+    "rigid": RigidJoint(),
+}
+
+
+def joint_preset(name: str) -> Joint:
+    """A joint preset by name: ``JF1``..``JF4`` or ``rigid``."""
+    try:
+        return JOINTS[name]
+    except KeyError:
+        raise ParameterError(f"unknown joint {name!r}; valid choices: {', '.join(JOINTS)}") from None
+
+
+def paper_fish(joint: str | Joint = "JF1") -> Fish:
+    """The paper's robot (Table 1) with the given joint preset or joint object."""
+    j = joint_preset(joint) if isinstance(joint, str) else joint
+    return Fish(joint=j)
