@@ -23,12 +23,17 @@ from __future__ import annotations
 from .params import FeatheringJoint, Fin
 
 __all__ = ["FREE", "AT_STOP", "AT_LIMIT", "feathering_acceleration", "net_moment", "held",
-           "impact_energy", "joint_energy"]
+           "impact_energy", "joint_energy", "HOLD_TOL"]
 
 # discrete contact modes of one fin
 FREE = 0  #: feathering freely, Lambda > 0 (or leaving the stop)
 AT_STOP = 1  #: held on the stopper at Lambda = 0
 AT_LIMIT = 2  #: held on the optional upper stop at Lambda = max_feathering
+
+#: N m — a held fin lifts off only once the net moment exceeds this. It keeps a fin whose moment
+#: is identically zero (a resting fin in still water) on its stop instead of chattering, and is
+#: eight orders below the moments of the paper's fins (~1e-5 N m).
+HOLD_TOL = 1e-13
 
 
 def net_moment(feather_moment: float, Lam: float, Ldot: float, joint: FeatheringJoint) -> float:
@@ -50,9 +55,9 @@ def held(mode: int, moment_at_stop: float) -> bool:
     while it is >= 0.
     """
     if mode == AT_STOP:
-        return moment_at_stop <= 0.0
+        return moment_at_stop <= HOLD_TOL
     if mode == AT_LIMIT:
-        return moment_at_stop >= 0.0
+        return moment_at_stop >= -HOLD_TOL
     return False
 
 

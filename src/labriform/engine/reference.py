@@ -26,7 +26,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import body as body_mod
-from ..joint import AT_LIMIT, AT_STOP, FREE, held, impact_energy, joint_energy
+from ..joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL, held, impact_energy, joint_energy
 from ..kinematics import in_power_stroke, stroke_boundaries
 from ..model import (N_STATE, Model, derivative, fin_centre_velocity, initial_state,
                      moment_at_stop, terms)
@@ -56,7 +56,7 @@ class Jump:
 
     time [s]; side 0 = left, 1 = right; kind ``"reset" | "impact" | "limit"``;
     impulse ``(J_x, J_y, M_z)`` on the body [N s, N s, N m s]; energy_removed from the joint [J];
-    body_work: work of the impulse on the body [J].
+    body_work: work of the impulse on the body [J]; lam_before: Lambda just before [rad].
     """
 
     time: float
@@ -65,6 +65,7 @@ class Jump:
     impulse: tuple[float, float, float]
     energy_removed: float
     body_work: float
+    lam_before: float = 0.0
 
 
 @dataclass
@@ -243,8 +244,9 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
                     kinds.append(("max", side))
                 elif not _forced(p, side, 0.5 * (t + t_next)):
                     mode = modes[side]
-                    ev = (lambda tt, yy, _p, side=side, mode=mode:
-                          moment_at_stop(tt, yy[:N_STATE], _p, side, mode))
+                    off = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
+                    ev = (lambda tt, yy, _p, side=side, mode=mode, off=off:
+                          moment_at_stop(tt, yy[:N_STATE], _p, side, mode) - off)
                     ev.terminal = True
                     ev.direction = 1.0 if mode == AT_STOP else -1.0
                     events.append(ev)
@@ -289,7 +291,8 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
             y[i + 1] = 0.0
             J = _impulse(p, t, side, before, (float(y[i]), 0.0))
             w = _apply_impulse(p, y, J)
-            run.jumps.append(Jump(t, side, kind, J, impact_energy(before[1], p.fish.fin), w))
+            run.jumps.append(Jump(t, side, kind, J, impact_energy(before[1], p.fish.fin), w,
+                                  before[0]))
             pm = replace(model, modes=tuple(modes))
             m_stop = moment_at_stop(t, y, pm, side, stop_mode)
             modes[side] = stop_mode if (held(stop_mode, m_stop) or _forced(pm, side, t + 1e-12)) else FREE
@@ -312,7 +315,8 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
                     J = _impulse(p, t, side, before, (0.0, 0.0))
                     w = _apply_impulse(p, y, J)
                     run.jumps.append(Jump(t, side, "reset", J,
-                                          joint_energy(*before, model.fish.joint, model.fish.fin), w))
+                                          joint_energy(*before, model.fish.joint, model.fish.fin), w,
+                                          before[0]))
                     modes[side] = AT_STOP
                 elif kind == "recovery" and modes[side] == AT_STOP:
                     pm = replace(model, modes=tuple(modes))

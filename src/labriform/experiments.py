@@ -1,0 +1,255 @@
+"""The paper's three experiments (sections 4.1, 4.4): anchored body, forward swimming, turning.
+
+Each function takes the fish, the gait and the model options and returns a typed result with
+the scalar metrics, the time series as an :class:`xarray.Dataset` and a ``plot()`` method.
+These run on the reference path (:mod:`labriform.engine.reference`); for batches of designs use
+:func:`labriform.evaluate`, the fast engine.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from . import metrics as mt
+from .engine.reference import ACCUMULATORS, ReferenceRun, simulate
+from .model import Model
+from .params import Fish, Gait, ModelOptions
+
+__all__ = ["SwimResult", "TurnResult", "AnchoredResult", "forward", "turn", "anchored",
+           "series_dataset"]
+
+_A = {name: k for k, name in enumerate(ACCUMULATORS)}
+
+
+def series_dataset(run: ReferenceRun, attrs: dict | None = None) -> xr.Dataset:
+    """Time series of a reference run as a Dataset (SI units in each variable's attrs)."""
+    y = run.y
+    spec = [("X", 0, "m", "world x position"), ("Y", 1, "m", "world y position"),
+            ("psi", 2, "rad", "heading"), ("V_x", 3, "m/s", "surge velocity (body frame)"),
+            ("V_y", 4, "m/s", "sway velocity (body frame)"), ("omega", 5, "rad/s", "yaw rate"),
+            ("Lambda_left", 6, "rad", "left fin feathering angle"),
+            ("Lambda_right", 8, "rad", "right fin feathering angle")]
+    data = {name: ("time", y[:, i], {"units": u, "long_name": ln}) for name, i, u, ln in spec}
+    ds = xr.Dataset(data, coords={"time": ("time", run.t, {"units": "s"})})
+    ds.attrs.update({"labriform_version": __version__, **(attrs or {})})
+    return ds
+
+
+def _attrs(model: Model) -> dict:
+    j = model.fish.joint
+    o = model.options
+    g = [g for g in model.gaits if g is not None][0]
+    return {"joint": getattr(j, "name", "custom"), "K_S": getattr(j, "K_S", 0.0),
+            "K_D": getattr(j, "K_D", 0.0), "freq_hz": g.frequency,
+            "amplitude_deg": math.degrees(g.amplitude), "pr": g.pr, "stopper": o.stopper,
+            "aoa": o.aoa, "flow": o.flow, "body_moment": o.body_moment}
+
+
+def _max_feathering(run: ReferenceRun, t1: float, t2: float) -> float:
+    """Largest Lambda of either fin in ``[t1, t2]`` [rad] (samples and exact local maxima)."""
+    sel = (run.t >= t1 - 1e-12) & (run.t <= t2 + 1e-12)
+    vals = [float(np.max(run.y[sel][:, [6, 8]])) if sel.any() else 0.0]
+    vals += [lam for (t, _, lam) in run.maxima if t1 <= t <= t2]
+    # a fin still rising when the power stroke resets it peaks just before the reset
+    vals += [j.lam_before for j in run.jumps if t1 < j.time <= t2]
+    return max(0.0, max(vals))
+
+
+@dataclass(frozen=True)
+class SwimResult:
+    """Forward swimming from rest (section 4.1, DESIGN §3 item 15). SI units, fractions.
+
+    speed_m_s, speed_bl_s : V_mean over the window [m/s], [body lengths/s]
+    strouhal : eq 38; efficiency : eqs 34–37; froude_efficiency, cost_of_transport [J/(kg m)]
+    max_feathering_deg : largest feathering angle in the window [deg]
+    mean_thrust_n : mean forward hydrodynamic force of both fins [N]
+    fin_work_per_cycle_j : W_T of eq 37 [J]; window : (t1, t2) [s]
+    """
+
+    speed_m_s: float
+    speed_bl_s: float
+    strouhal: float
+    efficiency: float
+    froude_efficiency: float
+    cost_of_transport: float
+    max_feathering_deg: float
+    mean_thrust_n: float
+    fin_work_per_cycle_j: float
+    window: tuple[float, float]
+    model: Model = field(repr=False)
+    series: xr.Dataset | None = field(default=None, repr=False)
+    run: ReferenceRun | None = field(default=None, repr=False)
+
+    METRICS = ("speed_m_s", "speed_bl_s", "strouhal", "efficiency", "froude_efficiency",
+               "cost_of_transport", "max_feathering_deg")
+
+    def metrics(self) -> dict[str, float]:
+        """The CLI's metrics as a dict."""
+        return {k: float(getattr(self, k)) for k in self.METRICS}
+
+    def to_xarray(self) -> xr.Dataset:
+        ds = self.series.copy() if self.series is not None else xr.Dataset()
+        ds.attrs.update({k: float(v) for k, v in self.metrics().items()})
+        return ds
+
+    def plot(self, fig=None):
+        """Speed history, trajectory and feathering angle (matplotlib Figure)."""
+        from . import plots
+        return plots.plot_swim(self, fig=fig)
+
+
+@dataclass(frozen=True)
+class TurnResult:
+    """Turning with the left fin only (section 4.4, DESIGN §3 item 15).
+
+    turning_radius_m [m], turning_period_s [s], yaw_rate [rad/s] (mean, signed; negative is a
+    turn to the right), max_feathering_deg [deg], window (t1, t2) [s].
+    """
+
+    turning_radius_m: float
+    turning_period_s: float
+    yaw_rate: float
+    max_feathering_deg: float
+    window: tuple[float, float]
+    model: Model = field(repr=False)
+    series: xr.Dataset | None = field(default=None, repr=False)
+    run: ReferenceRun | None = field(default=None, repr=False)
+
+    METRICS = ("turning_radius_m", "turning_period_s")
+
+    def metrics(self) -> dict[str, float]:
+        return {k: float(getattr(self, k)) for k in self.METRICS}
+
+    def to_xarray(self) -> xr.Dataset:
+        ds = self.series.copy() if self.series is not None else xr.Dataset()
+        ds.attrs.update(self.metrics())
+        return ds
+
+    def plot(self, fig=None):
+        from . import plots
+        return plots.plot_turn(self, fig=fig)
+
+
+@dataclass(frozen=True)
+class AnchoredResult:
+    """Anchored body (section 4.4, fig 9): the fins beat, the body is held.
+
+    max_feathering_per_cycle_deg : (n_cycles,) largest Lambda in each cycle [deg]
+    max_feathering_deg : its value in the last cycle [deg]
+    mean_thrust_n : mean forward hydrodynamic force of both fins over the last cycle [N]
+    """
+
+    max_feathering_per_cycle_deg: np.ndarray
+    max_feathering_deg: float
+    mean_thrust_n: float
+    model: Model = field(repr=False)
+    series: xr.Dataset | None = field(default=None, repr=False)
+    run: ReferenceRun | None = field(default=None, repr=False)
+
+    METRICS = ("max_feathering_deg", "mean_thrust_n")
+
+    def metrics(self) -> dict[str, float]:
+        return {k: float(getattr(self, k)) for k in self.METRICS}
+
+    def to_xarray(self) -> xr.Dataset:
+        ds = self.series.copy() if self.series is not None else xr.Dataset()
+        ds.attrs.update(self.metrics())
+        return ds
+
+    def plot(self, fig=None):
+        from . import plots
+        return plots.plot_anchored(self, fig=fig)
+
+
+def _run(model: Model, t2: float, t1: float, **kw) -> ReferenceRun:
+    return simulate(model, t2, sample_times=np.array([t1, t2]), **kw)
+
+
+def forward(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
+            settle: float = mt.SETTLE_TIME, n_cycles: int = mt.N_CYCLES,
+            keep_series: bool = True, **solver) -> SwimResult:
+    """Forward swimming from rest with both fins on the same gait (section 4.1).
+
+    Returns V_mean over ``n_cycles`` after ``ceil(settle / T0) T0`` (DESIGN §3 item 15), the
+    Strouhal number (eq 38), the mechanical efficiency (eqs 34–37), the Froude-type efficiency,
+    the cost of transport and the largest feathering angle in the window. ``solver`` keywords
+    go to :func:`labriform.engine.reference.simulate`.
+    """
+    options = options or ModelOptions()
+    model = Model(fish, (gait, gait), options)
+    T0 = gait.period
+    t1, t2 = mt.measurement_window(T0, settle, n_cycles)
+    run = _run(model, t2, t1, **solver)
+    i1, i2 = run.at(t1), run.at(t2)
+    dur = t2 - t1
+    d = run.acc[i2] - run.acc[i1]
+    psi_mean = d[_A["heading_integral"]] / dur
+    V = mt.mean_speed(run.y[i2, 0] - run.y[i1, 0], run.y[i2, 1] - run.y[i1, 1], psi_mean, dur)
+    W_T = d[_A["fin_positive_work"]] / n_cycles
+    b, fl = fish.body, fish.fluid
+    thrust = d[_A["thrust_impulse"]] / dur
+    P = W_T / T0
+    return SwimResult(
+        speed_m_s=V, speed_bl_s=V / b.length,
+        strouhal=mt.strouhal(gait.frequency, gait.amplitude, fish.fin.S, V),
+        efficiency=mt.mechanical_efficiency(V, W_T, fl.rho, b.S_A, b.C_D, T0),
+        froude_efficiency=mt.froude_efficiency(thrust, V, P),
+        cost_of_transport=mt.cost_of_transport(P, b.mass, V),
+        max_feathering_deg=math.degrees(_max_feathering(run, t1, t2)),
+        mean_thrust_n=thrust, fin_work_per_cycle_j=W_T, window=(t1, t2), model=model,
+        series=series_dataset(run, _attrs(model)) if keep_series else None,
+        run=run if keep_series else None)
+
+
+def turn(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
+         settle: float = mt.SETTLE_TIME, n_cycles: int = mt.N_CYCLES, side: str = "left",
+         keep_series: bool = True, **solver) -> TurnResult:
+    """Turning with one fin beating and the other resting at 90 deg on its stopper (section 4.2).
+
+    ``side="left"`` (the paper's) turns the fish to the right; ``"right"`` is its mirror image.
+    Radius = arc length / heading change and period = 2 pi / mean yaw rate over the window.
+    """
+    options = options or ModelOptions()
+    if side not in ("left", "right"):
+        raise ValueError(f"side = {side!r} is invalid: valid choices are left, right")
+    gaits = (gait, None) if side == "left" else (None, gait)
+    model = Model(fish, gaits, options)
+    t1, t2 = mt.measurement_window(gait.period, settle, n_cycles)
+    run = _run(model, t2, t1, **solver)
+    i1, i2 = run.at(t1), run.at(t2)
+    dpsi = float(run.y[i2, 2] - run.y[i1, 2])
+    arc = float(run.acc[i2, _A["arc_length"]] - run.acc[i1, _A["arc_length"]])
+    dur = t2 - t1
+    return TurnResult(
+        turning_radius_m=mt.turning_radius(arc, dpsi),
+        turning_period_s=mt.turning_period(dpsi, dur), yaw_rate=dpsi / dur,
+        max_feathering_deg=math.degrees(_max_feathering(run, t1, t2)), window=(t1, t2),
+        model=model, series=series_dataset(run, _attrs(model)) if keep_series else None,
+        run=run if keep_series else None)
+
+
+def anchored(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
+             n_cycles: int = 5, keep_series: bool = True, **solver) -> AnchoredResult:
+    """Anchored body (section 4.4): both fins beat on ``gait``, the body is held still.
+
+    Reports the largest feathering angle of each cycle (fig 9) and the mean forward force.
+    Cycle k runs from the k-th recovery start, ``k T0 + T_p / 2``, so it holds one whole
+    recovery stroke (the fin feathers only then with the reset stopper).
+    """
+    options = options or ModelOptions()
+    model = Model(fish, (gait, gait), options, hold_body=True)
+    T0 = gait.period
+    starts = np.arange(n_cycles + 1) * T0 + 0.5 * gait.T_p
+    t_end = float(starts[-1])
+    run = simulate(model, t_end, sample_times=starts, **solver)
+    per = np.array([math.degrees(_max_feathering(run, a, b)) for a, b in zip(starts[:-1], starts[1:])])
+    i1, i2 = run.at(starts[-2]), run.at(starts[-1])
+    thrust = (run.acc[i2, _A["thrust_impulse"]] - run.acc[i1, _A["thrust_impulse"]]) / T0
+    return AnchoredResult(per, float(per[-1]), float(thrust), model,
+                          series_dataset(run, _attrs(model)) if keep_series else None,
+                          run if keep_series else None)

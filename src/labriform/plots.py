@@ -1,0 +1,83 @@
+"""Matplotlib figures of experiment results. Units converted here, at the edge (deg, cm/s).
+
+Nothing in the physics core imports this module; result objects call it from ``plot()``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_swim", "plot_turn", "plot_anchored", "new_figure"]
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):
+    """A figure with a grid of axes (constrained layout)."""
+    if fig is None:
+        fig = plt.figure(figsize=size, layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    return fig, axes
+
+
+def _window(ax, window):
+    ax.axvspan(window[0], window[1], color="0.9", zorder=0, label="measurement window")
+
+
+def plot_swim(res, fig=None):
+    """Forward swimming: surge speed, trajectory and feathering angle vs time."""
+    ds = res.series
+    fig, ax = new_figure(3, 1, size=(7.0, 7.5), fig=fig)
+    t = ds["time"].values
+    _window(ax[0, 0], res.window)
+    ax[0, 0].plot(t, 100 * ds["V_x"].values, lw=0.8, label="$V_x$")
+    ax[0, 0].axhline(100 * res.speed_m_s, color="C3", ls="--",
+                     label=f"$V_{{mean}}$ = {100 * res.speed_m_s:.2f} cm/s")
+    ax[0, 0].set(xlabel="time (s)", ylabel="surge speed (cm/s)")
+    ax[0, 0].legend(loc="lower right", fontsize=8)
+    ax[1, 0].plot(ds["X"].values, ds["Y"].values, lw=0.8)
+    ax[1, 0].set(xlabel="X (m)", ylabel="Y (m)", title="trajectory")
+    ax[1, 0].set_aspect("equal", adjustable="datalim")
+    _window(ax[2, 0], res.window)
+    ax[2, 0].plot(t, np.degrees(ds["Lambda_left"].values), lw=0.8, label="left fin")
+    ax[2, 0].set(xlabel="time (s)", ylabel="feathering angle Λ (deg)")
+    ax[2, 0].legend(loc="upper right", fontsize=8)
+    fig.suptitle(_title(ds, "forward swimming"), fontsize=10)
+    return fig
+
+
+def plot_turn(res, fig=None):
+    """Turning: trajectory and yaw rate."""
+    ds = res.series
+    fig, ax = new_figure(1, 2, size=(9.0, 4.0), fig=fig)
+    ax[0, 0].plot(ds["X"].values, ds["Y"].values, lw=0.8)
+    ax[0, 0].set(xlabel="X (m)", ylabel="Y (m)",
+                 title=f"R = {100 * res.turning_radius_m:.1f} cm, T = {res.turning_period_s:.1f} s")
+    ax[0, 0].set_aspect("equal", adjustable="datalim")
+    _window(ax[0, 1], res.window)
+    ax[0, 1].plot(ds["time"].values, np.degrees(ds["omega"].values), lw=0.8)
+    ax[0, 1].set(xlabel="time (s)", ylabel="yaw rate (deg/s)")
+    fig.suptitle(_title(ds, "turning, one fin"), fontsize=10)
+    return fig
+
+
+def plot_anchored(res, fig=None):
+    """Anchored body: feathering angle history and the per-cycle maxima."""
+    ds = res.series
+    fig, ax = new_figure(1, 1, size=(7.0, 3.5), fig=fig)
+    ax[0, 0].plot(ds["time"].values, np.degrees(ds["Lambda_left"].values), lw=0.9)
+    ax[0, 0].set(xlabel="time (s)", ylabel="feathering angle Λ (deg)",
+                 title=f"max per cycle: {', '.join(f'{v:.1f}' for v in res.max_feathering_per_cycle_deg)} deg")
+    fig.suptitle(_title(ds, "anchored body"), fontsize=10)
+    return fig
+
+
+def _title(ds, what: str) -> str:
+    a = ds.attrs
+    return (f"{what}: joint {a.get('joint', '?')}, f = {a.get('freq_hz', math.nan):g} Hz, "
+            f"γ_A = {a.get('amplitude_deg', math.nan):g}°, P/R = {a.get('pr', math.nan):g}, "
+            f"stopper {a.get('stopper', '?')}, flow {a.get('flow', '?')}")
