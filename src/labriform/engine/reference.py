@@ -173,8 +173,8 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
     Parameters
     ----------
     model : Model
-        Fish, gaits and options; its ``modes`` are ignored (the run starts with both fins on
-        their stoppers, DESIGN §2).
+        Fish, gaits and options; its ``modes`` are ignored: the fins start on their stoppers
+        (DESIGN §2), or free where ``y0`` gives them a feathering angle or rate.
     t_end : float
         End time [s].
     samples_per_second : float
@@ -204,7 +204,9 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
     ya[:N_STATE] = initial_state() if y0 is None else np.asarray(y0, dtype=float)
     atol_v = np.full(N_STATE + NA, atol)
     atol_v[N_STATE:] = atol * 1e-2
-    modes = [AT_STOP, AT_STOP]
+    # fins start on their stoppers (DESIGN §2) unless y0 puts them off it
+    modes = [FREE if model.flexible and (ya[i] > 0.0 or ya[i + 1] != 0.0) else AT_STOP
+             for i in _LAM]
     flexible = model.flexible
     lim = model.fish.joint.max_feathering if flexible else None
     periods = [g.period for g in model.gaits if g is not None]
@@ -282,8 +284,18 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
         if not flexible:
             continue
         # --- discrete transitions at t ---
-        if hit is not None and hit[0] in ("impact", "limit"):
-            kind, side = hit
+        # a contact of the other fin at the same instant (mirror-symmetric gaits) is found
+        # an ulp past its root; treat it here, or it would be missed by the next segment
+        contacts = [hit] if hit is not None and hit[0] in ("impact", "limit") else []
+        for side in (0, 1):
+            i = _LAM[side]
+            if modes[side] != FREE or (hit is not None and hit[1] == side):
+                continue
+            if y[i] <= 1e-9 and y[i + 1] < 0.0:
+                contacts.append(("impact", side))
+            elif lim is not None and y[i] >= lim - 1e-9 and y[i + 1] > 0.0:
+                contacts.append(("limit", side))
+        for kind, side in contacts:
             i = _LAM[side]
             before = (float(y[i]), float(y[i + 1]))
             stop_mode = AT_STOP if kind == "impact" else AT_LIMIT
@@ -296,7 +308,7 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
             pm = replace(model, modes=tuple(modes))
             m_stop = moment_at_stop(t, y, pm, side, stop_mode)
             modes[side] = stop_mode if (held(stop_mode, m_stop) or _forced(pm, side, t + 1e-12)) else FREE
-        elif hit is not None and hit[0] == "liftoff":
+        if hit is not None and hit[0] == "liftoff":
             modes[hit[1]] = FREE
             y[_LAM[hit[1]]] = p.stop_angle(p.modes[hit[1]])
             y[_LAM[hit[1]] + 1] = 0.0

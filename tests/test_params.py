@@ -1,0 +1,74 @@
+"""Parameter objects: validation names field, value and range; presets follow the paper."""
+import math
+
+import pytest
+
+from labriform import design
+from labriform.params import (JOINTS, Body, FeatheringJoint, Fin, Gait, ModelOptions,
+                              ParameterError, paper_fish)
+
+
+@pytest.mark.parametrize("factory, field, value", [
+    (lambda v: Body(mass=v), "mass", -0.3),
+    (lambda v: Body(S_A=v), "S_A", float("nan")),
+    (lambda v: Fin(I_p=v), "I_p", 0.0),
+    (lambda v: FeatheringJoint(K_S=v), "K_S", -1e-4),
+    (lambda v: Gait(frequency=v), "frequency", float("inf")),
+    (lambda v: Gait(amplitude=v), "amplitude", 2.0),
+])
+def test_invalid_value_names_field_value_and_range(factory, field, value):
+    with pytest.raises(ParameterError) as e:
+        factory(value)
+    msg = str(e.value)
+    assert field in msg and repr(value) in msg and "must be" in msg
+
+
+def test_invalid_option_lists_choices():
+    with pytest.raises(ParameterError, match="reset, contact"):
+        ModelOptions(stopper="sticky")
+
+
+def test_amplitude_in_degrees_range():
+    with pytest.raises(ParameterError, match=r"< 90"):
+        Gait.from_deg(1.0, 90.0)
+    assert Gait.from_deg(1.0, 25.0).amplitude == pytest.approx(math.radians(25.0))
+
+
+def test_table1_effective_inertias():
+    b = Body()  # Behbahani & Tan 2016, Table 1 with DESIGN §3 item 9
+    assert b.m_x == pytest.approx(0.295 + 0.095)
+    assert b.m_y == pytest.approx(0.295 + 0.1794)
+    assert b.J_z == pytest.approx(4.26e-4 + 2.7e-5)
+
+
+def test_jf1_to_jf3_scale_with_depth_and_keep_kappa():
+    jf1, jf2, jf3 = JOINTS["JF1"], JOINTS["JF2"], JOINTS["JF3"]
+    assert jf1.K_S == pytest.approx(1.31e-4, rel=1e-12)  # paper section 4.2
+    assert jf1.K_D == pytest.approx(4.64e-5, rel=1e-12)
+    # eq 33: K_S ~ 1/depth with depths 0.5, 1.0, 1.5 mm
+    assert jf2.K_S == pytest.approx(jf1.K_S / 2, rel=1e-12)
+    assert jf3.K_S == pytest.approx(jf1.K_S / 3, rel=1e-12)
+    for j in (jf2, jf3):
+        assert j.kappa == pytest.approx(jf1.kappa, rel=1e-12)
+        assert (j.K_S, j.K_D) == design.joint_coefficients("FLX980", {"JF2": 1e-3, "JF3": 1.5e-3}[j.name])
+    assert (JOINTS["JF4"].K_S, JOINTS["JF4"].K_D) == (0.0018, 0.0064)  # section 5, as printed
+
+
+def test_replace_ks_keeps_kappa_unless_kd_given():
+    fish = paper_fish("JF1")
+    k = fish.joint.kappa
+    f2 = fish.replace(K_S=2e-4)
+    assert f2.joint.K_D == pytest.approx(k * 2e-4)
+    f3 = fish.replace(K_S=2e-4, K_D=1e-5)
+    assert f3.joint.K_D == 1e-5
+    with pytest.raises(ParameterError, match="unknown parameter 'K_Z'"):
+        fish.replace(K_Z=1.0)
+
+
+def test_servo_rate_limit_rejects_infeasible_gait():
+    from labriform.model import Model
+    g = Gait.from_deg(2.0, 25.0)  # peak rate 2 pi f gamma_A = 314 deg/s
+    with pytest.raises(ParameterError, match="exceeds servo_rate_limit"):
+        Model(paper_fish(), (g, g), ModelOptions(servo_rate_limit=math.radians(200.0)))
+    g = Gait.from_deg(1.0, 25.0)  # 157 deg/s: feasible
+    Model(paper_fish(), (g, g), ModelOptions(servo_rate_limit=math.radians(200.0)))
