@@ -127,3 +127,16 @@ def test_fin_momentum_inertial_load_has_zero_mean():
     I_jump = sum(j.impulse[0] for j in r.jumps if t0 < j.time <= t0 + T0 and j.side == 0)
     # without the reset impulse the balance would not close
     assert abs(I_cont + I_jump) < 0.02 * abs(I_jump)
+
+
+def test_force_terms_recomputed_from_states_match_the_running_integrals():
+    """forces() (terms recomputed from saved states) integrates to the carried integrals."""
+    r = lf.anchored(lf.paper_fish("JF1"), lf.Gait.from_deg(1.5, 25.0), n_cycles=2,
+                    samples_per_second=4000)
+    f = r.forces()
+    t = f.time.values
+    P = f.water_power.sum("fin").values
+    W = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t)))
+    assert W == pytest.approx(_acc(r.run, "water_work"), rel=2e-4)
+    # transmitted = hydrodynamic + inertial, term by term
+    np.testing.assert_allclose(f.F_A1_x.values, f.F_hp_x.values + f.inertial_x.values, atol=1e-15)

@@ -21,7 +21,7 @@ from .model import Model
 from .params import Fish, Gait, ModelOptions
 
 __all__ = ["SwimResult", "TurnResult", "AnchoredResult", "forward", "turn", "anchored",
-           "series_dataset"]
+           "series_dataset", "terms_dataset"]
 
 _A = {name: k for k, name in enumerate(ACCUMULATORS)}
 
@@ -38,6 +38,48 @@ def series_dataset(run: ReferenceRun, attrs: dict | None = None) -> xr.Dataset:
     ds = xr.Dataset(data, coords={"time": ("time", run.t, {"units": "s"})})
     ds.attrs.update({"labriform_version": __version__, **(attrs or {})})
     return ds
+
+
+def terms_dataset(run: ReferenceRun) -> xr.Dataset:
+    """The model's force and power terms at every sample of a run, recomputed from the states.
+
+    Per fin (dimension ``fin`` = left, right): hydrodynamic force ``F_hp`` (x, y), the fin's
+    inertial load ``-m_p a_c`` (x), the force transmitted to the body ``F_A1`` (x, y), its z
+    moment on the body, the feathering moment ``m . M_hp``, the power delivered to the water,
+    the servo power and the damper dissipation; for the body: drag + lift (x, y) and the yaw
+    damping moment. Body frame, SI. A fin with Lambda = Lambda_dot = 0 is taken to be on its
+    stopper (at a lift-off instant the two readings coincide).
+    """
+    from dataclasses import replace
+
+    from .joint import AT_STOP, FREE
+    from .model import terms
+
+    n = run.t.size
+    names = ("F_hp_x", "F_hp_y", "inertial_x", "F_A1_x", "F_A1_y", "fin_moment_z",
+             "feather_moment", "water_power", "servo_power", "damper_power")
+    fin = {k: np.zeros((n, 2)) for k in names}
+    body = {k: np.zeros(n) for k in ("drag_x", "drag_y", "drag_moment")}
+    for i in range(n):
+        y = run.y[i]
+        modes = tuple(FREE if (y[j] != 0.0 or y[j + 1] != 0.0) else AT_STOP for j in (6, 8))
+        tm = terms(float(run.t[i]), y, replace(run.model, modes=modes))
+        for s, ft in enumerate(tm.fins):
+            vals = (ft.loads.force[0], ft.loads.force[1], ft.inertial[0], ft.transmitted[0],
+                    ft.transmitted[1], ft.moment, ft.loads.feather_moment,
+                    ft.loads.water_power, ft.loads.servo_power, ft.damper_power)
+            for k, v in zip(names, vals):
+                fin[k][i, s] = v
+        body["drag_x"][i], body["drag_y"][i] = tm.drag
+        body["drag_moment"][i] = tm.drag_moment
+    units = {"F_hp_x": "N", "F_hp_y": "N", "inertial_x": "N", "F_A1_x": "N", "F_A1_y": "N",
+             "fin_moment_z": "N m", "feather_moment": "N m", "water_power": "W",
+             "servo_power": "W", "damper_power": "W", "drag_x": "N", "drag_y": "N",
+             "drag_moment": "N m"}
+    data = {k: (("time", "fin"), v, {"units": units[k]}) for k, v in fin.items()}
+    data.update({k: ("time", v, {"units": units[k]}) for k, v in body.items()})
+    return xr.Dataset(data, coords={"time": ("time", run.t, {"units": "s"}),
+                                    "fin": ["left", "right"]})
 
 
 def _attrs(model: Model) -> dict:
@@ -97,6 +139,10 @@ class SwimResult:
         ds.attrs.update({k: float(v) for k, v in self.metrics().items()})
         return ds
 
+    def forces(self) -> xr.Dataset:
+        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
+        return terms_dataset(self.run)
+
     def plot(self, fig=None):
         """Speed history, trajectory and feathering angle (matplotlib Figure)."""
         from . import plots
@@ -130,6 +176,10 @@ class TurnResult:
         ds.attrs.update(self.metrics())
         return ds
 
+    def forces(self) -> xr.Dataset:
+        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
+        return terms_dataset(self.run)
+
     def plot(self, fig=None):
         from . import plots
         return plots.plot_turn(self, fig=fig)
@@ -160,6 +210,10 @@ class AnchoredResult:
         ds = self.series.copy() if self.series is not None else xr.Dataset()
         ds.attrs.update(self.metrics())
         return ds
+
+    def forces(self) -> xr.Dataset:
+        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
+        return terms_dataset(self.run)
 
     def plot(self, fig=None):
         from . import plots
