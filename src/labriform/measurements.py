@@ -104,6 +104,11 @@ class Measurement:
     std: float = math.nan
     row: int = 0
 
+    def __post_init__(self) -> None:
+        for name in ("freq_hz", "amplitude_deg", "pr", "value", "std"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "row", int(self.row))
+
     @property
     def has_std(self) -> bool:
         return math.isfinite(self.std)

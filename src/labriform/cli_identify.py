@@ -1,0 +1,275 @@
+"""``labriform identify``: fit model parameters to tank measurements (paper section 4.2).
+
+Parses, loads, calls :func:`labriform.identify.identify`, prints and saves; nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import sys
+
+from . import __version__
+
+__all__ = ["register", "run"]
+
+_EPILOG = """\
+examples (the bundled synthetic data set, labriform/data/paper_synthetic.csv):
+  # stage 1: body coefficients from rigid-joint P/R = 2 forward and turning runs
+  labriform identify DATA.csv --joint rigid --fit C_D,C_L,C_M --out body.toml
+  # stage 2: joint K_S, K_D from JF1 forward speeds at 1, 1.5, 2 Hz, on the fitted body
+  labriform identify DATA.csv --joint JF1 --fit K_S,K_D --config body.toml --out fitted.toml
+  # then simulate with the fitted model
+  labriform swim --config fitted.toml --freq 1.25
+
+Exit status 2 on a bad measurement file (every problem listed with its row and column),
+an unknown parameter name, or bad options."""
+
+
+def register(subparsers) -> None:
+    """Add the ``identify`` subcommand."""
+    from .cli import add_design_arguments
+    p = subparsers.add_parser(
+        "identify", help="fit model parameters to tank measurements, with uncertainty",
+        description="Weighted nonlinear least squares of named model parameters to measured "
+                    "speeds, turning radii and periods and feathering angles (paper section "
+                    "4.2), using the fast engine: fitted values with standard errors and "
+                    "correlations, residuals, reduced chi-square and a warning for anything "
+                    "the data cannot identify.",
+        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", metavar="DATA.csv",
+                   help="measurements: columns experiment,joint,freq_hz,amplitude_deg,pr,"
+                        "quantity,value[,std] (see labriform.measurements)")
+    p.add_argument("--fit", required=True, metavar="NAMES",
+                   help="comma-separated parameters to fit, e.g. K_S,K_D or C_D,C_L,C_M "
+                        "(SI units; fitted in log space)")
+    add_design_arguments(p, gait=False)
+    p.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
+                   help="start value of a fitted parameter (default: the config's or "
+                        "preset's value; repeatable)")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
+                   help="bounds of a fitted parameter (default start/1000 .. start*1000; "
+                        "repeatable)")
+    p.add_argument("--out", metavar="FITTED.toml",
+                   help="write the base model with the fitted values as a config file that "
+                        "--config accepts")
+    p.add_argument("--plot", metavar="FILE.png", help="plot data (error bars) vs fitted model")
+    p.add_argument("--bootstrap", type=int, default=0, metavar="N",
+                   help="also N bootstrap refits for confidence intervals (default 0: none)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast",
+                   help="model runs: fast batched kernel (default; falls back to the "
+                        "reference path where unsupported) or reference")
+    p.set_defaults(func=run)
+    for action in p._actions:  # --joint selects the rows here, as well as the model joint
+        if action.dest == "joint":
+            action.help = ("use the rows of this joint (any label in the file's joint column); "
+                           "the model joint is the config's if its name matches, else the "
+                           "preset of that name (JF1..JF4, rigid), else the config's")
+
+
+def _pairs(items, what: str, parse) -> dict:
+    from .params import ParameterError
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError(f"--{what} {item!r} is invalid: expected NAME=" +
+                                 ("VALUE" if what == "start" else "LO:HI"))
+        k, v = (s.strip() for s in item.split("=", 1))
+        try:
+            out[k] = parse(v)
+        except ValueError:
+            raise ParameterError(f"--{what} {item!r} is invalid: expected NAME=" +
+                                 ("VALUE (a positive number)" if what == "start" else
+                                  "LO:HI (positive numbers, LO < HI)")) from None
+    return out
+
+
+def _bounds(v: str) -> tuple[float, float]:
+    lo, hi = (float(s) for s in v.split(":"))
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError
+    return lo, hi
+
+
+def _start(v: str) -> float:
+    x = float(v)
+    if not math.isfinite(x):
+        raise ValueError
+    return x
+
+
+def run(args) -> int:
+    """Run ``labriform identify``; returns the exit status."""
+    from .cli import design_from_args, jsonable
+    from .identify import identify, parse_names
+    from .io import write_config
+    from .measurements import load_measurements
+    from .params import ParameterError
+    names = parse_names(args.fit)
+    start = _pairs(args.start, "start", _start)
+    bounds = _pairs(args.bounds, "bounds", _bounds)
+    if args.bootstrap < 0:
+        raise ParameterError(f"--bootstrap {args.bootstrap} is invalid: must be >= 0")
+    data = load_measurements(args.data)
+    if args.joint:
+        sel = data.select(joint=args.joint)
+        if not len(sel):
+            raise ParameterError(f"{args.data}: no rows of joint {args.joint!r}; the file holds "
+                                 f"{', '.join(data.joints)}")
+        data = sel
+    # --joint selects rows and the model joint by label (identify.model_joint), so it must
+    # not replace the config's joint with a preset unconditionally
+    dargs = copy.copy(args)
+    dargs.joint = None
+    fish, _, options = design_from_args(dargs)
+    result = identify(data, names, fish=fish, options=options, start=start, bounds=bounds,
+                      engine=args.engine, bootstrap=args.bootstrap, seed=args.seed)
+    fit = result.fit
+    if args.json:
+        print(json.dumps(jsonable(result.to_dict()), indent=2))
+        for w in fit.warnings:
+            print(f"labriform: warning: {w}", file=sys.stderr)
+    else:
+        _print_report(result, args)
+    if args.out:
+        write_config(args.out, result.fish, None, result.options, _toml_header(result, args))
+        print(f"fitted model written to {args.out}", file=sys.stderr)
+    if args.plot:
+        fig = plot_fit(result)
+        fig.savefig(args.plot, dpi=120)
+        print(f"figure written to {args.plot}", file=sys.stderr)
+    return 0
+
+
+def _num(v: float, digits: int = 4) -> str:
+    if v is None or not math.isfinite(v):
+        return "inf" if v == math.inf else "nan"
+    return f"{v:.{digits}g}"
+
+
+def _print_report(result, args, file=None) -> None:
+    file = file or sys.stdout
+    fit, data = result.fit, result.data
+    counts: dict[str, int] = {}
+    for m in data:
+        counts[f"{m.experiment} {m.quantity}"] = counts.get(f"{m.experiment} {m.quantity}", 0) + 1
+    print(f"identify: {len(data)} measurements from {args.data} (joint "
+          f"{', '.join(data.joints)}: " + ", ".join(f"{k} x{v}" for k, v in counts.items())
+          + f"); fitting {', '.join(fit.names)}; {result.model.n_conditions} model conditions, "
+          f"{fit.nfev} batched model evaluations"
+          + (" (with the bootstrap)" if fit.bootstrap is not None else "")
+          + f", {fit.elapsed_s:.1f} s", file=file)
+    print("\nparameters (SI units; std = linearised standard error)", file=file)
+    print(f"  {'name':<8} {'value':>11} {'std':>10} {'rel.':>8}   {'start':>10}  note", file=file)
+    for j, n in enumerate(fit.names):
+        rel = fit.rel_std[j]
+        note = "NOT IDENTIFIED" if not fit.identified[j] else ""
+        if fit.at_bound[j]:
+            note = (note + ", at bound").lstrip(", ")
+        rel_s = f"{100 * rel:.3g} %" if math.isfinite(rel) else "inf"
+        print(f"  {n:<8} {_num(fit.values[j]):>11} {_num(fit.std[j], 2):>10} {rel_s:>8}   "
+              f"{_num(fit.start[j], 3):>10}  {note}", file=file)
+    if fit.bootstrap is not None:
+        b = fit.bootstrap
+        print(f"\nbootstrap ({b.method}, {b.samples.shape[0]} refits, {b.n_failed} failed)",
+              file=file)
+        print(f"  {'name':<8} {'std':>10} {'68 % interval':>24} {'95 % interval':>24}", file=file)
+        for j, n in enumerate(fit.names):
+            print(f"  {n:<8} {_num(b.std[j], 2):>10} "
+                  f"{'[' + _num(b.ci68[j, 0]) + ', ' + _num(b.ci68[j, 1]) + ']':>24} "
+                  f"{'[' + _num(b.ci95[j, 0]) + ', ' + _num(b.ci95[j, 1]) + ']':>24}", file=file)
+    if len(fit.names) > 1:
+        print("\ncorrelation", file=file)
+        print("  " + " " * 8 + "".join(f"{n:>9}" for n in fit.names), file=file)
+        for j, n in enumerate(fit.names):
+            print(f"  {n:<8}" + "".join(f"{fit.correlation[j, k]:>9.3f}"
+                                        if math.isfinite(fit.correlation[j, k]) else f"{'nan':>9}"
+                                        for k in range(len(fit.names))), file=file)
+    print("\nresiduals (normalised = (model - value) / std)", file=file)
+    print(f"  {'row':>4} {'experiment':<10} {'joint':<6} {'f [Hz]':>7} {'amp':>5} {'P/R':>4} "
+          f"{'quantity':<20} {'value':>10} {'std':>9} {'model':>10} {'norm.':>7}", file=file)
+    for i, m in enumerate(data):
+        print(f"  {m.row:>4} {m.experiment:<10} {m.joint:<6} {m.freq_hz:>7.4g} "
+              f"{m.amplitude_deg:>5.3g} {m.pr:>4.3g} {m.quantity:<20} {_num(m.value):>10} "
+              f"{_num(fit.sigma[i], 3):>9} {_num(fit.prediction[i]):>10} "
+              f"{fit.normalized[i]:>7.2f}", file=file)
+    p = f", p = {fit.chi2_p:.3g}" if math.isfinite(fit.chi2_p) else ""
+    print(f"\nchi2 = {fit.chi2:.4g}, dof = {fit.dof}, chi2_reduced = {_num(fit.chi2_reduced)}{p}"
+          + ("" if fit.absolute_sigma else " (errors scaled by it: no stds given)"), file=file)
+    for n in result.notes:
+        print(f"note: {n}", file=file)
+    for w in fit.warnings:
+        print(f"WARNING: {w}", file=file)
+    if not fit.warnings:
+        print("all parameters identified; no warnings", file=file)
+
+
+def _toml_header(result, args) -> str:
+    fit = result.fit
+    lines = [f"fitted by labriform {__version__} identify from {args.data} "
+             f"({len(result.data)} rows, joint {', '.join(result.data.joints)})"]
+    for j, n in enumerate(fit.names):
+        lines.append(f"{n} = {fit.values[j]:.6g} +- {_num(fit.std[j], 2)} "
+                     f"({'identified' if fit.identified[j] else 'NOT IDENTIFIED'})")
+    lines.append(f"chi2_reduced = {_num(fit.chi2_reduced)} (dof {fit.dof})")
+    lines += [f"WARNING: {w}" for w in fit.warnings]
+    return "\n".join(lines)
+
+
+def plot_fit(result, n_curve: int = 25):
+    """Data (error bars) vs the fitted model, one panel per (experiment, quantity): the model
+    at the measured conditions (crosses) and, where the fast engine runs, as a curve over
+    frequency with its +-1 std band (linearised, :func:`labriform.identify.predict`)."""
+    import numpy as np
+
+    from .engine import fast
+    from .identify import predict
+    from .measurements import Measurement
+    from .plots import new_figure
+    fit, data, model = result.fit, result.data, result.model
+    panels = list(dict.fromkeys((m.experiment, m.quantity) for m in data))
+    ncols = min(3, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = new_figure(nrows, ncols, size=(4.2 * ncols, 3.4 * nrows))
+    scale = {"speed_m_s": (100.0, "speed (cm/s)"), "turning_radius_m": (100.0, "radius (cm)"),
+             "turning_period_s": (1.0, "period (s)"),
+             "max_feathering_deg": (1.0, "max feathering (deg)"),
+             "mean_thrust_n": (1000.0, "mean thrust (mN)")}
+    for k, (exp, qty) in enumerate(panels):
+        ax = axes[k // ncols, k % ncols]
+        sc, ylabel = scale[qty]
+        idx = [i for i, m in enumerate(data) if (m.experiment, m.quantity) == (exp, qty)]
+        series = list(dict.fromkeys((data[i].joint, data[i].amplitude_deg, data[i].pr)
+                                    for i in idx))
+        for s, (joint, amp, pr) in enumerate(series):
+            color = f"C{s % 10}"
+            ii = [i for i in idx if (data[i].joint, data[i].amplitude_deg, data[i].pr) ==
+                  (joint, amp, pr)]
+            f = np.array([data[i].freq_hz for i in ii])
+            lab = f"{joint}, {amp:g} deg, P/R {pr:g}"
+            ax.errorbar(f, sc * fit.y[ii], yerr=sc * fit.sigma[ii], fmt="o", color=color,
+                        capsize=3, label=f"data: {lab}")
+            ax.plot(f, sc * fit.prediction[ii], "x", color="k", ms=7,
+                    label="fitted model" if s == 0 else None)
+            gfish = next(g.fish for g in model.groups if g.joint == joint)
+            sweep_exp = data[ii[0]].sweep_experiment
+            if len(set(f)) > 1 and n_curve and fast.supports(gfish, model.options, sweep_exp):
+                grid = np.linspace(f.min(), f.max(), n_curve)
+                rows = [Measurement(exp, joint, float(g), amp, pr, qty, 0.0) for g in grid]
+                val, std = predict(fit, lambda X, r=rows: model.predict_conditions(X, r),
+                                   vectorized=True)
+                ax.plot(grid, sc * val, "-", color=color, lw=1)
+                ax.fill_between(grid, sc * (val - std), sc * (val + std), color=color,
+                                alpha=0.2, lw=0)
+        ax.set(xlabel="fin-beat frequency (Hz)", ylabel=ylabel, title=f"{exp}")
+        ax.legend(fontsize=7)
+    for k in range(len(panels), nrows * ncols):
+        axes[k // ncols, k % ncols].set_visible(False)
+    fitted = ", ".join(f"{n} = {fit.values[j]:.3g} ± {_num(fit.std[j], 2)}"
+                       for j, n in enumerate(fit.names))
+    fig.suptitle(f"identify: {fitted}; $\\chi^2_\\nu$ = {_num(fit.chi2_reduced, 3)}",
+                 fontsize=9)
+    return fig
