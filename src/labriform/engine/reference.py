@@ -25,9 +25,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .. import body as body_mod
 from ..joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL, held, impact_energy, joint_energy
-from ..kinematics import in_power_stroke, stroke_boundaries
+from ..kinematics import fin_point_kinematics, in_power_stroke, servo_angle, stroke_boundaries
 from ..model import (N_STATE, Model, derivative, fin_centre_velocity, initial_state,
                      moment_at_stop, terms)
 
@@ -136,7 +135,6 @@ def _impulse(p: Model, t: float, side: int, before: tuple[float, float],
     if p.options.body_moment == "paper":
         Mz = -sgn * c_p * J[0]  # k . (+-c_p j x J)
     else:
-        from ..kinematics import fin_point_kinematics, servo_angle
         gamma, gdot, _ = servo_angle(t, p.gaits[side])
         r, _, _ = fin_point_kinematics(0.5 * fin.S, 0.5 * fin.C, gamma, gdot, *after, fin.l1)
         rx, ry = r[0], sgn * (c_p + r[1])
