@@ -30,8 +30,13 @@ __all__ = [
     "FLX980",
     "DM9850",
     "spring_constant",
+    "material_preset",
     "joint_coefficients",
     "depth_for_spring_constant",
+    "PAPER_JOINTS",
+    "paper_joint_coefficients",
+    "JointDesign",
+    "joint_design",
 ]
 
 JOINT_WIDTH = 4.0e-3  # m — joint width d, paper section 2 ("all joints have width of 4 mm")
@@ -119,18 +124,24 @@ DM9850 = Material.from_joint(
 MATERIALS: dict[str, Material] = {m.name: m for m in (FLX980, DM9850)}
 
 
+def material_preset(material: Material | str) -> Material:
+    """A :class:`Material` itself, or the preset of that name (``"FLX980"``, ``"DM9850"``)."""
+    if isinstance(material, Material):
+        return material
+    try:
+        return MATERIALS[material]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown material {material!r}; valid choices: "
+                         f"{', '.join(MATERIALS)}") from None
+
+
 def joint_coefficients(material: Material | str, depth: float, width: float = JOINT_WIDTH,
                        thickness: float = JOINT_THICKNESS) -> tuple[float, float]:
     """``(K_S, K_D)`` of a joint of the given material and geometry (eq 33, ``K_D = kappa K_S``).
 
     ``material`` is a :class:`Material` or the name of a preset (``"FLX980"``, ``"DM9850"``).
     """
-    if isinstance(material, str):
-        try:
-            material = MATERIALS[material]
-        except KeyError:
-            raise ValueError(f"unknown material {material!r}; valid choices: "
-                             f"{', '.join(MATERIALS)}") from None
+    material = material_preset(material)
     K_S = spring_constant(material.E, depth, width, thickness)
     return K_S, material.kappa * K_S
 
@@ -138,7 +149,82 @@ def joint_coefficients(material: Material | str, depth: float, width: float = JO
 def depth_for_spring_constant(material: Material | str, K_S: float, width: float = JOINT_WIDTH,
                               thickness: float = JOINT_THICKNESS) -> float:
     """Joint depth ``l`` [m] that gives the spring constant ``K_S`` [N m] (eq 33 inverted)."""
-    if isinstance(material, str):
-        material = MATERIALS[material]
+    material = material_preset(material)
     K_S = _positive("K_S", K_S, "N m")
+    width = _positive("width", width, "m")
+    thickness = _positive("thickness", thickness, "m")
     return material.E * width * thickness**3 / (12.0 * K_S)
+
+
+#: The paper's four printed joints (section 2): name -> (material, depth [m]); all have the
+#: width 4 mm and thickness 1 mm of :data:`JOINT_WIDTH`, :data:`JOINT_THICKNESS`.
+PAPER_JOINTS: dict[str, tuple[str, float]] = {
+    "JF1": ("FLX980", 0.5e-3),
+    "JF2": ("FLX980", 1.0e-3),
+    "JF3": ("FLX980", 1.5e-3),
+    "JF4": ("DM9850", 0.5e-3),
+}
+
+
+def paper_joint_coefficients(name: str) -> tuple[float, float]:
+    """``(K_S, K_D)`` of the paper joint ``name`` (``"JF1"``..``"JF4"``) from its geometry, eq 33.
+
+    JF1 and JF4 give back the identified values exactly (the materials are back-computed from
+    them); JF2 and JF3 are the paper's eq-33 predictions (section 5).
+    """
+    try:
+        material, depth = PAPER_JOINTS[name]
+    except KeyError:
+        raise ValueError(f"unknown paper joint {name!r}; valid choices: "
+                         f"{', '.join(PAPER_JOINTS)}") from None
+    return joint_coefficients(material, depth)
+
+
+@dataclass(frozen=True)
+class JointDesign:
+    """A flexible joint designed from material and geometry (eq 33), all SI.
+
+    Attributes
+    ----------
+    material : Material
+    depth, width, thickness : float
+        Joint depth ``l``, width ``d`` and thickness ``h`` [m].
+    K_S : float
+        Spring constant [N m / rad].
+    K_D : float
+        Damper constant ``kappa K_S`` [N m s / rad].
+    paper_joint : str or None
+        The name of the paper joint (``"JF1"``..``"JF4"``) with this material and geometry, if any.
+    """
+
+    material: Material
+    depth: float
+    width: float
+    thickness: float
+    K_S: float
+    K_D: float
+    paper_joint: str | None = None
+
+    def as_dict(self) -> dict[str, float | str | None]:
+        """Plain SI values for JSON and tables."""
+        return {"material": self.material.name, "E_pa": self.material.E,
+                "kappa_s": self.material.kappa, "depth_m": self.depth, "width_m": self.width,
+                "thickness_m": self.thickness, "K_S": self.K_S, "K_D": self.K_D,
+                "paper_joint": self.paper_joint}
+
+
+def joint_design(material: Material | str, depth: float, width: float = JOINT_WIDTH,
+                 thickness: float = JOINT_THICKNESS) -> JointDesign:
+    """Design a joint: eq 33 for ``K_S``, ``K_D = kappa K_S``, and which paper joint it is."""
+    material = material_preset(material)
+    depth = _positive("depth", depth, "m")
+    width = _positive("width", width, "m")
+    thickness = _positive("thickness", thickness, "m")
+    K_S, K_D = joint_coefficients(material, depth, width, thickness)
+    match = None
+    for name, (mat, d) in PAPER_JOINTS.items():
+        if (mat == material.name and math.isclose(d, depth, rel_tol=1e-9)
+                and math.isclose(width, JOINT_WIDTH, rel_tol=1e-9)
+                and math.isclose(thickness, JOINT_THICKNESS, rel_tol=1e-9)):
+            match = name
+    return JointDesign(material, depth, width, thickness, K_S, K_D, match)

@@ -1,0 +1,243 @@
+"""HTML report of a reproduction run: one self-contained page (figures embedded as PNG data
+URIs, no scripts, no network), readable in any browser.
+
+Sections: the run's provenance; the paper's findings beside what the model gives, marked
+reproduced / not reproduced with the physical reason; every figure with its caption; Table 2;
+what the model options change; a closing note listing, finding by finding, what the model
+reproduces and what it does not.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+from pathlib import Path
+
+__all__ = ["render_report", "write_report"]
+
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0;color:#1d2330;
+background:#fafbfc;line-height:1.45}
+main{max-width:1180px;margin:0 auto;padding:1.5rem 2rem 4rem}
+h1{font-size:1.6rem;margin:.2rem 0 .3rem}h2{font-size:1.25rem;margin-top:2.2rem;
+border-bottom:2px solid #d8dee8;padding-bottom:.25rem}h3{font-size:1.05rem;margin:1.4rem 0 .4rem}
+.meta{color:#4a5568;font-size:.9rem}.meta code{font-size:.85rem}
+table{border-collapse:collapse;margin:.6rem 0;font-size:.86rem;background:#fff}
+th,td{border:1px solid #d8dee8;padding:.3rem .5rem;vertical-align:top;text-align:left}
+th{background:#eef2f7}td.num{text-align:right;font-variant-numeric:tabular-nums}
+.ok{background:#e3f5e8;color:#135c2a;font-weight:600;white-space:nowrap}
+.no{background:#fde8e8;color:#8a1c1c;font-weight:600;white-space:nowrap}
+.na{background:#eef0f3;color:#555;white-space:nowrap}
+figure{margin:1rem 0 2rem;background:#fff;border:1px solid #e2e8f0;padding:.8rem}
+figure img{max-width:100%;height:auto;display:block;margin:0 auto}
+figcaption{font-size:.86rem;color:#333;margin-top:.5rem}
+.files{font-size:.8rem;color:#555}.summary{font-size:1.05rem;background:#fff;
+border-left:4px solid #3b6fb6;padding:.6rem 1rem}
+.reason{color:#4a3a10;font-size:.82rem}
+nav a{margin-right:.8rem;font-size:.88rem}
+"""
+
+
+def _e(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _status_cell(reproduced) -> str:
+    if reproduced is True:
+        return '<td class="ok">reproduced</td>'
+    if reproduced is False:
+        return '<td class="no">not reproduced</td>'
+    return '<td class="na">not evaluated</td>'
+
+
+def _png_data_uri(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _fmt(v: float, scale: float = 1.0, digits: int = 3) -> str:
+    v = float(v)
+    if not math.isfinite(v):
+        return "∞" if v > 0 else ("−∞" if v < 0 else "—")
+    return f"{v * scale:.{digits}g}"
+
+
+def _findings_table(findings) -> str:
+    rows = []
+    for f in findings:
+        reason = f'<div class="reason"><b>Why:</b> {_e(f.reason)}</div>' if f.reason else ""
+        rows.append(
+            f"<tr><td>{_e(f.key)}</td><td>§{_e(f.section)}<br>"
+            f'<a href="#{_e(f.source)}">{_e(f.source)}</a></td>'
+            f"<td>{_e(f.paper)}</td><td><i>{_e(f.check)}</i><br>{_e(f.model)}{reason}</td>"
+            f"{_status_cell(f.reproduced)}</tr>")
+    return ("<table><thead><tr><th>#</th><th>where</th><th>the paper finds</th>"
+            "<th>the check, and what the model gives</th><th>verdict</th></tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>")
+
+
+def _table2(result) -> str:
+    ds = result.data
+    joints = [str(j) for j in ds["joint"].values]
+    head = "".join(f'<th colspan="3">{_e(j)}</th>' for j in joints)
+    sub = "".join("<th>η (%)</th><th>St</th><th>V (cm/s)</th>" for _ in joints)
+    rows = []
+    for f in ds["freq"].values:
+        cells = []
+        for j in joints:
+            d = ds.sel(joint=j, freq=f)
+            cells += [f'<td class="num">{_fmt(d["efficiency"], 100)}</td>',
+                      f'<td class="num">{_fmt(d["strouhal"])}</td>',
+                      f'<td class="num">{_fmt(d["speed_m_s"], 100)}</td>']
+        rows.append(f'<tr><td class="num">{f:g}</td>' + "".join(cells) + "</tr>")
+    return (f'<table id="table2-values"><thead><tr><th rowspan="2">f (Hz)</th>{head}</tr>'
+            f"<tr>{sub}</tr></thead><tbody>" + "".join(rows) + "</tbody></table>")
+
+
+def _option_matrix(run) -> str:
+    if not run.option_findings:
+        return ""
+    labels = list(run.option_findings)
+    keys = [f.key for f in next(iter(run.option_findings.values()))]
+    papers = {f.key: f.paper for f in next(iter(run.option_findings.values()))}
+    head = "".join(f"<th>{_e(lb)}</th>" for lb in labels)
+    rows = []
+    for k in keys:
+        cells = []
+        for lb in labels:
+            f = next(x for x in run.option_findings[lb] if x.key == k)
+            cls = {True: "ok", False: "no", None: "na"}[f.reproduced]
+            word = {True: "reproduced", False: "not reproduced", None: "not evaluated"}[
+                f.reproduced]
+            cells.append(f'<td class="{cls}" title="{_e(f.model)}">{word}'
+                         f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
+        rows.append(f"<tr><td>{_e(k)}</td><td>{_e(papers[k])}</td>{''.join(cells)}</tr>")
+    return ("<table><thead><tr><th>#</th><th>the paper finds</th>" + head +
+            "</tr></thead><tbody>" + "".join(rows) + "</tbody></table>")
+
+
+def _option_speeds(result) -> str:
+    ds = result.data
+    f = ds["freq"].values
+    picks = sorted({float(f[0]), float(f[len(f) // 2]), float(f[-1])})
+    head = "".join(f"<th>{_e(j)} at {x:g} Hz</th>" for j in ds["joint"].values for x in picks)
+    rows = []
+    for opt in ds["option"].values:
+        cells = []
+        for j in ds["joint"].values:
+            for x in picks:
+                d = ds.sel(option=opt, joint=j, freq=x)
+                cells.append(f'<td class="num">{_fmt(d["speed_m_s"], 100)} cm/s<br>'
+                             f'η {_fmt(d["efficiency"], 100)} %</td>')
+        rows.append(f"<tr><td>{_e(opt)}</td>{''.join(cells)}</tr>")
+    return ("<table><thead><tr><th>stopper, flow</th>" + head + "</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>")
+
+
+def _figure(key: str, r, files) -> str:
+    img = ""
+    if r.figure is not None:
+        img = (f'<img src="{_png_data_uri(r.figure)}" alt="{_e(r.title)}" '
+               f'id="img-{_e(key)}">')
+    links = ""
+    if files and key in files:
+        links = ('<div class="files">files: ' + ", ".join(
+            f'<a href="{_e(p)}">{_e(p)}</a>' for p in files[key]) + "</div>")
+    return (f'<figure id="{_e(key)}"><h3>{_e(key)} — {_e(r.title)}</h3>{img}'
+            f"<figcaption>{_e(r.caption)}</figcaption>{links}</figure>")
+
+
+def _closing(run) -> str:
+    yes = [f for f in run.findings if f.reproduced is True]
+    no = [f for f in run.findings if f.reproduced is False]
+    na = [f for f in run.findings if f.reproduced is None]
+
+    def items(fs, with_reason):
+        return "".join(f"<li><b>{_e(f.key)}</b> (§{_e(f.section)}, {_e(f.source)}): "
+                       f"{_e(f.paper)}" + (f' <span class="reason">— {_e(f.reason)}</span>'
+                                             if with_reason and f.reason else "") + "</li>"
+                       for f in fs)
+    out = [f"<p>Of {run.n_evaluated} findings evaluated, the model reproduces "
+           f"{run.n_reproduced} and does not reproduce {len(no)}.</p>"]
+    out.append(f"<h3>Reproduced ({len(yes)})</h3><ul>{items(yes, False)}</ul>")
+    out.append(f"<h3>Not reproduced ({len(no)})</h3><ul>{items(no, True)}</ul>")
+    if na:
+        out.append(f"<h3>Not evaluated ({len(na)})</h3><ul>{items(na, False)}</ul>")
+    out.append("<p>The model was not adjusted toward any finding (DESIGN §3 item 11): every "
+               "parameter is the paper's (Table 1, sections 4.2 and 5) and every reading of a "
+               "gap in the paper is a documented model option, whose effect the previous "
+               "section shows. Absolute values (speeds, efficiencies) are the model's own; the "
+               "paper's measurements and Table 2 values are not part of this copy of the "
+               "paper and were not used.</p>")
+    return "".join(out)
+
+
+def render_report(run, *, files: dict[str, list[str]] | None = None, command: str = "") -> str:
+    """The report of a :class:`labriform.studies.ReproduceRun` as one HTML string."""
+    from .studies.common import options_text
+
+    figs = [k for k in run.results if k not in ("options",)]
+    nav = "".join(f'<a href="#{_e(k)}">{_e(k)}</a>' for k in figs)
+    timing = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items() if k != "total")
+    parts = [
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+        "<title>labriform — reproduction of Behbahani &amp; Tan 2016</title>"
+        f"<style>{_CSS}</style></head><body><main>",
+        "<h1>Reproducing Behbahani &amp; Tan 2016 with labriform</h1>",
+        "<p class=\"meta\">Bio-inspired flexible joints with passive feathering for robotic fish "
+        "pectoral fins, <i>Bioinspir. Biomim.</i> 11 036009 (2016), sections 4–6.</p>",
+        f"<p class=\"meta\">labriform {_e(run.version)} · started {_e(run.started)} · run time "
+        f"{run.timings.get('total', float('nan')):.1f} s ({_e(timing)}) · engine "
+        f"{_e(run.engine)} · resolution {_e(run.resolution.name)}"
+        + (f" · command <code>{_e(command)}</code>" if command else "") + "</p>",
+        f"<p class=\"meta\">Model options of every study (except the option comparison): "
+        f"{_e(options_text(run.options))}.</p>",
+        f"<nav>{nav}<a href=\"#findings\">findings</a><a href=\"#options\">model options</a>"
+        f"<a href=\"#closing\">closing note</a></nav>",
+        f"<p class=\"summary\">The model reproduces <b>{run.n_reproduced} of "
+        f"{run.n_evaluated}</b> qualitative findings of the paper's sections 4.3–6 "
+        f"(details below, and the closing note).</p>",
+        "<h2 id=\"findings\">1. The paper's findings beside the model</h2>",
+        "<p>Each finding is checked programmatically on the study data below; the verdict is "
+        "the check's, and where the model does not reproduce a finding the physical reason in "
+        "the model is given.</p>",
+        _findings_table(run.findings),
+        "<h2>2. Figures</h2>",
+    ]
+    for k in figs:
+        parts.append(_figure(k, run.results[k], files))
+        if k == "table2":
+            parts.append("<h3>Table 2 — values</h3>" + _table2(run.results[k]))
+    parts.append("<h2 id=\"options\">3. What the model options change</h2>")
+    if "options" in run.results:
+        r = run.results["options"]
+        parts.append(
+            "<p>Two readings of the paper change its answers (DESIGN §3 items 6 and 12). "
+            "<b>Stopper</b>: <i>reset</i> takes the paper's “Λ = 0 during the power stroke” "
+            "literally — the fin is put back on its stopper at every power stroke; "
+            "<i>contact</i> keeps the one-sided stopper all cycle, so a soft or heavily damped "
+            "fin may start the power stroke still feathered. <b>Flow</b>: <i>anchored</i> is "
+            "the paper's assumption that the blade elements do not feel the body's motion; "
+            "<i>relative</i> uses the velocity relative to the water. The joint findings of "
+            "figs 13 and 15, evaluated under each combination:</p>")
+        parts.append(_option_matrix(run))
+        parts.append("<p>Speed and efficiency at three frequencies:</p>" + _option_speeds(r))
+        parts.append(_figure("options", r, files))
+    else:
+        parts.append("<p>(not run)</p>")
+    parts.append("<h2 id=\"closing\">4. Closing note: what the model reproduces</h2>")
+    parts.append(_closing(run))
+    parts.append("</main></body></html>")
+    return "\n".join(parts)
+
+
+def write_report(run, path: str | Path, *, files: dict[str, list[str]] | None = None,
+                 command: str = "") -> Path:
+    """Write :func:`render_report` to ``path`` (UTF-8); returns the path."""
+    path = Path(path)
+    path.write_text(render_report(run, files=files, command=command), encoding="utf-8")
+    return path

@@ -1,0 +1,217 @@
+"""Run every study of the paper (figs 8–16, Table 2, the model-option comparison), check the
+paper's findings, and write figures, data and the HTML report to a folder.
+
+:func:`run_all` computes (no files); :func:`write_outputs` writes ``figNN.png/.svg``,
+``figNN.nc``, ``table2.csv``, ``findings.json`` and ``index.html``. Shared sweeps are computed
+once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table 2, the turning sweep
+figs 11 and 12.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import __version__
+from ..params import ModelOptions
+from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint, netcdf_safe,
+                     options_text)
+from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
+from .findings import Finding, evaluate_findings, evaluate_joint_findings
+from .joints import fig13, fig14
+from .options import options_study
+from .rigid import fig08
+from .validation import fig09, fig10, fig11, fig12, turn_sweep
+
+__all__ = ["ReproduceRun", "run_all", "write_outputs", "STAGES", "FIGURE_ORDER"]
+
+#: report order of the studies
+FIGURE_ORDER = ("fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15",
+                "fig16", "table2", "options")
+#: the computing stages, in run order: name -> what it computes
+STAGES = {
+    "fig08": "rigid joint P/R = 1..5 vs. JF1",
+    "joints": "JF1–JF4 forward sweep (figs 10, 13, 14, 15, Table 2)",
+    "fig09": "anchored body (fig 9)",
+    "turn": "turning sweep (figs 11, 12)",
+    "fig16": "efficiency map frequency x K_S (fig 16)",
+    "options": "model-option comparison",
+}
+
+#: progress callback of a whole run: (stage name, designs done, designs in the stage)
+RunProgress = Callable[[str, int, int], None]
+
+
+@dataclass
+class ReproduceRun:
+    """Everything one reproduction computed.
+
+    Attributes
+    ----------
+    results : dict
+        Study key -> :class:`StudyResult`, in :data:`FIGURE_ORDER`.
+    findings : list of Finding
+        The paper's findings on the default-option studies.
+    option_findings : dict
+        Option-set label -> the joint findings evaluated on the option study's data.
+    resolution, options, engine
+        What the run used.
+    timings : dict
+        Stage -> wall time [s]; ``"total"`` for the whole run.
+    """
+
+    results: dict[str, StudyResult]
+    findings: list[Finding]
+    option_findings: dict[str, list[Finding]]
+    resolution: Resolution
+    options: ModelOptions
+    engine: str
+    timings: dict[str, float] = field(default_factory=dict)
+    version: str = __version__
+    started: str = ""
+
+    @property
+    def n_reproduced(self) -> int:
+        return sum(f.reproduced is True for f in self.findings)
+
+    @property
+    def n_evaluated(self) -> int:
+        return sum(f.reproduced is not None for f in self.findings)
+
+
+def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = None,
+            engine: str = "fast", progress: RunProgress | None = None,
+            stages: tuple[str, ...] | None = None) -> ReproduceRun:
+    """Run every study (or only ``stages``, names of :data:`STAGES`) and check the findings.
+
+    Parameters
+    ----------
+    resolution : Resolution
+        Grid sizes (:data:`labriform.studies.FULL` or :data:`~labriform.studies.QUICK`).
+    options : ModelOptions
+        The model options of every study except the option comparison, which varies the
+        stopper and flow around them.
+    engine : {"fast", "reference"}
+        Passed to :func:`labriform.evaluate`.
+    progress : callable(stage, done, total), optional
+        Called as designs finish.
+    """
+    options = options or ModelOptions()
+    stages = tuple(STAGES) if stages is None else tuple(stages)
+    unknown = [s for s in stages if s not in STAGES]
+    if unknown:
+        raise ValueError(f"unknown stage(s) {', '.join(unknown)}; valid: {', '.join(STAGES)}")
+    kw = dict(options=options, engine=engine)
+    res: dict[str, StudyResult] = {}
+    timings: dict[str, float] = {}
+    started = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    t_all = time.perf_counter()
+
+    def prog(stage):
+        if progress is None:
+            return None
+        return lambda i, n: progress(stage, i, n)
+
+    def timed(stage, fn):
+        if stage not in stages:
+            return
+        if progress is not None:
+            progress(stage, 0, -1)
+        t0 = time.perf_counter()
+        fn()
+        timings[stage] = time.perf_counter() - t0
+
+    def s_fig08():
+        res["fig08"] = fig08(resolution, progress=prog("fig08"), **kw)
+
+    def s_joints():
+        data = forward_by_joint(["JF1", "JF2", "JF3", "JF4", JF4_ALT], resolution.joint_freqs(),
+                                progress=prog("joints"), **kw)
+        for fn in (fig10, fig13, fig14, fig15, table2):
+            r = fn(resolution, data=data, **kw)
+            res[r.key] = r
+
+    def s_fig09():
+        res["fig09"] = fig09(resolution, progress=prog("fig09"), **kw)
+
+    def s_turn():
+        data = turn_sweep(resolution, progress=prog("turn"), **kw)
+        for fn in (fig11, fig12):
+            r = fn(resolution, data=data, **kw)
+            res[r.key] = r
+
+    def s_fig16():
+        res["fig16"] = fig16(resolution, progress=prog("fig16"), **kw)
+
+    def s_options():
+        res["options"] = options_study(resolution, progress=prog("options"), **kw)
+
+    for name, fn in (("fig08", s_fig08), ("joints", s_joints), ("fig09", s_fig09),
+                     ("turn", s_turn), ("fig16", s_fig16), ("options", s_options)):
+        timed(name, fn)
+    findings = evaluate_findings(res)
+    option_findings = {}
+    if "options" in res:
+        od = res["options"].data
+        for label in od["option"].values:
+            sub = od.sel(option=label)
+            sub.attrs = dict(od.attrs, option_stopper=str(sub["stopper"].values),
+                             option_flow=str(sub["flow"].values))
+            option_findings[str(label)] = evaluate_joint_findings(sub, "options")
+    timings["total"] = time.perf_counter() - t_all
+    ordered = {k: res[k] for k in FIGURE_ORDER if k in res}
+    return ReproduceRun(ordered, findings, option_findings, resolution, options, engine,
+                        timings, started=started)
+
+
+def write_table2(result: StudyResult, path: Path) -> None:
+    """``table2.csv``: columns :data:`TABLE2_COLUMNS`, efficiency as a fraction, SI units."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(TABLE2_COLUMNS)
+        for joint, f, eff, st, v in result.extra["rows"]:
+            w.writerow([joint, f"{f:g}", _num(eff), _num(st), _num(v)])
+
+
+def _num(v: float) -> str:
+    return repr(float(v)) if math.isfinite(v) else ("inf" if v > 0 else
+                                                    "-inf" if v < 0 else "nan")
+
+
+def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> dict[str, list[str]]:
+    """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv``, ``findings.json`` and
+    ``index.html`` to ``out`` (created if needed). Returns study key -> the files written."""
+    import matplotlib.pyplot as plt
+
+    from ..report import write_report
+    from .figures import save
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, list[str]] = {}
+    for key, r in run.results.items():
+        written = []
+        if r.figure is not None:
+            written += [Path(p).name for p in save(r.figure, out / key)]
+        netcdf_safe(r.data).to_netcdf(out / f"{key}.nc")
+        written.append(f"{key}.nc")
+        if key == "table2":
+            write_table2(r, out / "table2.csv")
+            written.append("table2.csv")
+        files[key] = written
+    (out / "findings.json").write_text(json.dumps({
+        "labriform_version": run.version, "resolution": run.resolution.name,
+        "engine": run.engine, "options": options_text(run.options),
+        "findings": [f.as_dict() for f in run.findings],
+        "option_findings": {k: [f.as_dict() for f in v] for k, v in run.option_findings.items()},
+        "timings_s": run.timings}, indent=2, ensure_ascii=False))
+    write_report(run, out / "index.html", files=files, command=command)
+    for r in run.results.values():
+        if r.figure is not None:
+            plt.close(r.figure)
+    return files
