@@ -1,10 +1,292 @@
-"""Fast batched engine (numba). Placeholder until the kernel lands: supports() is False, so
-:func:`labriform.sweep.evaluate_points` falls back to the reference path."""
+"""Fast batched engine: many designs at once, with the reference path's numbers (DESIGN §4).
+
+:func:`labriform.sweep.evaluate` / :func:`labriform.sweep.evaluate_points` call this module
+when ``engine="fast"`` (the default): :func:`supports` says whether it covers a case and
+:func:`evaluate_points` returns the experiment's metrics for a column-wise list of designs.
+The compiled kernels live in :mod:`labriform.engine._kernels` (numba, ``cache=True``).
+
+What it computes, and how (see :mod:`labriform.engine._kernels` for the numerics):
+
+* **anchored flow, reset stopper** (the paper's model, the default): the fin loads are an
+  exactly periodic function of time; one fin cycle is integrated per design and the body is
+  advanced over that forcing table — its periodic orbit found by Newton's method on the cycle
+  map when the 30-s transient from rest has provably died by the metric window, and the
+  reference protocol integrated cycle by cycle over the table when it has not;
+* **relative flow** or **contact stopper**: fins and body are marched together through the
+  whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
+  fixed-step exponential integrator and event handling.
+
+Every design is evaluated independently and deterministically, so results are bitwise the same
+whatever the batch size, the chunking or the number of threads.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from .. import metrics as mt
+from ..params import (PARAMETER_NAMES, FeatheringJoint, Fish, Gait, ModelOptions,
+                      ParameterError)
+from . import _kernels as K
+
+__all__ = ["supports", "evaluate_points", "design_table", "run_table", "warmup",
+           "STEP_SETTINGS", "CHUNK"]
+
+#: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
+#: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
+#: the step-refinement study in ``tests/test_fast_engine.py`` (errors ~1e-5 of the metrics).
+STEP_SETTINGS = {"n_power": 24, "n_recovery": 48, "max_step": 0.01}
+#: designs per kernel call (progress is reported between calls; results do not depend on it)
+CHUNK = 1024
+
+_EXPERIMENTS = {"forward": K.EXP_FORWARD, "turn": K.EXP_TURN, "anchored": K.EXP_ANCHORED}
+_GAIT = {"freq": "freq", "freq_hz": "freq", "amplitude": "amplitude",
+         "amplitude_deg": "amplitude", "pr": "pr"}
 
 
-def supports(fish, options, experiment) -> bool:
-    return False
+def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
+    """Whether the fast engine covers this case: every fish, option and experiment."""
+    return experiment in _EXPERIMENTS
 
 
-def evaluate_points(cols, n, *, fish, gait, options, experiment, progress=None):
-    raise NotImplementedError
+# ----------------------------------------------------------------------------------------------
+# designs -> parameter table
+
+def _canonical(name: str) -> str:
+    if name in _GAIT:
+        return _GAIT[name]
+    if name in PARAMETER_NAMES:
+        return name
+    from ..sweep import canonical_name
+    return canonical_name(name)  # raises ParameterError naming the valid ones
+
+
+def _valid_values(name: str, vals: np.ndarray, fish: Fish, gait: Gait) -> np.ndarray:
+    """Boolean mask: which values of one design column the parameter classes accept.
+
+    Each distinct value is validated once by the parameter classes themselves (the same
+    ``ParameterError`` the reference path would raise), so the fast path rejects exactly what
+    :func:`labriform.sweep.design_fish_gait` rejects.
+    """
+    uniq, inv = np.unique(vals, return_inverse=True)
+    ok = np.zeros(uniq.size, dtype=bool)
+    for k, v in enumerate(uniq):
+        try:
+            if name == "freq":
+                Gait(frequency=float(v), amplitude=gait.amplitude, pr=gait.pr)
+            elif name == "amplitude":
+                Gait.from_deg(gait.frequency, float(v), gait.pr)
+            elif name == "pr":
+                Gait(frequency=gait.frequency, amplitude=gait.amplitude, pr=float(v))
+            else:
+                fish.replace(**{name: float(v)})
+            ok[k] = True
+        except ParameterError:
+            ok[k] = False
+    return ok[inv.reshape(vals.shape)]
+
+
+def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
+                 options: ModelOptions, experiment: str,
+                 steps: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-design parameter rows ``(n, N_PARAM)`` and the integer option vector.
+
+    Applies the design columns to the base fish and gait as
+    :func:`labriform.sweep.design_fish_gait` does (``K_S`` keeps the joint's ``kappa`` unless
+    ``K_D`` is given; a rigid base joint becomes a feathering one when a joint parameter is
+    set). Designs the parameter classes reject, or whose gait exceeds the servo rate limit,
+    get ``valid = 0`` (their metrics are NaN).
+    """
+    if experiment not in _EXPERIMENTS:
+        raise ParameterError(f"experiment = {experiment!r} is invalid: valid choices are "
+                             f"{', '.join(_EXPERIMENTS)}")
+    st = dict(STEP_SETTINGS, **(steps or {}))
+    named = {}
+    for name, v in cols.items():
+        c = _canonical(name)
+        if c in named:
+            raise ParameterError(f"design parameter {c!r} given twice")
+        named[c] = np.broadcast_to(np.asarray(v, dtype=float), (n,))
+    valid = np.ones(n, dtype=bool)
+    for c, v in named.items():
+        valid &= _valid_values(c, v, fish, gait)
+
+    def base(name):
+        return np.full(n, float(fish.get(name)))
+
+    def col(name, default):
+        return named[name] if name in named else default
+
+    body, fin, fl = fish.body, fish.fin, fish.fluid
+    P = np.zeros((n, K.N_PARAM))
+    for name in ("rho",):
+        P[:, K.P_RHO] = col(name, np.full(n, fl.rho))
+    P[:, K.P_CN] = col("C_n_max", np.full(n, fin.C_n_max))
+    P[:, K.P_S] = col("S", np.full(n, fin.S))
+    P[:, K.P_C] = col("C", np.full(n, fin.C))
+    P[:, K.P_L1] = col("l1", np.full(n, fin.l1))
+    P[:, K.P_MP] = col("m_p", np.full(n, fin.m_p))
+    P[:, K.P_IP] = col("I_p", np.full(n, fin.I_p))
+    # the joint (Fish.replace semantics)
+    joint = fish.joint
+    touches_joint = any(k in named for k in ("K_S", "K_D", "max_feathering"))
+    if not isinstance(joint, FeatheringJoint) and touches_joint:
+        joint = FeatheringJoint(name="custom")
+    if isinstance(joint, FeatheringJoint):
+        K_S = col("K_S", np.full(n, joint.K_S))
+        if "K_D" in named:
+            K_D = named["K_D"]
+        elif "K_S" in named and joint.K_S > 0:
+            K_D = joint.kappa * K_S
+        else:
+            K_D = np.full(n, joint.K_D)
+        lmax = col("max_feathering", np.full(n, math.inf if joint.max_feathering is None
+                                             else joint.max_feathering))
+        P[:, K.P_KS] = K_S
+        P[:, K.P_KD] = K_D
+        P[:, K.P_LMAX] = lmax
+        P[:, K.P_FLEX] = 1.0
+    else:
+        P[:, K.P_LMAX] = math.inf
+        P[:, K.P_FLEX] = 0.0
+    mass = col("mass", np.full(n, body.mass))
+    P[:, K.P_MX] = mass + col("added_mass_x", np.full(n, body.added_mass_x))
+    P[:, K.P_MY] = mass + col("added_mass_y", np.full(n, body.added_mass_y))
+    P[:, K.P_JZ] = col("I_z", np.full(n, body.I_z)) + col("added_inertia_z",
+                                                          np.full(n, body.added_inertia_z))
+    P[:, K.P_SA] = col("S_A", np.full(n, body.S_A))
+    P[:, K.P_CD] = col("C_D", np.full(n, body.C_D))
+    P[:, K.P_CL] = col("C_L", np.full(n, body.C_L))
+    P[:, K.P_CM] = col("C_M", np.full(n, body.C_M))
+    P[:, K.P_CP] = col("c_p", np.full(n, body.c_p))
+    P[:, K.P_MASS] = mass
+    freq = col("freq", np.full(n, gait.frequency))
+    amp = np.radians(named["amplitude"]) if "amplitude" in named else np.full(n, gait.amplitude)
+    pr = col("pr", np.full(n, gait.pr))
+    with np.errstate(all="ignore"):
+        T0 = 1.0 / freq
+        Tp = T0 / (1.0 + pr)
+        TR = pr * Tp
+        P[:, K.P_FREQ] = freq
+        P[:, K.P_AMP] = amp
+        P[:, K.P_PR] = pr
+        P[:, K.P_T0] = T0
+        P[:, K.P_TP] = Tp
+        P[:, K.P_TR] = TR
+        lim = options.servo_rate_limit
+        if lim is not None:
+            peak = math.pi * amp / np.minimum(Tp, TR)
+            valid &= ~(peak > lim * (1 + 1e-12))
+        finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
+        valid &= finite
+        settle = mt.SETTLE_TIME
+        kset = np.ceil(settle / T0 - 1e-9)
+        n_p = np.maximum(st["n_power"], 2 * np.ceil(Tp / (2 * st["max_step"])))
+        n_r = np.maximum(st["n_recovery"], np.ceil(TR / st["max_step"]))
+    n_p = 2 * np.ceil(n_p / 2)
+    P[:, K.P_K] = np.where(valid, kset, 0)
+    P[:, K.P_NP] = np.where(valid, n_p, 2)
+    P[:, K.P_NR] = np.where(valid, n_r, 1)
+    P[:, K.P_OK] = valid.astype(float)
+    P[~valid, K.P_T0] = 1.0
+    opts = np.zeros(K.N_OPT, dtype=np.int64)
+    opts[K.O_STOPPER] = {"reset": K.STOPPER_RESET, "contact": K.STOPPER_CONTACT}[options.stopper]
+    opts[K.O_AOA] = {"paper": K.AOA_PAPER, "signed": K.AOA_SIGNED, "3d": K.AOA_3D}[options.aoa]
+    opts[K.O_FLOW] = {"anchored": K.FLOW_ANCHORED, "relative": K.FLOW_RELATIVE}[options.flow]
+    opts[K.O_MOMENT] = {"paper": K.MOMENT_PAPER, "full": K.MOMENT_FULL}[options.body_moment]
+    opts[K.O_EXPERIMENT] = _EXPERIMENTS[experiment]
+    opts[K.O_NCYCLES] = 5 if experiment == "anchored" else mt.N_CYCLES
+    opts[K.O_NSPAN] = options.n_span
+    opts[K.O_NCHORD] = options.n_chord
+    opts[K.O_METHOD] = K.METHOD_AUTO
+    return P, opts
+
+
+def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
+              progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    """Run the kernel over parameter rows, ``chunk`` designs per call; raw outputs ``(n, N_OUT)``."""
+    xs, ws = np.polynomial.legendre.leggauss(int(opts[K.O_NSPAN]))
+    xc, wc = np.polynomial.legendre.leggauss(int(opts[K.O_NCHORD]))
+    n = P.shape[0]
+    out = np.full((n, K.N_OUT), np.nan)
+    chunk = max(1, int(chunk))
+    for a in range(0, n, chunk):
+        b = min(n, a + chunk)
+        K.run_batch(np.ascontiguousarray(P[a:b]), opts, xs, ws, xc, wc, out[a:b])
+        if progress is not None:
+            progress(b, n)
+    return out
+
+
+def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
+                     length: np.ndarray | float = 0.15) -> dict[str, np.ndarray]:
+    """The experiment's metrics (:data:`labriform.sweep.METRICS`) from raw kernel outputs.
+
+    The same formulas as :mod:`labriform.metrics` (eqs 34-38), vectorised.
+    """
+    ok = P[:, K.P_OK] != 0.0
+    lam_deg = np.degrees(np.maximum(0.0, raw[:, K.R_LMAX]))
+    lam_deg[~ok] = np.nan
+    with np.errstate(all="ignore"):
+        if experiment == "forward":
+            V = raw[:, K.R_SPEED]
+            W_T = raw[:, K.R_WORK]
+            T0 = P[:, K.P_T0]
+            thrust = raw[:, K.R_THRUST]
+            rho, S_A, C_D = P[:, K.P_RHO], P[:, K.P_SA], P[:, K.P_CD]
+            moving = V > 0.0
+            st = np.where(moving, P[:, K.P_FREQ] * 2.0 * P[:, K.P_S] * np.sin(P[:, K.P_AMP]) / V,
+                          np.inf)
+            W_b = np.where(moving, 0.5 * rho * V ** 3 * S_A * C_D * T0, 0.0)
+            eff = np.where(W_T > 0.0, W_b / W_T, 0.0)
+            Pm = W_T / T0
+            froude = np.where((Pm > 0.0) & moving, thrust * V / Pm, 0.0)
+            cot = np.where(moving, Pm / (P[:, K.P_MASS] * V), np.inf)
+            out = {"speed_m_s": V, "speed_bl_s": V / length, "strouhal": st, "efficiency": eff,
+                   "froude_efficiency": froude, "cost_of_transport": cot,
+                   "max_feathering_deg": lam_deg}
+        elif experiment == "turn":
+            dpsi = raw[:, K.R_DPSI]
+            arc = raw[:, K.R_ARC]
+            dur = raw[:, K.R_DUR]
+            radius = np.where(dpsi == 0.0, np.inf, arc / np.abs(dpsi))
+            period = np.where(dpsi == 0.0, np.inf, 2.0 * math.pi * dur / np.abs(dpsi))
+            out = {"turning_radius_m": radius, "turning_period_s": period,
+                   "max_feathering_deg": lam_deg}
+        else:
+            out = {"max_feathering_deg": lam_deg, "mean_thrust_n": raw[:, K.R_THRUST].copy()}
+    for v in out.values():
+        v[~ok] = np.nan
+    return out
+
+
+def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
+                    options: ModelOptions, experiment: str,
+                    progress: Callable[[int, int], None] | None = None,
+                    chunk: int = CHUNK) -> dict[str, np.ndarray]:
+    """Metrics of ``n`` designs given column-wise (the contract of :mod:`labriform.sweep`).
+
+    Returns ``{metric: array (n,)}`` with exactly the keys of
+    ``labriform.sweep.METRICS[experiment]``; designs that cannot run are NaN.
+    """
+    P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment)
+    raw = run_table(P, opts, chunk=chunk, progress=progress)
+    length = cols.get("length")
+    length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
+              else np.full(n, fish.body.length))
+    return metrics_from_raw(raw, P, experiment, length)
+
+
+def warmup() -> float:
+    """Compile (or load from numba's cache) every kernel path; returns the seconds it took."""
+    t = time.perf_counter()
+    fish = Fish()
+    for experiment in _EXPERIMENTS:
+        for opt in (ModelOptions(), ModelOptions(stopper="contact")):
+            evaluate_points({"freq": np.array([2.0])}, 1, fish=fish, gait=Gait(), options=opt,
+                            experiment=experiment)
+    return time.perf_counter() - t
