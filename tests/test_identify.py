@@ -10,7 +10,7 @@ import pytest
 
 from labriform import identify as idf
 from labriform.measurements import Measurement, MeasurementSet
-from labriform.params import ParameterError, paper_fish
+from labriform.params import FeatheringJoint, ParameterError, paper_fish
 
 # --------------------------------------------------------------------------------------------
 # analytic stand-ins: y = a exp(-k t) (two positive parameters, well identified on t in 0..3)
@@ -318,3 +318,122 @@ def test_measurement_sigma_rules():
     s, absolute, notes = idf.measurement_sigma(mixed)
     np.testing.assert_allclose(s, [0.001, 0.002])
     assert absolute and "give no std" in notes[0]
+
+
+# --------------------------------------------------------------------------------------------
+# recovery with the labriform model itself (fast engine; paper section 4.2's two cases)
+
+#: the "tank": away from the presets (paper: C_D 0.42, C_L 4.86, C_M 7.6e-4; JF1 K_S 1.31e-4,
+#: K_D 4.64e-5)
+TANK = {"C_D": 0.50, "C_L": 4.2, "C_M": 9.0e-4, "K_S": 1.8e-4, "K_D": 3.5e-5}
+F_RIGID = (1 / 1.5, 1 / 0.9)          # P/R = 2, power stroke T_p = 0.5 s and 0.3 s
+F_JOINT = (1.0, 1.5, 2.0)
+
+
+def _fast_or_skip(fish, experiment):
+    from labriform.engine import fast
+    from labriform.params import ModelOptions
+    if not fast.supports(fish, ModelOptions(), experiment):
+        pytest.skip("needs the fast engine (the reference path is too slow for fits)")
+
+
+def _synthetic(rows, fish, rel_std, seed=None):
+    """Measurements made by the model (fast engine) at ``fish``: exact, or with noise."""
+    empty = MeasurementSet(tuple(Measurement(e, j, f, 25.0, pr, q, 1.0, 1.0)
+                                 for e, j, f, pr, q in rows), "synthetic")
+    exact = idf.MeasurementModel(empty, ["C_D"], fish=fish)([[fish.body.C_D]])[0]
+    std = rel_std * np.abs(exact)
+    noise = 0.0 if seed is None else np.random.default_rng(seed).standard_normal(exact.size)
+    return empty.with_values(exact + std * noise).with_stds(std)
+
+
+def _joint_data(seed=None):
+    fish = paper_fish(FeatheringJoint(K_S=TANK["K_S"], K_D=TANK["K_D"], name="JF1"))
+    _fast_or_skip(fish, "forward")
+    rows = [("forward", "JF1", f, 1.0, "speed_m_s") for f in F_JOINT]
+    return _synthetic(rows, fish, 0.02, seed)
+
+
+def _body_data(seed=None):
+    fish = paper_fish("rigid").replace(C_D=TANK["C_D"], C_L=TANK["C_L"], C_M=TANK["C_M"])
+    _fast_or_skip(fish, "turn")
+    rows = ([("forward", "rigid", f, 2.0, "speed_m_s") for f in F_RIGID]
+            + [("turning", "rigid", f, 2.0, q) for f in F_RIGID
+               for q in ("turning_radius_m", "turning_period_s")])
+    return _synthetic(rows, fish, 0.03, seed)
+
+
+def test_joint_recovery_noise_free():
+    """K_S, K_D from JF1 forward speeds at 1, 1.5, 2 Hz, started at the JF1 preset."""
+    res = idf.identify(_joint_data(), "K_S,K_D", fish=paper_fish("JF1"))
+    f = res.fit
+    assert f.success and f.identifiable and not f.warnings
+    np.testing.assert_allclose(f.values, [TANK["K_S"], TANK["K_D"]], rtol=2e-3)
+    assert np.all(np.abs(f.values - [TANK["K_S"], TANK["K_D"]]) < 0.05 * f.std)
+    assert f.chi2 < 1e-3
+    assert res.fish.joint.K_S == f.values[0] and res.fish.joint.name == "JF1"
+    assert f.elapsed_s < 30
+
+
+def test_joint_recovery_noisy_within_reported_sigma():
+    """20 noisy data sets (2 % speed noise): every fit within 3.5 std of the truth, and the
+    pulls (fit - true) / std spread like N(0, 1) (loosely: 20 samples, a nonlinear model)."""
+    pulls, ok = [], []
+    for seed in range(20):
+        f = idf.identify(_joint_data(seed), "K_S,K_D", fish=paper_fish("JF1")).fit
+        ok.append(f.identifiable)
+        pulls.append((f.values - [TANK["K_S"], TANK["K_D"]]) / f.std)
+    pulls = np.array(pulls)
+    # a noise draw may push K_S where the speed hardly depends on it: then the fit must say
+    # so (not identified) rather than claim a small error; most draws are identified
+    assert np.mean(ok) >= 0.8
+    assert np.all(np.abs(pulls) < 3.5), pulls
+    assert np.mean(np.abs(pulls) < 2.0) >= 0.8
+    assert 0.5 < np.std(pulls) < 1.6
+
+
+def test_body_recovery_noise_free_and_C_L_unidentifiable():
+    """C_D, C_L, C_M from rigid P/R = 2 forward + turning runs. In this model C_L hardly moves
+    the turning radius (elasticity ~0.01) and not the period, so the fit recovers C_D and C_M
+    and reports C_L as not identified, instead of a confident-looking number."""
+    data = _body_data()
+    f = idf.identify(data, "C_D,C_M", fish=paper_fish("rigid")).fit
+    assert f.identifiable and not f.warnings
+    np.testing.assert_allclose(f.values, [TANK["C_D"], TANK["C_M"]], rtol=1e-3)
+    f3 = idf.identify(data, "C_D,C_L,C_M", fish=paper_fish("rigid")).fit
+    assert f3.identified == (True, False, True)
+    assert any("C_L is not identified" in w for w in f3.warnings)
+    np.testing.assert_allclose(f3.values[[0, 2]], [TANK["C_D"], TANK["C_M"]], rtol=1e-3)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_body_recovery_noisy_within_reported_sigma(seed):
+    data = _body_data(seed)
+    f = idf.identify(data, "C_D,C_L,C_M", fish=paper_fish("rigid")).fit
+    truth = np.array([TANK["C_D"], TANK["C_M"]])
+    pulls = (f.values[[0, 2]] - truth) / f.std[[0, 2]]
+    assert np.all(np.abs(pulls) < 3.5), (pulls, f.warnings)
+    # C_L: flagged, so its (linearised) error claims nothing
+    assert f.identified[0] and f.identified[2] and not f.identified[1]
+
+
+def test_real_model_single_frequency_is_unidentifiable():
+    """K_S and K_D from repeats at one frequency: only one combination is determined."""
+    data = _joint_data(seed=1)
+    one = MeasurementSet(tuple(m for m in data if m.freq_hz == 1.5) * 3, "one frequency")
+    f = idf.identify(one, "K_S,K_D", fish=paper_fish("JF1")).fit
+    assert not f.identifiable
+    assert any("cannot identify" in w for w in f.warnings)
+    assert any("only 1 distinct measured condition" in w for w in f.warnings)
+
+
+def test_real_model_bootstrap_and_prediction():
+    data = _joint_data(seed=4)
+    res = idf.identify(data, "K_S,K_D", fish=paper_fish("JF1"), bootstrap=20, seed=0)
+    b = res.fit.bootstrap
+    assert b.n_failed == 0
+    np.testing.assert_allclose(b.std, res.fit.std, rtol=0.6)
+    rows = [Measurement("forward", "JF1", 1.25, 25.0, 1.0, "speed_m_s", 0.0)]
+    val, std = idf.predict(res.fit, lambda X: res.model.predict_conditions(X, rows),
+                           vectorized=True)
+    assert val.shape == (1,) and 0 < std[0] < 0.1 * val[0]

@@ -840,6 +840,12 @@ def identify(data: MeasurementSet, names: str | Sequence[str], *, fish: Fish | N
             raise ParameterError(f"bounds for {n!r}, which is not fitted "
                                  f"(fitted: {', '.join(names)})")
     sigma, absolute, notes = measurement_sigma(data)
+    for lab, j in model.joints.items():
+        if j is not model.fish.joint and not (joints and lab in joints):
+            desc = (f"K_S = {j.K_S:.4g} N m, K_D = {j.K_D:.4g} N m s"
+                    if isinstance(j, FeatheringJoint) else "rigid")
+            notes.append(f"rows labelled {lab!r} use the {j.name} preset joint ({desc}), not "
+                         f"the base model's joint {getattr(model.fish.joint, 'name', '')!r}")
     extra = []
     if model.n_conditions * 1 < len(names):
         extra.append(f"only {model.n_conditions} distinct measured condition(s) for "

@@ -50,7 +50,7 @@ from .params import ParameterError
 
 __all__ = ["COLUMNS", "REQUIRED_COLUMNS", "QUANTITIES", "SWEEP_EXPERIMENT", "Measurement",
            "MeasurementSet", "MeasurementError", "load_measurements", "parse_measurements",
-           "format_measurements", "write_measurements"]
+           "format_measurements", "write_measurements", "bundled_path"]
 
 #: columns of a measurement file, in their canonical order
 COLUMNS = ("experiment", "joint", "freq_hz", "amplitude_deg", "pr", "quantity", "value", "std")
@@ -346,4 +346,14 @@ def write_measurements(path: str | Path, data: Iterable[Measurement], header: st
     """Write :func:`format_measurements` to ``path``."""
     path = Path(path)
     path.write_text(format_measurements(data, header))
+    return path
+
+
+def bundled_path(name: str = "paper_synthetic.csv") -> Path:
+    """Path of a data file shipped with labriform (``labriform/data/``), e.g. the synthetic
+    identification data set made by ``examples/make_synthetic_data.py``."""
+    from importlib import resources
+    path = Path(str(resources.files("labriform") / "data" / name))
+    if not path.is_file():
+        raise ParameterError(f"bundled data file {name!r} not found in {path.parent}")
     return path
