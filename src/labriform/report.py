@@ -52,10 +52,12 @@ def _status_cell(reproduced) -> str:
     return '<td class="na">not evaluated</td>'
 
 
-def _png_data_uri(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+def _png_data_uri(fig, png: bytes | None = None) -> str:
+    if png is None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=150)
+        png = buf.getvalue()
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
 def _fmt(v: float, scale: float = 1.0, digits: int = 3) -> str:
@@ -137,10 +139,11 @@ def _option_speeds(result) -> str:
             + "".join(rows) + "</tbody></table>")
 
 
-def _figure(key: str, r, files) -> str:
+def _figure(key: str, r, files, pngs) -> str:
     img = ""
     if r.figure is not None:
-        img = (f'<img src="{_png_data_uri(r.figure)}" alt="{_e(r.title)}" '
+        img = (f'<img src="{_png_data_uri(r.figure, (pngs or {}).get(key))}" '
+               f'alt="{_e(r.title)}" '
                f'id="img-{_e(key)}">')
     links = ""
     if files and key in files:
@@ -175,8 +178,13 @@ def _closing(run) -> str:
     return "".join(out)
 
 
-def render_report(run, *, files: dict[str, list[str]] | None = None, command: str = "") -> str:
-    """The report of a :class:`labriform.studies.ReproduceRun` as one HTML string."""
+def render_report(run, *, files: dict[str, list[str]] | None = None,
+                  pngs: dict[str, bytes] | None = None, command: str = "") -> str:
+    """The report of a :class:`labriform.studies.ReproduceRun` as one HTML string.
+
+    ``files``: study key -> file names written beside the report (linked); ``pngs``: study key
+    -> PNG bytes already rendered (else each figure is rendered here).
+    """
     from .studies.common import options_text
 
     figs = [k for k in run.results if k not in ("options",)]
@@ -209,7 +217,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None, command: st
         "<h2>2. Figures</h2>",
     ]
     for k in figs:
-        parts.append(_figure(k, run.results[k], files))
+        parts.append(_figure(k, run.results[k], files, pngs))
         if k == "table2":
             parts.append("<h3>Table 2 — values</h3>" + _table2(run.results[k]))
     parts.append("<h2 id=\"options\">3. What the model options change</h2>")
@@ -226,7 +234,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None, command: st
             "figs 13 and 15, evaluated under each combination:</p>")
         parts.append(_option_matrix(run))
         parts.append("<p>Speed and efficiency at three frequencies:</p>" + _option_speeds(r))
-        parts.append(_figure("options", r, files))
+        parts.append(_figure("options", r, files, pngs))
     else:
         parts.append("<p>(not run)</p>")
     parts.append("<h2 id=\"closing\">4. Closing note: what the model reproduces</h2>")
@@ -236,8 +244,9 @@ def render_report(run, *, files: dict[str, list[str]] | None = None, command: st
 
 
 def write_report(run, path: str | Path, *, files: dict[str, list[str]] | None = None,
-                 command: str = "") -> Path:
+                 pngs: dict[str, bytes] | None = None, command: str = "") -> Path:
     """Write :func:`render_report` to ``path`` (UTF-8); returns the path."""
     path = Path(path)
-    path.write_text(render_report(run, files=files, command=command), encoding="utf-8")
+    path.write_text(render_report(run, files=files, pngs=pngs, command=command),
+                    encoding="utf-8")
     return path

@@ -87,13 +87,13 @@ class Resolution:
 
 FULL = Resolution(
     name="full",
-    freqs=frange(0.5, 3.0, 0.125),
-    validation_freqs=frange(0.5, 2.0, 0.125),
-    tp=frange(0.2, 1.2, 0.05),
+    freqs=frange(0.5, 3.0, 0.0625),
+    validation_freqs=frange(0.5, 2.0, 0.0625),
+    tp=frange(0.2, 1.2, 0.025),
     prs=(1.0, 2.0, 3.0, 4.0, 5.0),
-    map_freqs=frange(0.5, 3.0, 0.125),
-    map_ks=tuple(float(k) for k in np.geomspace(1e-5, 1e-2, 37)),
-    option_freqs=frange(0.5, 3.0, 0.25),
+    map_freqs=frange(0.5, 3.0, 0.0625),
+    map_ks=tuple(float(k) for k in np.geomspace(1e-7, 1e-2, 61)),
+    option_freqs=frange(0.5, 3.0, 0.125),
 )
 
 QUICK = Resolution(

@@ -5,12 +5,10 @@ Study modules draw their own figures with these helpers; nothing in the core imp
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib as mpl
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-
-from ..params import Body  # noqa: E402
+from ..params import Body
 
 __all__ = ["figure", "speed_axis_bl", "JOINT_STYLE", "finish", "save"]
 
@@ -28,9 +26,12 @@ _RC = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsi
 
 
 def figure(nrows: int = 1, ncols: int = 1, size=(6.4, 4.0)):
-    """A constrained-layout figure with a grid of axes (``axes[row][col]``)."""
-    with plt.rc_context(_RC):
-        fig = plt.figure(figsize=size, layout="constrained", dpi=110)
+    """A constrained-layout figure with a grid of axes (``axes[row][col]``).
+
+    The figure is not registered with pyplot, so it is freed with its last reference.
+    """
+    with mpl.rc_context(_RC):
+        fig = Figure(figsize=size, layout="constrained", dpi=110)
         axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax in axes.flat:
         ax.grid(True, alpha=0.3)
@@ -53,9 +54,14 @@ def finish(fig, title: str):
     return fig
 
 
-def save(fig, stem) -> list[str]:
-    """Write ``stem.png`` (150 dpi) and ``stem.svg``; returns the paths."""
+def save(fig, stem) -> tuple[list[str], bytes]:
+    """Write ``stem.png`` (150 dpi) and ``stem.svg``; returns the paths and the PNG bytes."""
+    import io
     paths = [f"{stem}.png", f"{stem}.svg"]
-    fig.savefig(paths[0], dpi=150)
-    fig.savefig(paths[1])
-    return paths
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=150)
+    png = buf.getvalue()
+    with open(paths[0], "wb") as fh:
+        fh.write(png)
+    fig.savefig(paths[1], format="svg")
+    return paths, png

@@ -337,7 +337,8 @@ def _fig8_low(results: Results):
 def _fig8_high(results: Results):
     ds = results["fig08"].data
     jf = ds.sel(case="JF1")
-    rig = ds.sel(case=[c for c in ds["case"].values if c != "JF1"])
+    rig = ds.sel(case=[c for c in ds["case"].values
+                       if c != "JF1" and float(ds["pr"].sel(case=c)) > 1.0])
     feas = rig["servo_feasible"].values > 0
     v = rig["speed_m_s"].values
     if not feas.any():
@@ -368,10 +369,19 @@ def _fig8_high(results: Results):
              f"{cross:g} Hz on (JF1 at 1.3 Hz: {_cm(float(np.interp(1.3, np.sort(f), s[np.argsort(f)])))})."
              + (f" Without the servo limit, at equal frequency ≥ 1.3 Hz: {'; '.join(same)}."
                 if same else ""))
-    reason = "" if ok else (
-        f"The model's JF1 is slow at low frequency (its feathering is small: "
-        f"{float(jf['max_feathering_deg'].values[np.argmin(np.abs(f - 1.3))]):.0f}° at 1.3 Hz), "
-        f"so it only overtakes the best rigid gait at {cross:g} Hz rather than 1.3 Hz.")
+    reason = ""
+    if not ok:
+        lam = float(jf["max_feathering_deg"].values[np.argmin(np.abs(f - 1.3))])
+        cut = 1.0 - math.cos(math.radians(lam))**2
+        reason = (f"In the model JF1 feathers little at moderate frequency ({lam:.0f}° at most "
+                  f"near 1.3 Hz): the recovery drag along the stroke falls roughly as cos²Λ, so "
+                  f"feathering removes only about {100 * cut:.0f} % of it at the peak angle and "
+                  f"the recovery stroke nearly cancels the power stroke. A rigid recovery at "
+                  f"P/R times lower speed instead carries about 1/(P/R) of the power stroke's "
+                  f"impulse (quadratic drag, P/R times longer). So JF1 overtakes the best rigid "
+                  f"gait the servo allows only at {cross:g} Hz, not at 1.3 Hz; qualitatively "
+                  f"the flexible joint does win at the high frequencies the rigid one cannot "
+                  f"reach.")
     return ok, model, reason
 
 
@@ -412,13 +422,12 @@ def _monotone_check(key: str, var: str, increasing: bool, label: str, scale, uni
         if f.size < 2:
             return None, "fewer than 2 frequencies", ""
         ok = _strictly_monotone(y, increasing)
-        model = (f"{label} {'rises' if ok and increasing else 'falls' if ok else 'is not monotone'}"
-                 f" over {f[0]:g}–{f[-1]:g} Hz: {scale * y[0]:.3g} → {scale * y[-1]:.3g} {unit}")
-        if not ok:
-            d = np.diff(y)
-            bad = [f"{f[i]:g}–{f[i + 1]:g}" for i in range(d.size)
-                   if not (d[i] > 0 if increasing else d[i] < 0)]
-            model += f" (against the trend between {', '.join(bad)} Hz)"
+        d = np.diff(y)
+        trend = ("rises" if _strictly_monotone(y, True) else
+                 "falls" if _strictly_monotone(y, False) else
+                 f"is not monotone (rises on {int(np.sum(d > 0))} of {d.size} intervals)")
+        model = (f"{label} {trend} over {f[0]:g}–{f[-1]:g} Hz: {scale * y[0]:.3g} → "
+                 f"{scale * y[-1]:.3g} {unit}")
         reason = "" if ok else (reason_fn(ds) if reason_fn else "")
         return ok, model, reason
     return check
@@ -480,6 +489,8 @@ def _fig14(low: bool):
         cross = [f"{f[k]:g}" for k in range(1, f.size) if (a[k] > b[k]) != (a[k - 1] > b[k - 1])]
         model = (f"at {f[i]:g} Hz: JF1 {_cm(a[i])}, JF4 {_cm(b[i])}; the curves cross at "
                  f"{', '.join(cross) + ' Hz' if cross else 'no grid frequency'}")
+        lam4 = float(np.nanmax(ds["max_feathering_deg"].sel(joint="JF4").values))
+        model += f"; JF4 feathers at most {lam4:.1f}° on the grid"
         alt = [j for j in ds["joint"].values if str(j).startswith("JF4 (")]
         if alt:
             c = ds["speed_m_s"].sel(joint=alt[0]).values
@@ -510,12 +521,38 @@ def _fig16_low_interior(results: Results):
     ok, i = _interior_max(eff[:, 0])
     model = (f"at {f[0]:g} Hz the efficiency is largest at K_S = {ks[i]:.3g} N m/rad "
              f"({_pct(eff[i, 0])}) of {ks.min():.2g}–{ks.max():.2g}")
-    reason = "" if ok else (
-        "The most flexible joint on the grid is the most efficient: with the reset stopper the "
-        "power stroke does not depend on K_S and a softer joint only feathers further in the "
-        "recovery stroke, so efficiency keeps rising as K_S falls." if i == 0 else
-        "The stiffest joint on the grid is the most efficient at this frequency.")
+    reason = "" if ok else (_soft_limit_reason(ds) if i == 0 else
+                            "The stiffest joint on the grid is the most efficient at this "
+                            "frequency.")
     return ok, model, reason
+
+
+def _soft_limit_reason(ds: xr.Dataset) -> str:
+    """Why efficiency only grows as K_S falls, ending on a plateau (reset stopper)."""
+    ks = ds["K_S"].values
+    lam = ds["max_feathering_deg"].transpose("K_S", "freq").values if "max_feathering_deg" \
+        in ds else None
+    eff = ds["efficiency"].transpose("K_S", "freq").values
+    i0 = int(np.argmin(ks))
+    plateau = (f" Toward K_S → 0 the efficiency levels off at {_pct(float(np.nanmax(eff[i0])))} "
+               f"(K_S = {ks[i0]:.2g} N m/rad" + (f", the fin then feathering up to "
+                                                 f"{float(np.nanmax(lam[i0])):.0f}°"
+                                                 if lam is not None else "") + "): a free fin "
+               "is the best the model can do, so there is no optimum stiffness to find.")
+    if ds.attrs.get("option_stopper", "reset") == "reset":
+        return ("With the stopper read as a reset the power stroke is the same whatever K_S "
+                "(the fin is put back on the stopper, vertical, at its start), and a softer "
+                "joint only feathers further in the recovery stroke, dragging less: efficiency "
+                "rises monotonically as K_S falls." + plateau)
+    return "Efficiency rises monotonically as K_S falls on this grid." + plateau
+
+
+def _near_optimal_band(eff_col: np.ndarray, ks: np.ndarray, rel: float = 1e-3
+                       ) -> tuple[float, float]:
+    """Smallest and largest K_S whose efficiency is within ``rel`` of the column's maximum."""
+    m = np.nanmax(eff_col)
+    sel = ks[np.isfinite(eff_col) & (eff_col >= m - rel * abs(m))]
+    return float(sel.min()), float(sel.max())
 
 
 def _fig16_trend(results: Results):
@@ -524,26 +561,23 @@ def _fig16_trend(results: Results):
     ks = ds["K_S"].values
     if f.size < 3 or ks.size < 3:
         return None, "grid too coarse", ""
+    eff = ds["efficiency"].transpose("K_S", "freq").values
+    lo_band = _near_optimal_band(eff[:, 0], ks)
+    hi_band = _near_optimal_band(eff[:, -1], ks)
     rho = _spearman(f, kopt)
-    ok = bool(kopt[-1] > kopt[0] and np.all(np.diff(kopt) >= 0))
-    at_min = bool(np.all(kopt == ks.min()))
+    # the optimum must move up clearly: the near-optimal bands (within 0.1 % of the best) at
+    # the lowest and highest frequency do not overlap, and the arg-max trend is positive
+    ok = bool(hi_band[0] > lo_band[1] and rho > 0)
+    at_min = bool(lo_band[0] == ks.min() and hi_band[0] == ks.min())
     model = (f"K_S of maximum efficiency: {kopt[0]:.3g} N m/rad at {f[0]:g} Hz, {kopt[-1]:.3g} "
-             f"at {f[-1]:g} Hz (Spearman ρ = {rho:.2f})"
-             + ("; it sits at the grid's lowest K_S at every frequency" if at_min else ""))
+             f"at {f[-1]:g} Hz (Spearman ρ = {rho:.2f}); within 0.1 % of the best: "
+             f"{lo_band[0]:.2g}–{lo_band[1]:.2g} at {f[0]:g} Hz, {hi_band[0]:.2g}–"
+             f"{hi_band[1]:.2g} at {f[-1]:g} Hz")
     reason = "" if ok else (
-        ("At every frequency the most flexible K_S on the grid is the most efficient, so the "
-         "optimum does not move. " if at_min else "") + _softer_wins_reason(
-            _as_joint_like(ds), "efficiency").split(". Nothing")[0] + ".")
+        ("At every frequency the most flexible K_S on the grid is (within 0.1 %) the most "
+         "efficient, so the optimum does not move with frequency. " if at_min else
+         "The optimum does not move clearly toward stiffer joints. ") + _soft_limit_reason(ds))
     return ok, model, reason
-
-
-def _as_joint_like(ds: xr.Dataset) -> xr.Dataset:
-    """A (joint, freq) view of the fig-16 map at its softest and stiffest K_S, for notes."""
-    ks = ds["K_S"].values
-    sub = ds.isel(K_S=[int(np.argmax(ks)), int(np.argmin(ks))])
-    sub = sub.rename({"K_S": "joint"}).assign_coords(
-        joint=["stiffest", "softest"], K_S=("joint", ks[[np.argmax(ks), np.argmin(ks)]]))
-    return sub
 
 
 def _fig16_optimum(results: Results):
@@ -557,10 +591,8 @@ def _fig16_optimum(results: Results):
              f"(K_S = {ks[-1]:.2g})")
     reason = ""
     if not ok:
-        reason = ("The maximum lies at the end of the K_S grid: " + (
-            "softer is always more efficient in this reading of the stopper (the power stroke "
-            "is independent of K_S, and a softer fin feathers further in the recovery)."
-            if i == 0 else "stiffer is more efficient on this grid."))
+        reason = ("The maximum lies at the end of the K_S grid. " + (
+            _soft_limit_reason(ds) if i == 0 else "Stiffer is more efficient on this grid."))
     return ok, model, reason
 
 

@@ -186,18 +186,18 @@ def _num(v: float) -> str:
 def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> dict[str, list[str]]:
     """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv``, ``findings.json`` and
     ``index.html`` to ``out`` (created if needed). Returns study key -> the files written."""
-    import matplotlib.pyplot as plt
-
     from ..report import write_report
     from .figures import save
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, list[str]] = {}
+    pngs: dict[str, bytes] = {}
     for key, r in run.results.items():
         written = []
         if r.figure is not None:
-            written += [Path(p).name for p in save(r.figure, out / key)]
+            paths, pngs[key] = save(r.figure, out / key)
+            written += [Path(p).name for p in paths]
         netcdf_safe(r.data).to_netcdf(out / f"{key}.nc")
         written.append(f"{key}.nc")
         if key == "table2":
@@ -210,8 +210,5 @@ def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> d
         "findings": [f.as_dict() for f in run.findings],
         "option_findings": {k: [f.as_dict() for f in v] for k, v in run.option_findings.items()},
         "timings_s": run.timings}, indent=2, ensure_ascii=False))
-    write_report(run, out / "index.html", files=files, command=command)
-    for r in run.results.values():
-        if r.figure is not None:
-            plt.close(r.figure)
+    write_report(run, out / "index.html", files=files, pngs=pngs, command=command)
     return files
