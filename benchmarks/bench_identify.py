@@ -1,6 +1,6 @@
 """Benchmark: how long identification fits take on the bundled synthetic data set.
 
-Fits of 2–3 parameters to 3–14 measurements with the given engine (default fast), after one
+Fits of 2–5 parameters to 3–12 measurements with the given engine (default fast), after one
 warm-up model call (numba compilation is reported separately). Prints one line per case:
 wall time, batched model evaluations, parameter vectors and model runs (designs).
 
@@ -15,6 +15,7 @@ import time
 from dataclasses import replace
 
 from labriform.identify import MeasurementModel, identify
+from labriform.io import load_config
 from labriform.measurements import MeasurementSet, bundled_path, load_measurements
 from labriform.params import joint_preset, paper_fish
 
@@ -24,8 +25,13 @@ def _rows(data, pred):
 
 
 def cases(data):
-    rigid = paper_fish("rigid")
-    jf1 = paper_fish("JF1")
+    """(name, fitted names, base fish, rows). Parameters not fitted are at their true values
+    (the truth config), fitted ones start at the paper's (Table 1, section 4.2)."""
+    truth = load_config(bundled_path("paper_synthetic_truth.toml")).fish
+    paper = paper_fish("JF1")
+    rigid = replace(truth, joint=joint_preset("rigid"), body=paper.body)
+    jf1 = replace(truth, joint=paper.joint)
+    jf1_cm = replace(jf1, body=replace(truth.body, C_M=paper.body.C_M))
     return [
         ("body C_D,C_L,C_M / rigid P/R 2 fwd+turn", ("C_D", "C_L", "C_M"), rigid,
          _rows(data, lambda m: m.joint == "rigid" and m.pr == 2.0)),
@@ -33,8 +39,12 @@ def cases(data):
          _rows(data, lambda m: m.joint == "JF1" and m.experiment == "forward")),
         ("joint K_S,K_D / JF1 fwd+turn+anchored", ("K_S", "K_D"), jf1,
          _rows(data, lambda m: m.joint == "JF1")),
-        ("C_D,K_S,K_D / JF1 fwd+turn+anchored", ("C_D", "K_S", "K_D"), jf1,
+        ("C_M,K_S,K_D / JF1 fwd+turn+anchored", ("C_M", "K_S", "K_D"), jf1_cm,
          _rows(data, lambda m: m.joint == "JF1")),
+        ("all five / rigid P/R 2 + JF1 forward", ("C_D", "C_L", "C_M", "K_S", "K_D"),
+         replace(paper, body=paper.body),
+         _rows(data, lambda m: (m.joint == "rigid" and m.pr == 2.0)
+               or (m.joint == "JF1" and m.experiment == "forward"))),
     ]
 
 
@@ -47,9 +57,8 @@ def main(argv=None) -> int:
     data = load_measurements(bundled_path())
     t = time.perf_counter()
     for name, names, fish, rows in cases(data):   # warm-up: compile every experiment's kernel
-        MeasurementModel(rows, names, fish=fish, engine=args.engine)(
-            [[fish.get(n) if n != "K_S" and n != "K_D" else getattr(joint_preset("JF1"), n)
-              for n in names]])
+        model = MeasurementModel(rows, names, fish=fish, engine=args.engine)
+        model([model.start()])
     warm = time.perf_counter() - t
     print(f"engine {args.engine}; warm-up (compilation, one model call per case) {warm:.1f} s")
     out = {"engine": args.engine, "warmup_s": warm, "cases": []}

@@ -8,10 +8,19 @@ synthetic tank data, then predictions of held-out joints and experiments.
    and ``C_M``.
 2. **Joint coefficients** ``K_S, K_D`` of JF1 from its forward speeds at 1, 1.5 and 2 Hz, on
    the body of stage 1 (as the paper does: the stage-2 errors are conditional on it).
-3. **Prediction** of rows no fit used: JF1 turning and anchored feathering angle, JF2 and JF3
+3. **Check**: all five parameters fitted at once to the same nine rows, from the two-stage
+   values. It should land on the same values; its covariance also carries the body's
+   uncertainty into the joint's (the stage-2 errors are conditional on the stage-1 body).
+4. **Prediction** of rows no fit used: JF1 turning and anchored feathering angle, JF2 and JF3
    forward speeds (their K_S, K_D scaled from the fitted JF1 by eq 33, as the presets are),
-   and a rigid P/R = 3 run, each with its linearised standard deviation from the fit's
-   covariance, compared with the "measurement".
+   and a rigid P/R = 3 run, each with its linearised standard deviation from the five-
+   parameter covariance, compared with the "measurement".
+
+Finding: in this model ``C_L`` is *not* identifiable from these runs. The turning period does
+not depend on it at all (the yaw equation, eq 25, has no lift moment) and the turning radius
+hardly (elasticity ~0.01, against ~0.5 for ``C_D`` and ``C_M``), so the fit reports it as not
+identified rather than returning the paper's confident 4.86; it barely matters for any
+prediction either.
 
 The data were made by the model at known values (``examples/make_synthetic_data.py``), so the
 script also says whether each fitted value is within its reported uncertainty of the truth.
@@ -88,32 +97,38 @@ def main(argv=None) -> int:
     joint = identify(joint_rows, ("K_S", "K_D"), fish=fish1, engine=args.engine)
     report("stage 2, JF1 joint coefficients (forward speed, 1-2 Hz)", joint, truth)
 
+    # check: all five at once from the same nine rows, started at the two-stage values; its
+    # covariance also carries the body's uncertainty into the joint's (the two-stage errors
+    # are conditional on the stage-1 body)
+    names5 = ("C_D", "C_L", "C_M", "K_S", "K_D")
+    both = MeasurementSet(body_rows.items + joint_rows.items, data.source)
+    start5 = dict(zip(body.fit.names, body.fit.values)) | dict(zip(joint.fit.names,
+                                                                   joint.fit.values))
+    allfit = identify(both, names5, fish=fish1, start=start5, engine=args.engine)
+    report("check: all five parameters from the same rows at once", allfit, truth)
+
     # prediction of the held-out rows with the fitted model, +- its linearised std
-    used = {m.row for m in body_rows} | {m.row for m in joint_rows}
+    used = {m.row for m in both}
     held = MeasurementSet(tuple(m for m in data if m.row not in used), data.source)
     jf1 = joint_preset("JF1")
-    print("\nprediction of held-out rows (fitted model +- std from the stage-2 covariance; "
-          "JF2, JF3 scaled from the fitted JF1 by eq 33)")
-    print(f"  {'row':>3} {'condition':<44} {'measured':>10} {'predicted':>10} {'pred std':>9} "
+    print("\nprediction of held-out rows (five-parameter fit +- its linearised std; JF2, JF3 "
+          "with K_S, K_D scaled from the fitted JF1 by eq 33)")
+    print(f"  {'row':>3} {'condition':<48} {'measured':>10} {'predicted':>10} {'pred std':>9} "
           f"{'z':>6}")
     preds = []
     for label in held.joints:
         sub = rows(held, joint=label)
-        if label == "rigid":
-            model = MeasurementModel(sub, ("C_D", "C_L", "C_M"), fish=paper_fish("rigid"),
-                                     engine=args.engine)
-            val, std = predict(body.fit, model, vectorized=True)
-        else:
-            ratio = joint_preset(label).K_S / jf1.K_S
-            fish_j = replace(joint.fish, joint=replace(joint_preset(label)))
-            model = MeasurementModel(sub, ("K_S", "K_D"), fish=fish_j, engine=args.engine)
-            val, std = predict(joint.fit, lambda X, m=model, r=ratio: m(np.asarray(X) * r),
-                               vectorized=True)
+        ratio = np.ones(5)
+        if label in ("JF2", "JF3"):
+            ratio[3:] = joint_preset(label).K_S / jf1.K_S
+        model = MeasurementModel(sub, names5, fish=allfit.fish, engine=args.engine,
+                                 allow_unused=True)
+        val, std = predict(allfit.fit, lambda X, m=model, r=ratio: m(np.asarray(X) * r),
+                           vectorized=True)
         for m, v, s in zip(sub, val, std):
-            z = (m.value - v) / math.hypot(m.std, s)
-            preds.append((m, v, s, z))
+            preds.append((m, v, s, (m.value - v) / math.hypot(m.std, s)))
     for m, v, s, z in sorted(preds, key=lambda t: t[0].row):
-        print(f"  {m.row:>3} {m.label():<44} {m.value:>10.4g} {v:>10.4g} {s:>9.2g} {z:>6.2f}")
+        print(f"  {m.row:>3} {m.label():<48} {m.value:>10.4g} {v:>10.4g} {s:>9.2g} {z:>6.2f}")
     zs = np.array([p[3] for p in preds])
     print(f"  {np.mean(np.abs(zs) < 2):.0%} of {zs.size} held-out rows within 2 combined std "
           f"(measurement and prediction); rms z = {np.sqrt(np.mean(zs ** 2)):.2f}")

@@ -170,7 +170,6 @@ def test_start_and_bounds(tmp_path, capsys, fake_model):
 @pytest.mark.parametrize("argv, message", [
     (["--fit", "K_X"], "unknown parameter 'K_X'"),
     (["--fit", "freq"], "the gait"),
-    (["--fit", "K_S"], "belong to one joint but the data hold several"),
     (["--joint", "rigid", "--fit", "K_S"], "do not apply to the rigid joint"),
     (["--joint", "JF9", "--fit", "K_S"], "no rows of joint 'JF9'"),
     (["--joint", "JF1", "--fit", "K_S", "--start", "K_S=abc"], "--start"),
@@ -184,6 +183,15 @@ def test_user_errors_exit_2(tmp_path, capsys, fake_model, argv, message):
     rc, out, err = run(capsys, data, *argv)
     assert rc == 2
     assert message in err and err.startswith("labriform: error:") and err.count("\n") == 1
+
+
+def test_joint_parameters_of_two_flexible_joints_exit_2(tmp_path, capsys, fake_model):
+    rows = [("forward", j, f, 25, 1, "speed_m_s") for j in ("JF1", "JF2") for f in (1.0, 2.0)]
+    data = make_data(tmp_path, rows=rows)
+    rc, out, err = run(capsys, data, "--fit", "K_S")
+    assert rc == 2 and "belong to one joint but the data hold several (JF1, JF2)" in err
+    rc, out, err = run(capsys, data, "--fit", "C_D", "--json")   # a body parameter: fine
+    assert rc == 0, err
 
 
 def test_bad_file_exit_2_with_row_and_column(tmp_path, capsys, fake_model):

@@ -277,6 +277,11 @@ def test_joint_parameters_need_one_flexible_joint():
         idf.MeasurementModel(data2, ["K_S"])
     m = idf.MeasurementModel(data2, ["C_D"])   # a body parameter may span joints
     assert [g.joint for g in m.groups] == ["JF1", "JF2"]
+    data3 = _rows(("forward", "JF1", 1.0, 25, 1, "speed_m_s", 0.01, 0.001),
+                  ("forward", "rigid", 1.0, 25, 2, "speed_m_s", 0.01, 0.001))
+    m = idf.MeasurementModel(data3, ["C_D", "K_S"])   # rigid rows take the body ones only
+    assert m._names_for == {"JF1": ("C_D", "K_S"), "rigid": ("C_D",)}
+    np.testing.assert_allclose(m.start(), [0.42, paper_fish("JF1").joint.K_S])
 
 
 def test_measurement_model_groups_and_maps_rows(monkeypatch):

@@ -637,14 +637,16 @@ class MeasurementModel:
     ``model(X)`` with ``X`` (k, p) (columns in the order of ``names``, SI units) returns the
     predictions (k, m) of the m measurements: for each (experiment, joint) group one
     :func:`~labriform.sweep.evaluate_points` call with k x (number of distinct gaits) designs.
-    Rows labelled with a joint use :func:`model_joint` of the base fish; joint parameters
-    (``K_S``, ``K_D``, ``max_feathering``) cannot be fitted to rigid-joint rows or shared
-    across several joints.
+    Rows labelled with a joint use :func:`model_joint` of the base fish. Joint parameters
+    (``K_S``, ``K_D``, ``max_feathering``) belong to the one flexible joint of the data: rows
+    of a rigid joint may come too (they take the body parameters only), rows of a second
+    flexible joint may not. ``allow_unused=True`` (for predictions) accepts joint parameters
+    that no row depends on (all rows rigid).
     """
 
     def __init__(self, data: MeasurementSet, names: Sequence[str], *, fish: Fish | None = None,
                  options: ModelOptions | None = None, engine: str = "fast",
-                 joints: Mapping[str, Joint] | None = None):
+                 joints: Mapping[str, Joint] | None = None, allow_unused: bool = False):
         self.data = data
         self.names = parse_names(names)
         self.fish = fish or paper_fish("JF1")
@@ -656,14 +658,18 @@ class MeasurementModel:
         self.joints = {lab: (joints or {}).get(lab) or model_joint(lab, self.fish)
                        for lab in labels}
         joint_params = [n for n in self.names if PARAMETER_NAMES[n] == "joint"]
+        flexible = [lab for lab in labels if not isinstance(self.joints[lab], RigidJoint)]
         if joint_params:
-            if len(labels) > 1:
+            if len(flexible) > 1:
                 raise ParameterError(f"{', '.join(joint_params)} belong to one joint but the "
-                                     f"data hold several ({', '.join(labels)}): select one "
+                                     f"data hold several ({', '.join(flexible)}): select one "
                                      "joint's rows (--joint)")
-            if isinstance(self.joints[labels[0]], RigidJoint):
+            if not flexible and not allow_unused:
                 raise ParameterError(f"{', '.join(joint_params)} do not apply to the rigid "
-                                     f"joint of the rows labelled {labels[0]!r}")
+                                     f"joint of the rows labelled {', '.join(labels)!r}")
+        #: the fitted names each joint label's model runs take (rigid rows: no joint ones)
+        self._names_for = {lab: tuple(n for n in self.names if lab in flexible
+                                      or PARAMETER_NAMES[n] != "joint") for lab in labels}
         groups: dict[tuple[str, str], list[int]] = {}
         for i, mm in enumerate(data):
             groups.setdefault((mm.sweep_experiment, mm.joint), []).append(i)
@@ -685,10 +691,11 @@ class MeasurementModel:
         return sum(len(g.conditions) for g in self.groups)
 
     def start(self) -> np.ndarray:
-        """The base values of the fitted parameters (the fish of the first group)."""
+        """The base values of the fitted parameters (joint ones: of the flexible joint)."""
         out = []
         for n in self.names:
-            f = self.groups[0].fish
+            f = next((g.fish for g in self.groups if n in self._names_for[g.joint]),
+                     self.groups[0].fish)
             v = f.get(n) if PARAMETER_NAMES[n] != "joint" or hasattr(f.joint, n) else None
             if v is None:
                 raise ParameterError(f"{n} has no start value in the model (e.g. an unset "
@@ -703,7 +710,8 @@ class MeasurementModel:
         out = np.full((k, len(self.data)), np.nan)
         for g in self.groups:
             c = len(g.conditions)
-            cols = {n: np.repeat(X[:, j], c) for j, n in enumerate(self.names)}
+            cols = {n: np.repeat(X[:, j], c) for j, n in enumerate(self.names)
+                    if n in self._names_for[g.joint]}
             cols["freq"] = np.tile(g.conditions[:, 0], k)
             cols["amplitude"] = np.tile(g.conditions[:, 1], k)
             cols["pr"] = np.tile(g.conditions[:, 2], k)
@@ -720,7 +728,7 @@ class MeasurementModel:
         parameters: a new :class:`MeasurementModel` on those rows."""
         other = MeasurementModel(MeasurementSet(tuple(conditions), "<prediction>"), self.names,
                                  fish=self.fish, options=self.options, engine=self.engine,
-                                 joints=self.joints)
+                                 joints=self.joints, allow_unused=True)
         return other(X)
 
 
@@ -854,7 +862,10 @@ def identify(data: MeasurementSet, names: str | Sequence[str], *, fish: Fish | N
               absolute_sigma=absolute, vectorized=True, fd_step=fd_step,
               labels=[mm.label() for mm in data], bootstrap=bootstrap, seed=seed,
               extra_warnings=extra)
-    label = data.joints[0] if len(data.joints) == 1 else None
+    flexible = [lab for lab in data.joints if not isinstance(model.joints[lab], RigidJoint)]
+    label = data.joints[0] if len(data.joints) == 1 else (
+        flexible[0] if len(flexible) == 1 and any(PARAMETER_NAMES[n] == "joint"
+                                                  for n in names) else None)
     base = replace(model.fish, joint=model.joints[label]) if label else model.fish
     return Identification(res, data, model, fitted_fish(base, names, res.values, label),
                           model.options, tuple(notes))
