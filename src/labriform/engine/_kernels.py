@@ -104,20 +104,22 @@ _CACHE = True
 # ETDRK4 coefficients from the augmented matrix exponential
 
 @njit(cache=_CACHE)
-def _matmul(A, B, n):
-    C = np.zeros((n, n))
+def _matmul(A, B, n, C):
+    """``C = A B`` for n x n matrices (C distinct from A and B)."""
     for i in range(n):
+        for j in range(n):
+            C[i, j] = 0.0
         for k in range(n):
             a = A[i, k]
             if a != 0.0:
                 for j in range(n):
                     C[i, j] += a * B[k, j]
-    return C
 
 
 @njit(cache=_CACHE)
-def _expm(W, n):
-    """exp(W) of an n x n matrix by scaling and squaring with a degree-14 Taylor polynomial."""
+def _expm(W, n, work):
+    """exp(W) of an n x n matrix (n <= 5) by scaling and squaring with a degree-14 Taylor
+    polynomial; ``work`` is a (4, 5, 5) scratch array. Returns a view into ``work``."""
     nrm = 0.0
     for j in range(n):
         s = 0.0
@@ -128,14 +130,28 @@ def _expm(W, n):
     while nrm > 0.25:
         nrm *= 0.5
         sq += 1
-    X = W * (0.5 ** sq)
-    E = np.eye(n)
-    T = np.eye(n)
+    scale = 0.5 ** sq
+    X = work[0, :n, :n]
+    E = work[1, :n, :n]
+    T = work[2, :n, :n]
+    U = work[3, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            X[i, j] = W[i, j] * scale
+            E[i, j] = 1.0 if i == j else 0.0
+            T[i, j] = E[i, j]
     for k in range(1, 15):
-        T = _matmul(T, X, n) / k
-        E = E + T
+        _matmul(T, X, n, U)
+        inv = 1.0 / k
+        for i in range(n):
+            for j in range(n):
+                T[i, j] = U[i, j] * inv
+                E[i, j] += T[i, j]
     for _ in range(sq):
-        E = _matmul(E, E, n)
+        _matmul(E, E, n, U)
+        for i in range(n):
+            for j in range(n):
+                E[i, j] = U[i, j]
     return E
 
 
@@ -147,36 +163,41 @@ def etd_coefficients(a21, a22, h, out):
     ``phi1(A h/2) e2``, ``out[10:12]`` = ``(phi1 - 3 phi2 + 4 phi3)(A h) e2``, ``out[12:14]`` =
     ``(phi2 - 2 phi3)(A h) e2``, ``out[14:16]`` = ``(-phi2 + 4 phi3)(A h) e2``: the nonlinear
     term of the fin equation is ``(0, n)``, so only the phi-functions' second columns matter.
+    The phi-functions come from one exponential of the augmented matrix
+    ``[[A h, e2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 0]]`` (Al-Mohy & Higham 2011).
     """
-    W = np.zeros((5, 5))
+    work = np.zeros((5, 5, 5))
+    W = work[4]
     W[0, 1] = h
     W[1, 0] = a21 * h
     W[1, 1] = a22 * h
     W[1, 2] = 1.0
     W[2, 3] = 1.0
     W[3, 4] = 1.0
-    E = _expm(W, 5)
-    W2 = np.zeros((3, 3))
-    W2[0, 1] = 0.5 * h
-    W2[1, 0] = a21 * 0.5 * h
-    W2[1, 1] = a22 * 0.5 * h
-    W2[1, 2] = 1.0
-    E2 = _expm(W2, 3)
+    E = _expm(W, 5, work)
     out[0] = E[0, 0]
     out[1] = E[0, 1]
     out[2] = E[1, 0]
     out[3] = E[1, 1]
+    for r in range(2):
+        p1, p2, p3 = E[r, 2], E[r, 3], E[r, 4]
+        out[10 + r] = p1 - 3.0 * p2 + 4.0 * p3
+        out[12 + r] = p2 - 2.0 * p3
+        out[14 + r] = -p2 + 4.0 * p3
+    for i in range(5):
+        for j in range(5):
+            W[i, j] = 0.0
+    W[0, 1] = 0.5 * h
+    W[1, 0] = a21 * 0.5 * h
+    W[1, 1] = a22 * 0.5 * h
+    W[1, 2] = 1.0
+    E2 = _expm(W, 3, work)
     out[4] = E2[0, 0]
     out[5] = E2[0, 1]
     out[6] = E2[1, 0]
     out[7] = E2[1, 1]
     out[8] = E2[0, 2]
     out[9] = E2[1, 2]
-    for r in range(2):
-        p1, p2, p3 = E[r, 2], E[r, 3], E[r, 4]
-        out[10 + r] = p1 - 3.0 * p2 + 4.0 * p3
-        out[12 + r] = p2 - 2.0 * p3
-        out[14 + r] = -p2 + 4.0 * p3
 
 
 # ----------------------------------------------------------------------------------------------
@@ -198,21 +219,85 @@ def servo(stroke, tau, A, T_p, T_R):
     return 0.5 * math.pi, 0.0, 0.0
 
 
+_FASTMATH = {"reassoc", "contract", "nsz"}  # lets LLVM vectorise the quadrature sums
+
+
+@njit(cache=_CACHE, fastmath=_FASTMATH)
+def _quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, S, o):
+    """Blade-element sums over the quadrature points for an element velocity ``R A + c B + U``.
+
+    With ``kk = sin(alpha) |v| w`` (the eq-11 weight without ``-rho C_n_max / 2``), writes
+    ``S = [sum kk, sum kk R, sum kk c, sum kk R^2, sum kk R c, sum kk c^2, sum kk c v.n,
+    sum kk |v|^2]`` at ``S[o:o + 8]``. ``Q`` rows: ``R = l1 + s``, ``c``, ``R^2``, ``R c``,
+    ``c^2``, ``w``.
+    """
+    S1 = 0.0
+    SR = 0.0
+    Sc = 0.0
+    SRR = 0.0
+    SRc = 0.0
+    Scc = 0.0
+    Scn = 0.0
+    Sv2 = 0.0
+    n = Q.shape[1]
+    for k in range(n):
+        R = Q[0, k]
+        c = Q[1, k]
+        vn = R * An + c * Bn + Un
+        vm = R * Am + c * Bm + Um
+        v2 = max(0.0, Q[2, k] * AA + Q[4, k] * BB + UU + Q[3, k] * AB2 + R * AU2 + c * BU2)
+        h2 = vn * vn + vm * vm
+        if aoa == AOA_3D:
+            kk = Q[5, k] * abs(vn)                       # sin(alpha) = |v.n| / |v|
+        elif aoa == AOA_PAPER:
+            kk = Q[5, k] * abs(vn) * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        else:
+            sv = ssign * (-1.0 if vm < 0.0 else 1.0)
+            kk = Q[5, k] * sv * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        S1 += kk
+        SR += kk * R
+        Sc += kk * c
+        SRR += kk * Q[2, k]
+        SRc += kk * Q[3, k]
+        Scc += kk * Q[4, k]
+        Scn += kk * c * vn
+        Sv2 += kk * v2
+    S[o + 0] = S1
+    S[o + 1] = SR
+    S[o + 2] = Sc
+    S[o + 3] = SRR
+    S[o + 4] = SRc
+    S[o + 5] = Scc
+    S[o + 6] = Scn
+    S[o + 7] = Sv2
+
+
 @njit(cache=_CACHE)
-def fin_loads(g, gd, lam, ld, vbx, vby, om, moving, ssign, prm, R, cq, wq, aoa, out):
+def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, Q, aoa, buf,
+              o):
     """Loads on a left fin, as :func:`labriform.hydro.fin_loads` (eqs 11-15, DESIGN §3 1-5).
 
-    ``out`` receives ``(F_x, F_y, m.M_hp, P_water, moment_cm)``. ``(vbx, vby, om)`` is the
-    body motion seen in the left fin's frame (flow="relative"; ``moving`` False is the anchored
-    flow). A fin at rest on its stopper in the anchored flow takes the closed form of
+    ``buf[o:o + 5]`` receives ``(F_x, F_y, m.M_hp, P_water, moment_cm)``; ``buf[o + 5:o + 13]``
+    is scratch for the quadrature sums. ``(cg, sg)``: cos, sin of
+    gamma; ``(cL, sL)`` of Lambda; ``locked``: Lambda = Lambda_dot = 0. ``(vbx, vby, om)`` is
+    the body motion seen in the left fin's frame (flow="relative"; ``moving`` False is the
+    anchored flow). A fin at rest on its stopper in the anchored flow takes the closed form of
     :func:`labriform.hydro.locked_loads` (any ``aoa`` reading: alpha = 90 deg there).
+
+    Notes
+    -----
+    The element velocity of eq 12 (with DESIGN §3 item 4), plus the body's in the relative
+    flow, is affine in the element's span and chord coordinates: with ``R = l1 + s``,
+    ``v = R A + c B + U``, ``A = (gd + om) dm/dgamma``, ``B = (gd + om) dp/dgamma +
+    Lambda_dot dp/dLambda``, ``U = (V_x - om c_p, V_y, 0)``. So the total force, the
+    feathering moment (eq 15), the power and the moment about the servo axis are fixed
+    combinations of eight scalar quadrature sums (:func:`_quad_sums`) -- the same integrals as
+    the reference, summed in another order.
     """
     rho = prm[P_RHO]
     cn = prm[P_CN]
     cp = prm[P_CP]
-    cg = math.cos(g)
-    sg = math.sin(g)
-    if lam == 0.0 and ld == 0.0 and not moving:
+    if locked and not moving:
         a = prm[P_L1]
         b = a + prm[P_S]
         Q2 = (b * b * b - a * a * a) / 3.0
@@ -220,62 +305,54 @@ def fin_loads(g, gd, lam, ld, vbx, vby, om, moving, ssign, prm, R, cq, wq, aoa, 
         k = 0.5 * rho * cn * prm[P_C] * gd * abs(gd)
         Fx = k * Q2 * sg
         tz = -k * Q3
-        out[0] = Fx
-        out[1] = -k * Q2 * cg
-        out[2] = -0.5 * prm[P_C] * k * Q2
-        out[3] = -gd * tz
-        out[4] = tz - cp * Fx
+        buf[o + 0] = Fx
+        buf[o + 1] = -k * Q2 * cg
+        buf[o + 2] = -0.5 * prm[P_C] * k * Q2
+        buf[o + 3] = -gd * tz
+        buf[o + 4] = tz - cp * Fx
         return
-    cL = math.cos(lam)
-    sL = math.sin(lam)
-    n0 = sg * cL
-    n1 = -cg * cL
-    n2 = -sL
-    Fx = 0.0
-    Fy = 0.0
-    Fz = 0.0
-    fe = 0.0
-    wa = 0.0
-    tz = 0.0
-    half = -0.5 * rho * cn
-    for k in range(R.size):
-        Rk = R[k]
-        ck = cq[k]
-        rx = Rk * cg - ck * sg * sL
-        ry = Rk * sg + ck * cg * sL
-        vx = -Rk * gd * sg - ck * gd * cg * sL - ck * ld * sg * cL
-        vy = Rk * gd * cg - ck * gd * sg * sL + ck * ld * cg * cL
-        vz = ck * ld * sL
-        if moving:
-            vx = vx + vbx - om * (cp + ry)
-            vy = vy + vby + om * rx
-        vn = vx * n0 + vy * n1 + vz * n2
-        vm = vx * cg + vy * sg
-        vabs = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if aoa == AOA_3D:
-            sa = abs(vn) / vabs if vabs > 0.0 else 0.0
-        else:
-            hh = math.sqrt(vn * vn + vm * vm)
-            ratio = vn / hh if hh > 0.0 else 0.0
-            if aoa == AOA_PAPER:
-                sa = abs(ratio)
-            else:
-                sa = ssign * ratio * (-1.0 if vm < 0.0 else 1.0)
-        kk = half * sa * vabs * wq[k]
-        dFx = kk * vx
-        dFy = kk * vy
-        dFz = kk * vz
-        Fx += dFx
-        Fy += dFy
-        Fz += dFz
-        fe += ck * (dFx * n0 + dFy * n1 + dFz * n2)
-        wa += dFx * vx + dFy * vy + dFz * vz
-        tz += rx * dFy - ry * dFx
-    out[0] = Fx
-    out[1] = Fy
-    out[2] = -fe
-    out[3] = -wa
-    out[4] = tz - cp * Fx
+    ge = gd + om if moving else gd
+    # frame (eqs 8-10) and derivatives
+    nx, ny, nz = sg * cL, -cg * cL, -sL
+    mgx, mgy = -sg, cg                              # dm/dgamma
+    pgx, pgy = -cg * sL, -sg * sL                   # dp/dgamma
+    plx, ply, plz = -sg * cL, cg * cL, sL           # dp/dLambda = -n
+    Ax, Ay = ge * mgx, ge * mgy
+    Bx, By, Bz = ge * pgx + ld * plx, ge * pgy + ld * ply, ld * plz
+    if moving:
+        Ux, Uy = vbx - om * cp, vby
+    else:
+        Ux, Uy = 0.0, 0.0
+    An = Ax * nx + Ay * ny
+    Bn = Bx * nx + By * ny + Bz * nz
+    Un = Ux * nx + Uy * ny
+    Am = Ax * cg + Ay * sg
+    Bm = Bx * cg + By * sg
+    Um = Ux * cg + Uy * sg
+    AA = Ax * Ax + Ay * Ay
+    BB = Bx * Bx + By * By + Bz * Bz
+    UU = Ux * Ux + Uy * Uy
+    AB2 = 2.0 * (Ax * Bx + Ay * By)
+    AU2 = 2.0 * (Ax * Ux + Ay * Uy)
+    BU2 = 2.0 * (Bx * Ux + By * Uy)
+    _quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, buf, o + 5)
+    K0 = -0.5 * rho * cn
+    Fx = K0 * (Ax * buf[o + 6] + Bx * buf[o + 7] + Ux * buf[o + 5])
+    Fy = K0 * (Ay * buf[o + 6] + By * buf[o + 7] + Uy * buf[o + 5])
+    # r = R m + c p: z moment of r x v about the servo axis, term by term
+    px, py = -sg * sL, cg * sL
+    mA = cg * Ay - sg * Ax
+    mB = cg * By - sg * Bx
+    pA = px * Ay - py * Ax
+    pB = px * By - py * Bx
+    mU = cg * Uy - sg * Ux
+    pU = px * Uy - py * Ux
+    tz = K0 * (mA * buf[o + 8] + (mB + pA) * buf[o + 9] + pB * buf[o + 10] + mU * buf[o + 6] + pU * buf[o + 7])
+    buf[o + 0] = Fx
+    buf[o + 1] = Fy
+    buf[o + 2] = -K0 * buf[o + 11]
+    buf[o + 3] = -K0 * buf[o + 12]
+    buf[o + 4] = tz - cp * Fx
 
 
 @njit(cache=_CACHE)
@@ -299,55 +376,55 @@ def body_loads(Vx, Vy, om, prm):
 
 
 @njit(cache=_CACHE)
-def body_rhs(Y, F, prm, G):
-    """Time derivative of the momentum-form body state ``Y`` under stage forcing ``F``."""
+def body_rhs(Y, F, fr, prm, G, gr):
+    """Time derivative ``G[gr]`` of the momentum-form body state ``Y`` under forcing ``F[fr]``."""
     mx = prm[P_MX]
     my = prm[P_MY]
-    Vx = (Y[B_PX] - F[F_WX]) / mx
-    Vy = (Y[B_PY] - F[F_WY]) / my
-    om = (Y[B_H] - F[F_WH]) / prm[P_JZ]
+    Vx = (Y[B_PX] - F[fr, F_WX]) / mx
+    Vy = (Y[B_PY] - F[fr, F_WY]) / my
+    om = (Y[B_H] - F[fr, F_WH]) / prm[P_JZ]
     dx, dy, md = body_loads(Vx, Vy, om, prm)
-    G[B_PX] = my * Vy * om + F[F_FX] + dx      # eq 23, momentum form
-    G[B_PY] = -mx * Vx * om + F[F_FY] + dy     # eq 24
-    G[B_H] = F[F_M] + md                       # eq 25
+    G[gr, B_PX] = my * Vy * om + F[fr, F_FX] + dx      # eq 23, momentum form
+    G[gr, B_PY] = -mx * Vx * om + F[fr, F_FY] + dy     # eq 24
+    G[gr, B_H] = F[fr, F_M] + md                       # eq 25
     psi = Y[B_PSI]
     if psi == 0.0:
         c, s = 1.0, 0.0
     else:
         c = math.cos(psi)
         s = math.sin(psi)
-    G[B_X] = Vx * c - Vy * s                   # eqs 29-31
-    G[B_Y] = Vy * c + Vx * s
-    G[B_PSI] = om
-    G[B_WORK] = F[F_PW]
-    G[B_THRUST] = F[F_TH]
-    G[B_ARC] = math.sqrt(Vx * Vx + Vy * Vy)
-    G[B_PSIINT] = psi
+    G[gr, B_X] = Vx * c - Vy * s                   # eqs 29-31
+    G[gr, B_Y] = Vy * c + Vx * s
+    G[gr, B_PSI] = om
+    G[gr, B_WORK] = F[fr, F_PW]
+    G[gr, B_THRUST] = F[fr, F_TH]
+    G[gr, B_ARC] = math.sqrt(Vx * Vx + Vy * Vy)
+    G[gr, B_PSIINT] = psi
 
 
 # ----------------------------------------------------------------------------------------------
 # one design: the fins' stage evaluation and a step with events
 
 @njit(cache=_CACHE)
-def _fin_centre(g, gd, lam, ld, prm):
+def _fin_centre(cg, sg, gd, cL, sL, ld, prm):
     """Velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` of the fin centre (s=S/2, c=C/2)."""
     Rc = prm[P_L1] + 0.5 * prm[P_S]
     cc = 0.5 * prm[P_C]
-    cg = math.cos(g)
-    sg = math.sin(g)
-    if lam == 0.0:
-        cL, sL = 1.0, 0.0
-    else:
-        cL = math.cos(lam)
-        sL = math.sin(lam)
     vcx = -Rc * gd * sg + cc * (-gd * cg * sL - ld * sg * cL)
     vcy = Rc * gd * cg + cc * (-gd * sg * sL + ld * cg * cL)
     return vcx, vcy, Rc * cg - cc * sg * sL, Rc * sg + cc * cg * sL
 
 
 @njit(cache=_CACHE)
-def _stage(ctx, opts, prm, R, cq, wq, strokes, tau, lam, ld, Y, coupled, F, Nn, tmp):
-    """Evaluate all fins at one stage: forcing channels ``F`` and hydro terms ``Nn = M/I_p``.
+def _trig(lam):
+    if lam == 0.0:
+        return 1.0, 0.0
+    return math.cos(lam), math.sin(lam)
+
+
+@njit(cache=_CACHE)
+def _stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
+    """Evaluate all fins at one stage: forcing channels ``F[r]``, hydro terms ``Nn[r] = M/I_p``.
 
     ``ctx``: ``[nf, mult, relative]``; fin ``i`` has stroke ``strokes[i]`` at time ``tau`` into
     it and stage state ``(lam[i], ld[i])``; ``Y`` the body's stage state (used only when
@@ -364,62 +441,74 @@ def _stage(ctx, opts, prm, R, cq, wq, strokes, tau, lam, ld, Y, coupled, F, Nn, 
     full = opts[O_MOMENT] == MOMENT_FULL
     A = prm[P_AMP]
     for j in range(N_CH):
-        F[j] = 0.0
+        F[r, j] = 0.0
     # fin-centre kinematics first: the body velocity needs them
     for i in range(nf):
         g, gd, _ = servo(strokes[i], tau, A, prm[P_TP], prm[P_TR])
-        vcx, vcy, rcx, rcy = _fin_centre(g, gd, lam[i], ld[i], prm)
-        sgn = 1.0 if i == 0 else -1.0
-        tmp[4 * i + 0] = g
-        tmp[4 * i + 1] = gd
-        F[F_WX] += mult * mp * vcx
+        cg = math.cos(g)
+        sg = math.sin(g)
+        cL, sL = _trig(lam[i])
+        vcx, vcy, rcx, rcy = _fin_centre(cg, sg, gd, cL, sL, ld[i], prm)
+        tmp[4 * i + 0] = cg
+        tmp[4 * i + 1] = sg
+        tmp[4 * i + 2] = cL
+        tmp[4 * i + 3] = sL
+        tmp[24 + i] = gd
+        F[r, F_WX] += mult * mp * vcx
         if sym:
             continue
-        F[F_WY] += sgn * mp * vcy
+        sgn = 1.0 if i == 0 else -1.0
+        F[r, F_WY] += sgn * mp * vcy
         if full:
-            F[F_WH] += sgn * mp * (rcx * vcy - (cp + rcy) * vcx)
+            F[r, F_WH] += sgn * mp * (rcx * vcy - (cp + rcy) * vcx)
         else:
-            F[F_WH] += -sgn * cp * mp * vcx
+            F[r, F_WH] += -sgn * cp * mp * vcx
     Vx = 0.0
     Vy = 0.0
     om = 0.0
     moving = False
     if relative and coupled:
-        Vx = (Y[B_PX] - F[F_WX]) / prm[P_MX]
-        Vy = (Y[B_PY] - F[F_WY]) / prm[P_MY]
-        om = (Y[B_H] - F[F_WH]) / prm[P_JZ]
+        Vx = (Y[B_PX] - F[r, F_WX]) / prm[P_MX]
+        Vy = (Y[B_PY] - F[r, F_WY]) / prm[P_MY]
+        om = (Y[B_H] - F[r, F_WH]) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
-    out = tmp[8:13]
     for i in range(nf):
         sgn = 1.0 if i == 0 else -1.0
         ssign = -1.0 if strokes[i] == POWER else 1.0
-        fin_loads(tmp[4 * i], tmp[4 * i + 1], lam[i], ld[i], Vx, sgn * Vy, sgn * om, moving,
-                  ssign, prm, R, cq, wq, opts[O_AOA], out)
-        Nn[i] = out[2] / prm[P_IP]
-        F[F_FX] += mult * out[0]
-        F[F_PW] += mult * max(0.0, out[3])
-        F[F_TH] += mult * out[0]
+        fin_loads(tmp[4 * i], tmp[4 * i + 1], tmp[24 + i], tmp[4 * i + 2], tmp[4 * i + 3], ld[i],
+                  lam[i] == 0.0 and ld[i] == 0.0, Vx, sgn * Vy, sgn * om, moving, ssign, prm, Q,
+                  opts[O_AOA], tmp, 80)
+        Nn[r, i] = tmp[82] / prm[P_IP]
+        F[r, F_FX] += mult * tmp[80]
+        F[r, F_PW] += mult * max(0.0, tmp[83])
+        F[r, F_TH] += mult * tmp[80]
         if sym:
             continue
-        F[F_FY] += sgn * out[1]
+        F[r, F_FY] += sgn * tmp[81]
         if full:
-            F[F_M] += sgn * out[4]
+            F[r, F_M] += sgn * tmp[84]
         else:
-            F[F_M] += -sgn * cp * out[0]
+            F[r, F_M] += -sgn * cp * tmp[80]
 
 
 @njit(cache=_CACHE)
-def _stop_moment(ctx, opts, prm, R, cq, wq, stroke, tau, i, mode, Y, coupled, tmp):
-    """Net feathering moment on fin ``i`` at rest on the stop of ``mode`` (N m)."""
+def _stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
+    """Net feathering moment on fin ``i`` at rest on the stop of ``mode`` (N m).
+
+    In the relative flow the body velocity is formed with this fin at rest on the stop and the
+    other fins as stored by :func:`_store_fin_kin`.
+    """
     lam_s = prm[P_LMAX] if mode == AT_LIMIT else 0.0
     g, gd, _ = servo(stroke, tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+    cg = math.cos(g)
+    sg = math.sin(g)
+    cL, sL = _trig(lam_s)
     relative = ctx[2] != 0.0
     Vx = 0.0
     Vy = 0.0
     om = 0.0
     moving = False
     if relative and coupled:
-        # body velocity with this fin at rest on the stop and the other fins as they are
         wx = 0.0
         wy = 0.0
         wh = 0.0
@@ -429,7 +518,10 @@ def _stop_moment(ctx, opts, prm, R, cq, wq, stroke, tau, i, mode, Y, coupled, tm
                 gk, gdk, lk, ldk = g, gd, lam_s, 0.0
             else:
                 gk, gdk, lk, ldk = tmp[16 + 4 * k], tmp[17 + 4 * k], tmp[18 + 4 * k], tmp[19 + 4 * k]
-            vcx, vcy, rcx, rcy = _fin_centre(gk, gdk, lk, ldk, prm)
+            cgk = math.cos(gk)
+            sgk = math.sin(gk)
+            cLk, sLk = _trig(lk)
+            vcx, vcy, rcx, rcy = _fin_centre(cgk, sgk, gdk, cLk, sLk, ldk, prm)
             sgn = 1.0 if k == 0 else -1.0
             wx += mult * prm[P_MP] * vcx
             if mult == 2.0:
@@ -444,10 +536,9 @@ def _stop_moment(ctx, opts, prm, R, cq, wq, stroke, tau, i, mode, Y, coupled, tm
         om = (Y[B_H] - wh) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
     sgn = 1.0 if i == 0 else -1.0
-    out = tmp[8:13]
-    fin_loads(g, gd, lam_s, 0.0, Vx, sgn * Vy, sgn * om, moving,
-              -1.0 if stroke == POWER else 1.0, prm, R, cq, wq, opts[O_AOA], out)
-    return out[2] - prm[P_KS] * lam_s
+    fin_loads(cg, sg, gd, cL, sL, 0.0, lam_s == 0.0, Vx, sgn * Vy, sgn * om, moving,
+              -1.0 if stroke == POWER else 1.0, prm, Q, opts[O_AOA], tmp, 80)
+    return tmp[82] - prm[P_KS] * lam_s
 
 
 @njit(cache=_CACHE)
@@ -516,7 +607,7 @@ def _hermite_max(y0, d0, y1, d1, h):
 
 
 @njit(cache=_CACHE)
-def _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, coef, fy, modes, Y, coupled,
+def _step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
           fy_new, Y_new, Fst, Nst, tmp, Gst):
     """One ETDRK4 (fins) / RK4 (body) step of length h from ``tau``; no event handling.
 
@@ -537,9 +628,9 @@ def _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, coef, fy, modes, Y, couple
             ld[i] = 0.0
     for k in range(N_BODY):
         Ys[k] = Y[k]
-    _stage(ctx, opts, prm, R, cq, wq, strokes, tau, lam, ld, Ys, coupled, Fst[0], Nst[0], tmp)
+    _stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Ys, coupled, Fst, Nst, 0, tmp)
     if coupled:
-        body_rhs(Ys, Fst[0], prm, Gst[0])
+        body_rhs(Ys, Fst, 0, prm, Gst, 0)
     # stages 2..4: a, b at tau + h/2; c at tau + h
     for st in range(1, 4):
         for i in range(nf):
@@ -572,9 +663,9 @@ def _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, coef, fy, modes, Y, couple
             for k in range(N_BODY):
                 Ys[k] = Y[k] + fac * Gst[st - 1, k]
         ts = tau + (h if st == 3 else 0.5 * h)
-        _stage(ctx, opts, prm, R, cq, wq, strokes, ts, lam, ld, Ys, coupled, Fst[st], Nst[st], tmp)
+        _stage(ctx, opts, prm, Q, strokes, ts, lam, ld, Ys, coupled, Fst, Nst, st, tmp)
         if coupled:
-            body_rhs(Ys, Fst[st], prm, Gst[st])
+            body_rhs(Ys, Fst, st, prm, Gst, st)
     for i in range(nf):
         if modes[i] != FREE:
             fy_new[i, 0] = prm[P_LMAX] if modes[i] == AT_LIMIT else 0.0
@@ -603,7 +694,7 @@ def _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, coef, fy, modes, Y, couple
 
 
 @njit(cache=_CACHE)
-def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, modes, Y,
+def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y,
              coupled, track, w, tab, ntab):
     """Advance one regular step [tau0, tau0 + H] of a stroke, handling every event inside.
 
@@ -637,7 +728,7 @@ def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, 
                     for k in range(nf):
                         tmp[16 + 4 * k] = 0.0
                     _store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp)
-                    m = _stop_moment(ctx, opts, prm, R, cq, wq, strokes[i], tau, i, modes[i], Y,
+                    m = _stop_moment(ctx, opts, prm, Q, strokes[i], tau, i, modes[i], Y,
                                      coupled, tmp)
                     if not _held(modes[i], m):
                         fy[i, 0] = prm[P_LMAX] if modes[i] == AT_LIMIT else 0.0
@@ -649,7 +740,7 @@ def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, 
         else:
             etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef)
             cf = coef
-        _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, cf, fy, modes, Y, coupled, fy_new,
+        _step(ctx, opts, prm, Q, strokes, tau, h, cf, fy, modes, Y, coupled, fy_new,
               Y_new, Fst, Nst, tmp, Gst)
         # earliest event in the step
         th_ev = 2.0
@@ -672,10 +763,10 @@ def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, 
                             th_ev, ev_fin, ev_kind = th, i, AT_LIMIT
                 elif not forced[i]:
                     _store_fin_kin(prm, strokes, tau + h, fy_new, modes, nf, tmp)
-                    m1 = _stop_moment(ctx, opts, prm, R, cq, wq, strokes[i], tau + h, i,
+                    m1 = _stop_moment(ctx, opts, prm, Q, strokes[i], tau + h, i,
                                       modes[i], Y_new, coupled, tmp)
                     if not _held(modes[i], m1):
-                        th = _liftoff_time(ctx, opts, prm, R, cq, wq, strokes, tau, h, i,
+                        th = _liftoff_time(ctx, opts, prm, Q, strokes, tau, h, i,
                                            modes[i], Y, Y_new, fy, fy_new, modes, coupled, tmp)
                         if th < th_ev:
                             th_ev, ev_fin, ev_kind = th, i, FREE
@@ -685,7 +776,7 @@ def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, 
             # redo the step up to the event
             h = th_ev * h
             etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef)
-            _step(ctx, opts, prm, R, cq, wq, strokes, tau, h, coef, fy, modes, Y, coupled, fy_new,
+            _step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled, fy_new,
                   Y_new, Fst, Nst, tmp, Gst)
         if ev_fin < 0 or th_ev > 0.0:
             # accept (fy_new, Y_new)
@@ -722,7 +813,7 @@ def _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0, H, coef_reg, fy, 
                 fy[i, 1] = 0.0
                 # perfectly inelastic impact (DESIGN §3 item 6); stays while pushed on
                 _store_fin_kin(prm, strokes, tau0 + done, fy, modes, nf, tmp)
-                m = _stop_moment(ctx, opts, prm, R, cq, wq, strokes[i], tau0 + done, i, ev_kind,
+                m = _stop_moment(ctx, opts, prm, Q, strokes[i], tau0 + done, i, ev_kind,
                                  Y, coupled, tmp)
                 if _held(ev_kind, m) or forced[i]:
                     modes[i] = ev_kind
@@ -748,7 +839,7 @@ def _store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp):
 
 
 @njit(cache=_CACHE)
-def _liftoff_time(ctx, opts, prm, R, cq, wq, strokes, tau, h, i, mode, Y0, Y1, fy0, fy1,
+def _liftoff_time(ctx, opts, prm, Q, strokes, tau, h, i, mode, Y0, Y1, fy0, fy1,
                   modes, coupled, tmp):
     """Fraction of the step at which held fin ``i``'s net moment crosses ``HOLD_TOL`` (bisection).
 
@@ -763,7 +854,7 @@ def _liftoff_time(ctx, opts, prm, R, cq, wq, strokes, tau, h, i, mode, Y0, Y1, f
         for k in range(N_BODY):
             Yi[k] = (1.0 - mid) * Y0[k] + mid * Y1[k]
         _store_fin_kin(prm, strokes, tau + mid * h, fy0, modes, int(ctx[0]), tmp)
-        m = _stop_moment(ctx, opts, prm, R, cq, wq, strokes[i], tau + mid * h, i, mode, Yi,
+        m = _stop_moment(ctx, opts, prm, Q, strokes[i], tau + mid * h, i, mode, Yi,
                          coupled, tmp)
         if _held(mode, m):
             lo = mid
@@ -798,33 +889,39 @@ def _segment(prm, seg):
 @njit(cache=_CACHE)
 def _new_work(nf):
     return (np.zeros((2, 2)), np.zeros((1, N_BODY)), np.zeros((4, N_CH)), np.zeros((4, 2)),
-            np.zeros((1, 80)), np.zeros((4, N_BODY)), np.zeros((1, 16)))
+            np.zeros((1, 112)), np.zeros((4, N_BODY)), np.zeros((1, 16)))
 
 
 @njit(cache=_CACHE)
 def _quad_nodes(prm, xs, ws, xc, wc):
-    """Per-design Gauss-Legendre nodes ``(l1 + s, c, w)``, as :func:`labriform.hydro.quadrature`."""
+    """Per-design Gauss-Legendre table ``Q`` (6, n): ``R = l1 + s, c, R^2, R c, c^2, w``.
+
+    The nodes and weights of :func:`labriform.hydro.quadrature` on ``[0, S] x [0, C]``.
+    """
     ns = xs.size
     nc = xc.size
-    R = np.empty(ns * nc)
-    cq = np.empty(ns * nc)
-    wq = np.empty(ns * nc)
+    Q = np.empty((6, ns * nc))
     S = prm[P_S]
     C = prm[P_C]
     for a in range(ns):
         for b in range(nc):
             k = a * nc + b
-            R[k] = prm[P_L1] + 0.5 * S * (xs[a] + 1.0)
-            cq[k] = 0.5 * C * (xc[b] + 1.0)
-            wq[k] = (0.5 * S * ws[a]) * (0.5 * C * wc[b])
-    return R, cq, wq
+            R = prm[P_L1] + 0.5 * S * (xs[a] + 1.0)
+            c = 0.5 * C * (xc[b] + 1.0)
+            Q[0, k] = R
+            Q[1, k] = c
+            Q[2, k] = R * R
+            Q[3, k] = R * c
+            Q[4, k] = c * c
+            Q[5, k] = (0.5 * S * ws[a]) * (0.5 * C * wc[b])
+    return Q
 
 
 # ----------------------------------------------------------------------------------------------
 # the periodic shortcut: one fin cycle, then the body over the table
 
 @njit(cache=_CACHE)
-def _fin_cycle_table(prm, opts, R, cq, wq, nf_active, mult, coef_p, coef_r):
+def _fin_cycle_table(prm, opts, Q, nf_active, mult, coef_p, coef_r):
     """One cycle of the (anchored, reset) fin from rest at t = 0, as a forcing table.
 
     Returns ``(tab, ns, work, thrust, lmax)``: rows ``[h, F(stage 0..3, channels 0..5)]``, the
@@ -858,7 +955,7 @@ def _fin_cycle_table(prm, opts, R, cq, wq, nf_active, mult, coef_p, coef_r):
         H = dur / nst
         cf = coef_p if stroke == POWER else coef_r
         for j in range(nst):
-            _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+            _advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
                      Y, False, track, w, tab, ntab)
     ns = ntab[0]
     if ns > cap:
@@ -867,44 +964,52 @@ def _fin_cycle_table(prm, opts, R, cq, wq, nf_active, mult, coef_p, coef_r):
 
 
 @njit(cache=_CACHE)
-def _replay_1d(P, tab, ns, prm, want_deriv):
-    """One cycle of the surge equation over a forcing table: ``(P_end, int V dt, dP_end/dP)``.
-
-    ``m_x dV/dt`` in momentum form, ``dP/dt = F_x(t) - 1/2 rho S_A C_D V |V|`` with
-    ``V = (P - w_x(t)) / m_x`` (body drag eqs 20, 26 with ``V_y = omega = 0``, ``sgn(V_x)``
-    resolution of :func:`labriform.body.body_loads`). Classical RK4 on the table's stages.
-    """
+def _surge_table(tab, ns, prm):
+    """Compact forcing table of the surge equation in velocity units: rows
+    ``[h, F_1/m_x .. F_4/m_x, w_1/m_x .. w_4/m_x]`` (stages 1-4)."""
     mx = prm[P_MX]
-    kd = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD]
-    X = 0.0
-    dP = 1.0
+    out = np.empty((ns, 9))
     for r in range(ns):
-        h = tab[r, 0]
-        V1 = (P - tab[r, 4]) / mx
-        k1 = tab[r, 1] - kd * V1 * abs(V1)
-        P2 = P + 0.5 * h * k1
-        V2 = (P2 - tab[r, 10]) / mx
-        k2 = tab[r, 7] - kd * V2 * abs(V2)
-        P3 = P + 0.5 * h * k2
-        V3 = (P3 - tab[r, 16]) / mx
-        k3 = tab[r, 13] - kd * V3 * abs(V3)
-        P4 = P + h * k3
-        V4 = (P4 - tab[r, 22]) / mx
-        k4 = tab[r, 19] - kd * V4 * abs(V4)
+        out[r, 0] = tab[r, 0]
+        for st in range(4):
+            out[r, 1 + st] = tab[r, 1 + 6 * st + F_FX] / mx
+            out[r, 5 + st] = tab[r, 1 + 6 * st + F_WX] / mx
+    return out
+
+
+@njit(cache=_CACHE)
+def _replay_1d(u, st, prm, want_deriv):
+    """One cycle of the surge equation over a compact table: ``(u_end, int V dt, du_end/du)``.
+
+    ``u = P_x / m_x`` (momentum form, see the module notes): ``du/dt = F_x(t)/m_x -
+    (1/2 rho S_A C_D / m_x) V |V|`` with ``V = u - w_x(t)/m_x`` (body drag eqs 20, 26 with
+    ``V_y = omega = 0`` and the ``sgn(V_x)`` resolution of :func:`labriform.body.body_loads`).
+    Classical RK4 on the table's stages, exactly as the coupled march advances the body.
+    """
+    kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
+    X = 0.0
+    du = 1.0
+    for r in range(st.shape[0]):
+        h = st[r, 0]
+        hh = 0.5 * h
+        V1 = u - st[r, 5]
+        k1 = st[r, 1] - kap * V1 * abs(V1)
+        V2 = (u + hh * k1) - st[r, 6]
+        k2 = st[r, 2] - kap * V2 * abs(V2)
+        V3 = (u + hh * k2) - st[r, 7]
+        k3 = st[r, 3] - kap * V3 * abs(V3)
+        V4 = (u + h * k3) - st[r, 8]
+        k4 = st[r, 4] - kap * V4 * abs(V4)
         if want_deriv:
             # exact derivative of this discrete step
-            a1 = -2.0 * kd * abs(V1) / mx
-            a2 = -2.0 * kd * abs(V2) / mx
-            a3 = -2.0 * kd * abs(V3) / mx
-            a4 = -2.0 * kd * abs(V4) / mx
-            d1 = a1
-            d2 = a2 * (1.0 + 0.5 * h * d1)
-            d3 = a3 * (1.0 + 0.5 * h * d2)
-            d4 = a4 * (1.0 + h * d3)
-            dP = dP * (1.0 + h / 6.0 * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
+            d1 = -2.0 * kap * abs(V1)
+            d2 = -2.0 * kap * abs(V2) * (1.0 + hh * d1)
+            d3 = -2.0 * kap * abs(V3) * (1.0 + hh * d2)
+            d4 = -2.0 * kap * abs(V4) * (1.0 + h * d3)
+            du = du * (1.0 + h / 6.0 * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
         X += h / 6.0 * (V1 + 2.0 * V2 + 2.0 * V3 + V4)
-        P = P + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return P, X, dP
+        u = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return u, X, du
 
 
 @njit(cache=_CACHE)
@@ -912,7 +1017,7 @@ def _replay_3d(Y, tab, ns, prm, w):
     """One cycle of the planar body (eqs 23-31, momentum form) over a forcing table; in place."""
     Gst = w[5]
     Ys = w[1][0]
-    F = w[2][0]
+    F = w[2]
     for r in range(ns):
         h = tab[r, 0]
         for st in range(4):
@@ -924,17 +1029,17 @@ def _replay_3d(Y, tab, ns, prm, w):
                 for k in range(N_BODY):
                     Ys[k] = Y[k] + fac * Gst[st - 1, k]
             for c in range(6):
-                F[c] = tab[r, 1 + 6 * st + c]
-            F[F_PW] = 0.0
-            F[F_TH] = 0.0
-            body_rhs(Ys, F, prm, Gst[st])
+                F[0, c] = tab[r, 1 + 6 * st + c]
+            F[0, F_PW] = 0.0
+            F[0, F_TH] = 0.0
+            body_rhs(Ys, F, 0, prm, Gst, st)
         for k in range(N_BODY):
             Y[k] = Y[k] + h / 6.0 * (Gst[0, k] + 2.0 * Gst[1, k] + 2.0 * Gst[2, k] + Gst[3, k])
 
 
 @njit(cache=_CACHE)
-def _forward_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
-    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, R, cq, wq, 1, 2.0, coef_p, coef_r)
+def _forward_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
     T0 = prm[P_T0]
     N = opts[O_NCYCLES]
     K = int(prm[P_K])
@@ -945,32 +1050,31 @@ def _forward_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
         out[R_PATH] = PATH_INVALID
         out[R_SPEED] = np.nan
         return
-    mx = prm[P_MX]
-    kd = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD]
-    w0 = tab[0, 4]          # 2 m_p v_cx at t = 0: the body starts at rest, V = 0
-    # Newton on the cycle map P -> P(T0), from the mean-force estimate of the steady speed
+    st = _surge_table(tab, ns, prm)
+    kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
+    u0 = st[0, 5]           # w_x / m_x at t = 0: the body starts at rest, V = 0
+    # Newton on the cycle map u -> u(T0), from the mean-force estimate of the steady speed
     Fm = 0.0
     for r in range(ns):
-        Fm += tab[r, 0] / 6.0 * (tab[r, 1] + 2.0 * tab[r, 7] + 2.0 * tab[r, 13] + tab[r, 19])
+        Fm += st[r, 0] / 6.0 * (st[r, 1] + 2.0 * st[r, 2] + 2.0 * st[r, 3] + st[r, 4])
     Fm /= T0
-    V0 = math.copysign(math.sqrt(abs(Fm) / kd), Fm) if kd > 0.0 else 0.0
-    P = mx * V0 + w0
+    V0 = math.copysign(math.sqrt(abs(Fm) / kap), Fm) if kap > 0.0 else 0.0
+    u = V0 + u0
     ok = False
     lam = 1.0
     it = 0
     X = 0.0
     for it in range(1, NEWTON_MAXIT + 1):
-        P1, X, dP = _replay_1d(P, tab, ns, prm, True)
-        g = P1 - P
-        lam = dP
-        if not (dP < 1.0) or not math.isfinite(P1):
+        u1, X, du = _replay_1d(u, st, prm, True)
+        lam = du
+        if not (du < 1.0) or not math.isfinite(u1):
             break
-        step = g / (1.0 - dP)
-        P = P + step
-        if abs(step) <= 1e-13 * (abs(P - w0) + mx * 1e-9):
-            P1, X, dP = _replay_1d(P, tab, ns, prm, True)
-            lam = dP
-            ok = abs(P1 - P) <= 1e-11 * (abs(P - w0) + mx * 1e-9)
+        step = (u1 - u) / (1.0 - du)
+        u = u + step
+        if abs(step) <= 1e-13 * (abs(u - u0) + 1e-9):
+            u1, X, du = _replay_1d(u, st, prm, True)
+            lam = du
+            ok = abs(u1 - u) <= 1e-11 * (abs(u - u0) + 1e-9)
             break
     out[R_NEWTON] = it
     out[R_LAMC] = lam
@@ -980,12 +1084,12 @@ def _forward_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
         out[R_PATH] = PATH_STEADY
         return
     # plain integration of the reference protocol over the periodic forcing
-    P = w0
+    u = u0
     for _ in range(K):
-        P, X, dP = _replay_1d(P, tab, ns, prm, False)
+        u, X, du = _replay_1d(u, st, prm, False)
     Xs = 0.0
     for _ in range(N):
-        P, X, dP = _replay_1d(P, tab, ns, prm, False)
+        u, X, du = _replay_1d(u, st, prm, False)
         Xs += X
     out[R_SPEED] = Xs / (N * T0)
     out[R_PATH] = PATH_TRANSIENT
@@ -1009,8 +1113,8 @@ def _solve3(M, b):
 
 
 @njit(cache=_CACHE)
-def _turn_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
-    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, R, cq, wq, 1, 1.0, coef_p, coef_r)
+def _turn_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, Q, 1, 1.0, coef_p, coef_r)
     T0 = prm[P_T0]
     N = opts[O_NCYCLES]
     K = int(prm[P_K])
@@ -1071,11 +1175,14 @@ def _turn_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
     if ok:
         res = np.eye(3)
         base = J.copy()
+        tmp3 = np.empty((3, 3))
         e = K
         while e > 0:               # J^K by repeated squaring
             if e & 1:
-                res = _matmul(res, base, 3)
-            base = _matmul(base, base, 3)
+                _matmul(res, base, 3, tmp3)
+                res[:, :] = tmp3
+            _matmul(base, base, 3, tmp3)
+            base[:, :] = tmp3
             e >>= 1
         Jk = res
         nrm = 0.0
@@ -1107,8 +1214,8 @@ def _turn_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
 
 
 @njit(cache=_CACHE)
-def _anchored_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
-    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, R, cq, wq, 1, 2.0, coef_p, coef_r)
+def _anchored_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = _fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
     out[R_LMAX] = lmax
     out[R_THRUST] = thrust / prm[P_T0]
     out[R_WORK] = work
@@ -1119,7 +1226,7 @@ def _anchored_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out):
 # the general path: march the coupled fins + body through the whole protocol
 
 @njit(cache=_CACHE)
-def _march(prm, opts, R, cq, wq, coef_p, coef_r, out):
+def _march(prm, opts, Q, coef_p, coef_r, out):
     """Integrate fins and body together from rest over the experiment's whole protocol.
 
     Used where the periodic shortcut is not exact: the ``relative`` flow (fin loads depend on
@@ -1159,15 +1266,15 @@ def _march(prm, opts, R, cq, wq, coef_p, coef_r, out):
         kw1, sw1 = K + N, 0
     Yw0 = np.zeros(N_BODY)
     # initial momenta: body at rest with the fins moving (V = 0)
-    F0 = w[2][0]
+    F0 = w[2]
     strokes[0] = POWER
     strokes[1] = POWER if exp != EXP_TURN else IDLE
     lam0 = np.zeros(2)
-    _stage(ctx, opts, prm, R, cq, wq, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0,
-           w[3][0], w[4][0])
-    Y[B_PX] = F0[F_WX]
-    Y[B_PY] = F0[F_WY]
-    Y[B_H] = F0[F_WH]
+    _stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[3], 0,
+           w[4][0])
+    Y[B_PX] = F0[0, F_WX]
+    Y[B_PY] = F0[0, F_WY]
+    Y[B_H] = F0[0, F_WH]
     k = 0
     seg = 0
     while True:
@@ -1196,7 +1303,7 @@ def _march(prm, opts, R, cq, wq, coef_p, coef_r, out):
         H = dur / nst
         cf = coef_p if stroke == POWER else coef_r
         for j in range(nst):
-            _advance(ctx, opts, prm, R, cq, wq, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+            _advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
                      Y, coupled, track, w, notab, ntab)
         seg += 1
         if seg == 3:
@@ -1227,7 +1334,7 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     if prm[P_OK] == 0.0:
         out[R_PATH] = PATH_INVALID
         return
-    R, cq, wq = _quad_nodes(prm, xs, ws, xc, wc)
+    Q = _quad_nodes(prm, xs, ws, xc, wc)
     a21 = -prm[P_KS] / prm[P_IP]
     a22 = -prm[P_KD] / prm[P_IP]
     coef_p = np.zeros(16)
@@ -1238,13 +1345,13 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     periodic = (opts[O_METHOD] == METHOD_AUTO and opts[O_STOPPER] == STOPPER_RESET
                 and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))
     if not periodic:
-        _march(prm, opts, R, cq, wq, coef_p, coef_r, out)
+        _march(prm, opts, Q, coef_p, coef_r, out)
     elif exp == EXP_FORWARD:
-        _forward_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out)
+        _forward_periodic(prm, opts, Q, coef_p, coef_r, out)
     elif exp == EXP_TURN:
-        _turn_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out)
+        _turn_periodic(prm, opts, Q, coef_p, coef_r, out)
     else:
-        _anchored_periodic(prm, opts, R, cq, wq, coef_p, coef_r, out)
+        _anchored_periodic(prm, opts, Q, coef_p, coef_r, out)
 
 
 @njit(cache=_CACHE, parallel=True)
@@ -1255,4 +1362,11 @@ def run_batch(params, opts, xs, ws, xc, wc, out):
     depend on the batch, the chunking or the number of threads.
     """
     for d in prange(params.shape[0]):
+        run_design(params[d], opts, xs, ws, xc, wc, out[d])
+
+
+@njit(cache=_CACHE)
+def run_serial(params, opts, xs, ws, xc, wc, out):
+    """:func:`run_batch` on the calling thread (small batches: no thread start-up cost)."""
+    for d in range(params.shape[0]):
         run_design(params[d], opts, xs, ws, xc, wc, out[d])

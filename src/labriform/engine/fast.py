@@ -22,6 +22,7 @@ whatever the batch size, the chunking or the number of threads.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -42,6 +43,8 @@ __all__ = ["supports", "evaluate_points", "design_table", "run_table", "warmup",
 STEP_SETTINGS = {"n_power": 24, "n_recovery": 48, "max_step": 0.01}
 #: designs per kernel call (progress is reported between calls; results do not depend on it)
 CHUNK = 1024
+#: batches up to this size run on the calling thread (no thread start-up; same results)
+SERIAL_MAX = 4
 
 _EXPERIMENTS = {"forward": K.EXP_FORWARD, "turn": K.EXP_TURN, "anchored": K.EXP_ANCHORED}
 _GAIT = {"freq": "freq", "freq_hz": "freq", "amplitude": "amplitude",
@@ -206,17 +209,23 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     return P, opts
 
 
+@functools.lru_cache(maxsize=16)
+def _leggauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(n)
+
+
 def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
               progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """Run the kernel over parameter rows, ``chunk`` designs per call; raw outputs ``(n, N_OUT)``."""
-    xs, ws = np.polynomial.legendre.leggauss(int(opts[K.O_NSPAN]))
-    xc, wc = np.polynomial.legendre.leggauss(int(opts[K.O_NCHORD]))
+    xs, ws = _leggauss(int(opts[K.O_NSPAN]))
+    xc, wc = _leggauss(int(opts[K.O_NCHORD]))
     n = P.shape[0]
     out = np.full((n, K.N_OUT), np.nan)
     chunk = max(1, int(chunk))
     for a in range(0, n, chunk):
         b = min(n, a + chunk)
-        K.run_batch(np.ascontiguousarray(P[a:b]), opts, xs, ws, xc, wc, out[a:b])
+        run = K.run_serial if b - a <= SERIAL_MAX else K.run_batch
+        run(np.ascontiguousarray(P[a:b]), opts, xs, ws, xc, wc, out[a:b])
         if progress is not None:
             progress(b, n)
     return out
