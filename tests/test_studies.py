@@ -308,13 +308,15 @@ def test_table2_findings():
 # ---------------------------------------------------------------------------- real engine
 
 def test_table2_cells_match_the_swim_reference_path():
-    """Table 2 comes from the engine of ``labriform swim``: two cells vs. the reference path."""
+    """Table 2 comes from the engine of ``labriform swim``: a cell vs. the reference path (the
+    CLI test checks another cell, and the fast engine's own tests many more)."""
     res = Resolution(name="cells", freqs=(1.0,), validation_freqs=(1.0,), tp=(0.5,),
                      prs=(2.0,), map_freqs=(1.0,), map_ks=(1e-4,), option_freqs=(1.0,),
                      table_freqs=(1.0, 2.0))
-    data = forward_by_joint(["JF1", "JF3"], [1.0, 2.0])
+    data = forward_by_joint(["JF2", "JF3"], [1.0, 2.0])
     t2 = lf.studies.table2(res, data=data.reindex(joint=["JF1", "JF2", "JF3"]))
-    for joint, f in (("JF1", 2.0), ("JF3", 1.0)):
+    assert np.isnan(t2.data["efficiency"].sel(joint="JF1")).all()   # not computed: NaN
+    for joint, f in (("JF2", 1.0),):
         ref = lf.forward(paper_fish(joint), Gait.from_deg(f, 25.0, 1.0))
         cell = t2.data.sel(joint=joint, freq=f)
         assert float(cell["speed_m_s"]) == pytest.approx(ref.speed_m_s, rel=2e-2)

@@ -37,6 +37,8 @@ __all__ = [
     "paper_joint_coefficients",
     "JointDesign",
     "joint_design",
+    "natural_frequency",
+    "damping_ratio",
 ]
 
 JOINT_WIDTH = 4.0e-3  # m — joint width d, paper section 2 ("all joints have width of 4 mm")
@@ -228,3 +230,29 @@ def joint_design(material: Material | str, depth: float, width: float = JOINT_WI
                 and math.isclose(thickness, JOINT_THICKNESS, rel_tol=1e-9)):
             match = name
     return JointDesign(material, depth, width, thickness, K_S, K_D, match)
+
+
+def natural_frequency(K_S: float, I_p: float) -> float:
+    """Undamped natural frequency of the fin on its joint, ``sqrt(K_S / I_p) / (2 pi)`` [Hz].
+
+    ``I_p`` is the fin's effective feathering inertia [kg m^2] (Table 1: 3.32e-6); the
+    hydrodynamic moment is left out, so this is the joint's own time scale (eq 17 with
+    ``M_hp = 0``).
+    """
+    K_S = _positive("K_S", K_S, "N m")
+    I_p = _positive("I_p", I_p, "kg m^2")
+    return math.sqrt(K_S / I_p) / (2.0 * math.pi)
+
+
+def damping_ratio(K_S: float, K_D: float, I_p: float) -> float:
+    """Damping ratio ``K_D / (2 sqrt(K_S I_p))`` of the joint (eq 17 with ``M_hp = 0``) [1].
+
+    Above 1 the fin creeps back to its stopper without overshoot, with the slow time
+    constant tending to ``K_D / K_S = kappa`` as the ratio grows.
+    """
+    K_S = _positive("K_S", K_S, "N m")
+    I_p = _positive("I_p", I_p, "kg m^2")
+    K_D = float(K_D)
+    if not math.isfinite(K_D) or K_D < 0:
+        raise ValueError(f"K_D = {K_D!r} is invalid: must be a finite number >= 0 (N m s)")
+    return K_D / (2.0 * math.sqrt(K_S * I_p))

@@ -37,6 +37,9 @@ figcaption{font-size:.86rem;color:#333;margin-top:.5rem}
 border-left:4px solid #3b6fb6;padding:.6rem 1rem}
 .reason{color:#4a3a10;font-size:.82rem}
 nav a{margin-right:.8rem;font-size:.88rem}
+.scroll{overflow-x:auto;max-width:100%}
+table.findings{width:100%}table.findings td:nth-child(3){width:26%}
+table.matrix td{font-size:.8rem;min-width:9rem}
 """
 
 
@@ -76,9 +79,9 @@ def _findings_table(findings) -> str:
             f'<a href="#{_e(f.source)}">{_e(f.source)}</a></td>'
             f"<td>{_e(f.paper)}</td><td><i>{_e(f.check)}</i><br>{_e(f.model)}{reason}</td>"
             f"{_status_cell(f.reproduced)}</tr>")
-    return ("<table><thead><tr><th>#</th><th>where</th><th>the paper finds</th>"
-            "<th>the check, and what the model gives</th><th>verdict</th></tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table>")
+    return ('<div class="scroll"><table class="findings"><thead><tr><th>#</th><th>where</th>'
+            "<th>the paper finds</th><th>the check, and what the model gives</th>"
+            "<th>verdict</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>")
 
 
 def _table2(result) -> str:
@@ -95,8 +98,9 @@ def _table2(result) -> str:
                       f'<td class="num">{_fmt(d["strouhal"])}</td>',
                       f'<td class="num">{_fmt(d["speed_m_s"], 100)}</td>']
         rows.append(f'<tr><td class="num">{f:g}</td>' + "".join(cells) + "</tr>")
-    return (f'<table id="table2-values"><thead><tr><th rowspan="2">f (Hz)</th>{head}</tr>'
-            f"<tr>{sub}</tr></thead><tbody>" + "".join(rows) + "</tbody></table>")
+    return (f'<div class="scroll"><table id="table2-values"><thead><tr><th rowspan="2">f (Hz)'
+            f"</th>{head}</tr><tr>{sub}</tr></thead><tbody>" + "".join(rows)
+            + "</tbody></table></div>")
 
 
 def _option_matrix(run) -> str:
@@ -117,8 +121,9 @@ def _option_matrix(run) -> str:
             cells.append(f'<td class="{cls}" title="{_e(f.model)}">{word}'
                          f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
         rows.append(f"<tr><td>{_e(k)}</td><td>{_e(papers[k])}</td>{''.join(cells)}</tr>")
-    return ("<table><thead><tr><th>#</th><th>the paper finds</th>" + head +
-            "</tr></thead><tbody>" + "".join(rows) + "</tbody></table>")
+    return ('<div class="scroll"><table class="matrix"><thead><tr><th>#</th>'
+            "<th>the paper finds</th>" + head + "</tr></thead><tbody>" + "".join(rows)
+            + "</tbody></table></div>")
 
 
 def _option_speeds(result) -> str:
@@ -135,8 +140,41 @@ def _option_speeds(result) -> str:
                 cells.append(f'<td class="num">{_fmt(d["speed_m_s"], 100)} cm/s<br>'
                              f'η {_fmt(d["efficiency"], 100)} %</td>')
         rows.append(f"<tr><td>{_e(opt)}</td>{''.join(cells)}</tr>")
-    return ("<table><thead><tr><th>stopper, flow</th>" + head + "</tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table>")
+    return ('<div class="scroll"><table><thead><tr><th>stopper, flow</th>' + head
+            + "</tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>")
+
+
+def _joint_dynamics() -> str:
+    """The joints' own time scales (eq 17 without the water): why the stopper reading matters."""
+    from .design import damping_ratio, natural_frequency
+    from .params import JOINTS, paper_fish
+
+    I_p = paper_fish("JF1").fin.I_p
+    rows, fn, zeta = [], [], []
+    for name in ("JF1", "JF2", "JF3", "JF4"):
+        j = JOINTS[name]
+        if name != "JF4":
+            fn.append(natural_frequency(j.K_S, I_p))
+            zeta.append(damping_ratio(j.K_S, j.K_D, I_p))
+        rows.append(f"<tr><td>{name}</td><td class=\"num\">{j.K_S:.3g}</td>"
+                    f"<td class=\"num\">{j.K_D:.3g}</td>"
+                    f"<td class=\"num\">{natural_frequency(j.K_S, I_p):.2f}</td>"
+                    f"<td class=\"num\">{damping_ratio(j.K_S, j.K_D, I_p):.2f}</td>"
+                    f"<td class=\"num\">{j.kappa:.3g}</td></tr>")
+    return ("<p>Under the <i>contact</i> reading the fin has to swing back onto its stopper by "
+            "itself before the power stroke, through its spring and damper. The joints' own "
+            f"time scales (fin inertia I_p = {I_p:.3g} kg m², no water):</p>"
+            '<div class="scroll"><table><thead><tr><th>joint</th><th>K_S (N m/rad)</th>'
+            "<th>K_D (N m s/rad)</th><th>natural frequency √(K_S/I_p)/2π (Hz)</th>"
+            "<th>damping ratio K_D/(2√(K_S I_p))</th><th>κ = K_D/K_S (s)</th></tr></thead>"
+            "<tbody>" + "".join(rows) + "</tbody></table></div>"
+            f"<p>The FLX980 joints' natural frequencies ({min(fn):.2f}–{max(fn):.2f} Hz) lie in "
+            f"or near the studied band (0.5–3 Hz) and their damping ratios are "
+            f"{min(zeta):.2f}–{max(zeta):.2f}, so whether the fin is back on its stopper when the "
+            "power stroke starts depends on the beat frequency: that is why the contact curves are not "
+            "monotone and can turn negative (a fin that starts the power stroke feathered pushes "
+            "less water back than it pushed forward in the recovery). With the reset reading "
+            "this return costs nothing, which is what lets the softest joint win everywhere.</p>")
 
 
 def _figure(key: str, r, files, pngs) -> str:
@@ -234,6 +272,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
             "figs 13 and 15, evaluated under each combination:</p>")
         parts.append(_option_matrix(run))
         parts.append("<p>Speed and efficiency at three frequencies:</p>" + _option_speeds(r))
+        parts.append(_joint_dynamics())
         parts.append(_figure("options", r, files, pngs))
     else:
         parts.append("<p>(not run)</p>")

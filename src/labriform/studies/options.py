@@ -67,7 +67,8 @@ def options_study(resolution: Resolution = FULL, *, options: ModelOptions | None
     cap = ("Model options. Forward speed (top) and mechanical efficiency (bottom) of JF1–JF3 vs. "
            "fin-beat frequency under the two readings of the stopper (reset at each power "
            "stroke / one-sided contact all cycle) and of the flow (anchored body / velocity "
-           f"relative to the water). Amplitude {AMPLITUDE_DEG:g} deg, P/R = 1. Other options: "
+           f"relative to the water). Speed panels share one scale; each efficiency panel has its "
+           f"own. Amplitude {AMPLITUDE_DEG:g} deg, P/R = 1. Other options: "
            f"{options_text(base).split(', ', 2)[2]}.")
     return StudyResult("options", "What the stopper and flow readings change", ds, fig, cap)
 
@@ -86,8 +87,10 @@ def _plot(ds: xr.Dataset):
             ax[1][i].plot(f, 100 * d["efficiency"].values, label=str(j), **st)
         ax[0][i].set(title=f"stopper {ds['stopper'].values[i]}, flow {ds['flow'].values[i]}",
                      ylim=(min(0, np.nanmin(100 * ds["speed_m_s"].values)), 1.1 * vmax))
-        ax[1][i].set(xlabel="fin-beat frequency (Hz)",
-                     ylim=(min(0, np.nanmin(100 * ds["efficiency"].values)), 1.1 * emax))
+        # efficiency differs by orders of magnitude between readings: each panel its own scale
+        e = 100 * ds["efficiency"].sel(option=opt).values
+        top = np.nanmax(e) if np.isfinite(e).any() and np.nanmax(e) > 0 else emax
+        ax[1][i].set(xlabel="fin-beat frequency (Hz)", ylim=(0, 1.1 * top))
     ax[0][0].set_ylabel("forward speed (cm/s)")
     ax[1][0].set_ylabel("mechanical efficiency (%)")
     ax[0][0].legend(loc="upper left")
