@@ -27,8 +27,9 @@ script also says whether each fitted value is within its reported uncertainty of
 The same two stages on the command line::
 
     D=$(python -c "import labriform.measurements as m; print(m.bundled_path())")
-    labriform identify $D --joint rigid --fit C_D,C_L,C_M --out body.toml
-    labriform identify $D --joint JF1 --fit K_S,K_D --config body.toml --out fitted.toml
+    labriform identify $D --joint rigid --select pr=2 --fit C_D,C_L,C_M --out body.toml
+    labriform identify $D --joint JF1 --select experiment=forward --fit K_S,K_D \
+        --config body.toml --out fitted.toml
 
 Usage: ``python examples/paper_identification.py [--engine fast|reference] [--plot FILE.png]``
 """

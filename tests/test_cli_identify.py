@@ -157,6 +157,22 @@ def test_bootstrap_option(tmp_path, capsys, fake_model):
     assert lo < TRUE["C_D"] < hi
 
 
+def test_select_rows(tmp_path, capsys, fake_model):
+    data = make_data(tmp_path)
+    rc, out, err = run(capsys, data, "--select", "experiment=turning", "--select", "pr=2",
+                       "--fit", "C_M", "--json")
+    assert rc == 0, err
+    res = json.loads(out)["residuals"]
+    assert len(res) == 4 and {r["experiment"] for r in res} == {"turning"}
+    rc, out, err = run(capsys, data, "--select", "freq_hz=1.5,2", "--fit", "K_S", "--json")
+    assert rc == 0, err
+    assert [r["freq_hz"] for r in json.loads(out)["residuals"]] == [1.5, 2.0]
+    for bad, msg in (("pr", "expected COLUMN="), ("value=1", "expected COLUMN="),
+                     ("pr=x", "must be numbers"), ("pr=7", "no rows left")):
+        rc, out, err = run(capsys, data, "--select", bad, "--fit", "C_D")
+        assert rc == 2 and msg in err, (bad, err)
+
+
 def test_start_and_bounds(tmp_path, capsys, fake_model):
     data = make_data(tmp_path)
     rc, out, err = run(capsys, data, "--joint", "rigid", "--fit", "C_D", "--start", "C_D=0.3",

@@ -442,3 +442,37 @@ def test_real_model_bootstrap_and_prediction():
     val, std = idf.predict(res.fit, lambda X: res.model.predict_conditions(X, rows),
                            vectorized=True)
     assert val.shape == (1,) and 0 < std[0] < 0.1 * val[0]
+
+
+def test_bundled_data_two_stage_recovers_truth():
+    """The documented example's two stages on the bundled data set: the truth within 3 std."""
+    from labriform.io import load_config
+    from labriform.measurements import bundled_path, load_measurements
+    from labriform.params import joint_preset
+    from dataclasses import replace
+    _fast_or_skip(paper_fish("rigid"), "turn")
+    data = load_measurements(bundled_path())
+    truth = load_config(bundled_path("paper_synthetic_truth.toml")).fish
+    body_rows = MeasurementSet(tuple(m for m in data if m.joint == "rigid" and m.pr == 2), "")
+    body = idf.identify(body_rows, "C_D,C_L,C_M", fish=paper_fish("rigid"))
+    assert body.fit.identified == (True, False, True)
+    for n in ("C_D", "C_M"):
+        assert abs(body.fit.value(n) - getattr(truth.body, n)) < 3 * body.fit.error(n)
+    joint_rows = data.select(joint="JF1", experiment="forward")
+    joint = idf.identify(joint_rows, "K_S,K_D", fish=replace(body.fish, joint=joint_preset("JF1")))
+    assert joint.fit.identifiable
+    for n in ("K_S", "K_D"):
+        assert abs(joint.fit.value(n) - getattr(truth.joint, n)) < 3 * joint.fit.error(n)
+
+
+def test_paper_example_runs(capsys):
+    import runpy
+    from pathlib import Path
+    _fast_or_skip(paper_fish("rigid"), "turn")
+    path = Path(__file__).resolve().parents[1] / "examples" / "paper_identification.py"
+    if not path.is_file():
+        pytest.skip("examples/ not shipped")
+    assert runpy.run_path(str(path))["main"]([]) == 0
+    out = capsys.readouterr().out
+    assert "stage 1" in out and "stage 2" in out and "prediction of held-out rows" in out
+    assert "C_L is not identified" in out

@@ -18,9 +18,10 @@ __all__ = ["register", "run"]
 _EPILOG = """\
 examples (the bundled synthetic data set, labriform/data/paper_synthetic.csv):
   # stage 1: body coefficients from rigid-joint P/R = 2 forward and turning runs
-  labriform identify DATA.csv --joint rigid --fit C_D,C_L,C_M --out body.toml
+  labriform identify DATA.csv --joint rigid --select pr=2 --fit C_D,C_L,C_M --out body.toml
   # stage 2: joint K_S, K_D from JF1 forward speeds at 1, 1.5, 2 Hz, on the fitted body
-  labriform identify DATA.csv --joint JF1 --fit K_S,K_D --config body.toml --out fitted.toml
+  labriform identify DATA.csv --joint JF1 --select experiment=forward --fit K_S,K_D \
+      --config body.toml --out fitted.toml
   # then simulate with the fitted model
   labriform swim --config fitted.toml --freq 1.25
 
@@ -46,6 +47,10 @@ def register(subparsers) -> None:
                    help="comma-separated parameters to fit, e.g. K_S,K_D or C_D,C_L,C_M "
                         "(SI units; fitted in log space)")
     add_design_arguments(p, gait=False)
+    p.add_argument("--select", action="append", default=[], metavar="COLUMN=V1[,V2...]",
+                   help="use only the rows whose COLUMN (experiment, joint, freq_hz, "
+                        "amplitude_deg, pr, quantity) is one of the values, e.g. pr=2 or "
+                        "experiment=forward,turning (repeatable: all must hold)")
     p.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                    help="start value of a fitted parameter (default: the config's or "
                         "preset's value; repeatable)")
@@ -87,6 +92,33 @@ def _pairs(items, what: str, parse) -> dict:
     return out
 
 
+def _select(data, specs, source):
+    """The rows matching every ``COLUMN=V1[,V2...]`` of ``specs``."""
+    from .measurements import COLUMNS, MeasurementSet
+    from .params import ParameterError
+    for spec in specs:
+        col, _, vals = (x.strip() for x in spec.partition("="))
+        if col not in COLUMNS[:-2] or not vals:
+            raise ParameterError(f"--select {spec!r} is invalid: expected COLUMN=V1[,V2...] with "
+                                 f"COLUMN one of {', '.join(COLUMNS[:-2])}")
+        want = [v.strip() for v in vals.split(",") if v.strip()]
+        if col in ("freq_hz", "amplitude_deg", "pr"):
+            try:
+                nums = [float(v) for v in want]
+            except ValueError:
+                raise ParameterError(f"--select {spec!r} is invalid: {col} values must be "
+                                     "numbers") from None
+            keep = [m for m in data if any(math.isclose(getattr(m, col), v, rel_tol=1e-6)
+                                           for v in nums)]
+        else:
+            keep = [m for m in data if getattr(m, col).casefold() in
+                    {v.casefold() for v in want}]
+        if not keep:
+            raise ParameterError(f"{source}: no rows left after --select {spec!r}")
+        data = MeasurementSet(tuple(keep), data.source)
+    return data
+
+
 def _bounds(v: str) -> tuple[float, float]:
     lo, hi = (float(s) for s in v.split(":"))
     if not (math.isfinite(lo) and math.isfinite(hi)):
@@ -120,6 +152,7 @@ def run(args) -> int:
             raise ParameterError(f"{args.data}: no rows of joint {args.joint!r}; the file holds "
                                  f"{', '.join(data.joints)}")
         data = sel
+    data = _select(data, args.select, args.data)
     # --joint selects rows and the model joint by label (identify.model_joint), so it must
     # not replace the config's joint with a preset unconditionally
     dargs = copy.copy(args)

@@ -848,8 +848,11 @@ def identify(data: MeasurementSet, names: str | Sequence[str], *, fish: Fish | N
             raise ParameterError(f"bounds for {n!r}, which is not fitted "
                                  f"(fitted: {', '.join(names)})")
     sigma, absolute, notes = measurement_sigma(data)
+    base_j = model.fish.joint
+    own = isinstance(base_j, FeatheringJoint) and base_j.name.casefold() not in \
+        {k.casefold() for k in JOINTS}
     for lab, j in model.joints.items():
-        if j is not model.fish.joint and not (joints and lab in joints):
+        if own and j is not base_j and not (joints and lab in joints):
             desc = (f"K_S = {j.K_S:.4g} N m, K_D = {j.K_D:.4g} N m s"
                     if isinstance(j, FeatheringJoint) else "rigid")
             notes.append(f"rows labelled {lab!r} use the {j.name} preset joint ({desc}), not "
