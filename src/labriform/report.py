@@ -228,6 +228,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
     figs = [k for k in run.results if k not in ("options",)]
     nav = "".join(f'<a href="#{_e(k)}">{_e(k)}</a>' for k in figs)
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items() if k != "total")
+    wall = run.timings.get("total", float("nan")) + run.timings.get("write", 0.0)
     parts = [
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
         "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
@@ -237,7 +238,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
         "<p class=\"meta\">Bio-inspired flexible joints with passive feathering for robotic fish "
         "pectoral fins, <i>Bioinspir. Biomim.</i> 11 036009 (2016), sections 4–6.</p>",
         f"<p class=\"meta\">labriform {_e(run.version)} · started {_e(run.started)} · run time "
-        f"{run.timings.get('total', float('nan')):.1f} s ({_e(timing)}) · engine "
+        f"{wall:.1f} s ({_e(timing)}) · engine "
         f"{_e(run.engine)} · resolution {_e(run.resolution.name)}"
         + (f" · command <code>{_e(command)}</code>" if command else "") + "</p>",
         f"<p class=\"meta\">Model options of every study (except the option comparison): "

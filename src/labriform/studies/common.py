@@ -171,9 +171,13 @@ def netcdf_safe(ds: xr.Dataset) -> xr.Dataset:
 
 
 def study_attrs(key: str, options: ModelOptions, engine: str, **extra) -> dict:
-    """Provenance shared by every study Dataset."""
+    """Provenance shared by every study Dataset: study, version, engine, gait amplitude, the
+    model options (``option_*``) and the robot's body, fin and fluid parameters (SI)."""
+    fish = paper_fish("JF1")
+    robot = {k: float(v) for group in (fish.body, fish.fin, fish.fluid)
+             for k, v in asdict(group).items()}
     return {"study": key, "labriform_version": __version__, "engine": engine,
-            "amplitude_deg": AMPLITUDE_DEG, **options_attrs(options), **extra}
+            "amplitude_deg": AMPLITUDE_DEG, **robot, **options_attrs(options), **extra}
 
 
 #: JF4 with K_D read as 6.4e-4 N m s instead of the printed 6.4e-3 (kappa then equals JF1's

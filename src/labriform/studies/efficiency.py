@@ -107,6 +107,8 @@ def fig16(resolution: Resolution = FULL, *, options: ModelOptions | None = None,
                   fish=paper_fish("JF1"), gait=Gait.from_deg(1.0, AMPLITUDE_DEG, 1.0),
                   options=options, experiment="forward", engine=engine, progress=progress)
     kappa = joint_preset("JF1").kappa
+    for k in ("K_S", "K_D", "joint"):   # the base joint's values: varied here, not provenance
+        ds.attrs.pop(k, None)
     ds = efficiency_map_summary(ds)
     ds.attrs.update(study_attrs("fig16", options, ds.attrs.get("engine", engine),
                                 kappa_s=kappa))

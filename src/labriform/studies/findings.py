@@ -366,7 +366,7 @@ def _fig8_high(results: Results):
             same.append(f"{case}: JF1 faster at {int(np.sum(jv > vv[m]))}/{int(m.sum())}")
     model = (f"Within {SERVO_RATE_LIMIT_DEG_S:g} deg/s the rigid joint reaches at most "
              f"{fmax:.2f} Hz and {_cm(vmax)}; JF1 beats that top rigid speed from "
-             f"{cross:g} Hz on (JF1 at 1.3 Hz: {_cm(float(np.interp(1.3, np.sort(f), s[np.argsort(f)])))})."
+             f"{cross:.2f} Hz on (JF1 at 1.3 Hz: {_cm(float(np.interp(1.3, np.sort(f), s[np.argsort(f)])))})."
              + (f" Without the servo limit, at equal frequency ≥ 1.3 Hz: {'; '.join(same)}."
                 if same else ""))
     reason = ""
@@ -379,7 +379,7 @@ def _fig8_high(results: Results):
                   f"the recovery stroke nearly cancels the power stroke. A rigid recovery at "
                   f"P/R times lower speed instead carries about 1/(P/R) of the power stroke's "
                   f"impulse (quadratic drag, P/R times longer). So JF1 overtakes the best rigid "
-                  f"gait the servo allows only at {cross:g} Hz, not at 1.3 Hz; qualitatively "
+                  f"gait the servo allows only at {cross:.2f} Hz, not at 1.3 Hz; qualitatively "
                   f"the flexible joint does win at the high frequencies the rigid one cannot "
                   f"reach.")
     return ok, model, reason
@@ -606,7 +606,13 @@ def _table_corr(results: Results):
     if any(o is None for o in oks):
         return None, "; ".join(parts), ""
     ok = all(oks)
-    return ok, "Spearman correlation of efficiency with St: " + "; ".join(parts), \
+    st, eff = ds["strouhal"].values.ravel(), ds["efficiency"].values.ravel()
+    m = np.isfinite(st) & np.isfinite(eff) & (st > 0) & (eff > 0)
+    slope = ""
+    if m.sum() >= 3:
+        b = np.polyfit(np.log(st[m]), np.log(eff[m]), 1)[0]
+        slope = f"; all joints pooled, d ln η / d ln St = {b:.2f}"
+    return ok, "Spearman correlation of efficiency with St: " + "; ".join(parts) + slope, \
         "" if ok else "Efficiency and St rise together for some joint in the model."
 
 

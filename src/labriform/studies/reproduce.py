@@ -189,6 +189,7 @@ def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> d
     from ..report import write_report
     from .figures import save
 
+    t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, list[str]] = {}
@@ -204,6 +205,7 @@ def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> d
             write_table2(r, out / "table2.csv")
             written.append("table2.csv")
         files[key] = written
+    run.timings["write"] = time.perf_counter() - t0
     (out / "findings.json").write_text(json.dumps({
         "labriform_version": run.version, "resolution": run.resolution.name,
         "engine": run.engine, "options": options_text(run.options),
