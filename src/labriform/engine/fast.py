@@ -94,9 +94,15 @@ def _valid_values(name: str, vals: np.ndarray, fish: Fish, gait: Gait) -> np.nda
 
 
 def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
-                 options: ModelOptions, experiment: str,
-                 steps: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 options: ModelOptions, experiment: str, settle: float = mt.SETTLE_TIME,
+                 n_cycles: int | None = None, steps: Mapping[str, float] | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-design parameter rows ``(n, N_PARAM)`` and the integer option vector.
+
+    ``settle`` [s] and ``n_cycles`` set the metric window as in
+    :func:`labriform.experiments.forward` (defaults: 30 s and 10 cycles; the anchored
+    experiment's ``n_cycles`` defaults to 5 as in :func:`labriform.experiments.anchored`).
+    ``steps`` overrides :data:`STEP_SETTINGS`.
 
     Applies the design columns to the base fish and gait as
     :func:`labriform.sweep.design_fish_gait` does (``K_S`` keeps the joint's ``kappa`` unless
@@ -186,8 +192,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
             valid &= ~(peak > lim * (1 + 1e-12))
         finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
         valid &= finite
-        settle = mt.SETTLE_TIME
-        kset = np.ceil(settle / T0 - 1e-9)
+        kset = np.ceil(float(settle) / T0 - 1e-9)   # t1 = ceil(settle / T0) T0, metrics.py
         n_p = np.maximum(st["n_power"], 2 * np.ceil(Tp / (2 * st["max_step"])))
         n_r = np.maximum(st["n_recovery"], np.ceil(TR / st["max_step"]))
     n_p = 2 * np.ceil(n_p / 2)
@@ -202,7 +207,11 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     opts[K.O_FLOW] = {"anchored": K.FLOW_ANCHORED, "relative": K.FLOW_RELATIVE}[options.flow]
     opts[K.O_MOMENT] = {"paper": K.MOMENT_PAPER, "full": K.MOMENT_FULL}[options.body_moment]
     opts[K.O_EXPERIMENT] = _EXPERIMENTS[experiment]
-    opts[K.O_NCYCLES] = 5 if experiment == "anchored" else mt.N_CYCLES
+    if n_cycles is None:
+        n_cycles = 5 if experiment == "anchored" else mt.N_CYCLES
+    if int(n_cycles) < 1:
+        raise ParameterError(f"n_cycles = {n_cycles!r} is invalid: must be an integer >= 1")
+    opts[K.O_NCYCLES] = int(n_cycles)
     opts[K.O_NSPAN] = options.n_span
     opts[K.O_NCHORD] = options.n_chord
     opts[K.O_METHOD] = K.METHOD_AUTO
@@ -276,13 +285,17 @@ def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
 def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
                     options: ModelOptions, experiment: str,
                     progress: Callable[[int, int], None] | None = None,
-                    chunk: int = CHUNK) -> dict[str, np.ndarray]:
+                    chunk: int = CHUNK, settle: float = mt.SETTLE_TIME,
+                    n_cycles: int | None = None) -> dict[str, np.ndarray]:
     """Metrics of ``n`` designs given column-wise (the contract of :mod:`labriform.sweep`).
 
     Returns ``{metric: array (n,)}`` with exactly the keys of
-    ``labriform.sweep.METRICS[experiment]``; designs that cannot run are NaN.
+    ``labriform.sweep.METRICS[experiment]``; designs that cannot run are NaN. ``progress``
+    is called as ``progress(done, n)`` after every ``chunk`` designs. ``settle`` and
+    ``n_cycles`` are the protocol's, as in :func:`labriform.experiments.forward`.
     """
-    P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment)
+    P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment,
+                           settle=settle, n_cycles=n_cycles)
     raw = run_table(P, opts, chunk=chunk, progress=progress)
     length = cols.get("length")
     length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
