@@ -45,7 +45,8 @@ def register(subparsers) -> None:
                         "quantity,value[,std] (see labriform.measurements)")
     p.add_argument("--fit", required=True, metavar="NAMES",
                    help="comma-separated parameters to fit, e.g. K_S,K_D or C_D,C_L,C_M "
-                        "(SI units; fitted in log space)")
+                        "(SI units; fitted in log space). K_S alone keeps the joint's "
+                        "kappa = K_D/K_S, so K_D scales with it")
     add_design_arguments(p, gait=False)
     p.add_argument("--select", action="append", default=[], metavar="COLUMN=V1[,V2...]",
                    help="use only the rows whose COLUMN (experiment, joint, freq_hz, "

@@ -690,16 +690,20 @@ class MeasurementModel:
         """Number of distinct model runs one parameter vector needs (all groups)."""
         return sum(len(g.conditions) for g in self.groups)
 
-    def start(self) -> np.ndarray:
-        """The base values of the fitted parameters (joint ones: of the flexible joint)."""
+    def start(self, given: Mapping[str, float] | None = None) -> np.ndarray:
+        """The start of the fitted parameters: ``given`` values, else the base model's (joint
+        ones: of the flexible joint)."""
         out = []
         for n in self.names:
+            if given and n in given:
+                out.append(float(given[n]))
+                continue
             f = next((g.fish for g in self.groups if n in self._names_for[g.joint]),
                      self.groups[0].fish)
             v = f.get(n) if PARAMETER_NAMES[n] != "joint" or hasattr(f.joint, n) else None
             if v is None:
-                raise ParameterError(f"{n} has no start value in the model (e.g. an unset "
-                                     f"max_feathering): give one")
+                raise ParameterError(f"{n} has no value in the base model (e.g. an unset "
+                                     f"max_feathering): give a start value (--start {n}=...)")
             out.append(float(v))
         return np.array(out)
 
@@ -833,12 +837,11 @@ def identify(data: MeasurementSet, names: str | Sequence[str], *, fish: Fish | N
     model = MeasurementModel(data, names, fish=fish, options=options, engine=engine,
                              joints=joints)
     names = model.names
-    x0 = model.start()
-    for n, v in (start or {}).items():
+    for n in start or {}:
         if n not in names:
             raise ParameterError(f"start value for {n!r}, which is not fitted "
                                  f"(fitted: {', '.join(names)})")
-        x0[names.index(n)] = float(v)
+    x0 = model.start(start)
     bnds = []
     for n in names:
         b = (bounds or {}).get(n)
