@@ -1,0 +1,179 @@
+"""``labriform sweep``: evaluate a grid of designs and save it as a netCDF Dataset.
+
+Example (the paper's fig 16a map, 10^4 designs in a few seconds on the fast engine)::
+
+    labriform sweep --joint JF1 --grid K_S=1e-5:1e-3:100:log --grid freq=0.5:3:100 --out map.nc
+
+A grid is ``name=start:stop:num[:log]`` or ``name=v1,v2,...``; ``name`` is any flat parameter
+(``K_S``, ``K_D``, ``C_D``, ...; SI units), ``freq`` [Hz], ``amplitude`` [deg] or ``pr``.
+Sweeping ``K_S`` keeps the joint's ``kappa = K_D / K_S`` unless ``K_D`` is swept too (paper
+section 5). The Dataset has one dimension per grid, named after it, the experiment's metrics
+as data variables (SI units, efficiencies as fractions) and the base parameters, options and
+package version as attributes. No physics here: parsing, calling :func:`labriform.evaluate`,
+saving, printing.
+"""
+
+from __future__ import annotations
+
+import math
+import shlex
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["register", "run", "ProgressBar", "summary"]
+
+_EXPERIMENTS = {"forward": "forward", "swim": "forward", "turn": "turn", "anchored": "anchored"}
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` subcommand to the ``labriform`` parser."""
+    from .cli import add_design_arguments
+    desc = ("evaluate a grid of designs (outer product of the --grid axes) on the fast batched "
+            "engine and save the metrics as a netCDF Dataset")
+    p = subparsers.add_parser("sweep", help=desc, description=desc)
+    add_design_arguments(p)
+    p.add_argument("--grid", action="append", required=True, metavar="NAME=SPEC",
+                   help="a grid axis: NAME=start:stop:num[:log] or NAME=v1,v2,... ; NAME is any "
+                        "parameter (SI units, e.g. K_S, K_D, C_D) or freq [Hz], amplitude [deg], "
+                        "pr (repeatable; one dimension each)")
+    p.add_argument("--experiment", choices=sorted(_EXPERIMENTS), default="forward",
+                   help="forward swimming (default), turning, or anchored body")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast",
+                   help="fast: batched numba kernel (default); reference: scipy, ~5 s a design")
+    p.add_argument("--out", metavar="FILE.nc", help="write the Dataset to this netCDF file")
+    p.add_argument("--progress", action="store_true",
+                   help="show a progress bar on stderr (default: only when stderr is a terminal)")
+    p.set_defaults(func=run)
+
+
+class ProgressBar:
+    """A plain-text progress bar on a stream, for ``progress(done, total)`` callbacks."""
+
+    def __init__(self, stream=None, width: int = 30, label: str = "sweep"):
+        self.stream = stream or sys.stderr
+        self.width = width
+        self.label = label
+        self.t0 = time.perf_counter()
+        self._last = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        frac = done / total if total else 1.0
+        filled = int(round(self.width * frac))
+        if filled == self._last and done < total:
+            return
+        self._last = filled
+        el = time.perf_counter() - self.t0
+        eta = el * (1 - frac) / frac if frac > 0 else math.inf
+        bar = "#" * filled + "-" * (self.width - filled)
+        msg = (f"\r{self.label}: [{bar}] {100 * frac:5.1f}% {done}/{total} designs, "
+               f"{el:.1f} s" + (f", ~{eta:.0f} s left" if done < total and math.isfinite(eta) else ""))
+        self.stream.write(msg)
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _netcdf_attr(v):
+    """An attribute value netCDF can store: str or number (bools as int, None as "none")."""
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if v is None:
+        return "none"
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v)
+    return str(v)
+
+
+def summary(ds, seconds: float | None = None) -> dict:
+    """A JSON-able summary of a sweep Dataset: size, timing, and per metric its range and where
+    its maximum lies."""
+    from .cli import jsonable
+    dims = {d: int(ds.sizes[d]) for d in ds.dims}
+    n = int(np.prod(list(dims.values()))) if dims else 1
+    out = {"experiment": ds.attrs.get("experiment"), "engine": ds.attrs.get("engine"),
+           "designs": n, "dims": dims,
+           "grid": {d: [float(ds[d].values.min()), float(ds[d].values.max()), int(ds.sizes[d])]
+                    for d in ds.dims}}
+    if seconds is not None:
+        out["seconds"] = round(float(seconds), 4)
+        out["designs_per_s"] = round(n / seconds, 1) if seconds > 0 else None
+    metrics = {}
+    for name, da in ds.data_vars.items():
+        v = da.values
+        finite = np.isfinite(v)
+        entry = {"units": da.attrs.get("units", ""), "nan": int(np.isnan(v).sum())}
+        if finite.any():
+            entry["min"] = float(v[finite].min())
+            entry["max"] = float(v[finite].max())
+            idx = np.unravel_index(int(np.argmax(np.where(finite, v, -np.inf))), v.shape)
+            entry["argmax"] = {d: float(ds[d].values[i]) for d, i in zip(da.dims, idx)}
+        metrics[name] = entry
+    out["metrics"] = metrics
+    return jsonable(out)
+
+
+def _print_table(s: dict, file) -> None:
+    grid = ", ".join(f"{d} {lo:g}..{hi:g} ({k})" for d, (lo, hi, k) in s["grid"].items())
+    line = f"sweep ({s['experiment']}, {s['engine']} engine): {s['designs']} designs over {grid}"
+    if "seconds" in s:
+        line += f" in {s['seconds']:.2f} s"
+    print(line, file=file)
+    for name, m in s["metrics"].items():
+        if "max" not in m:
+            print(f"  {name:<22} all NaN", file=file)
+            continue
+        at = ", ".join(f"{d}={v:.4g}" for d, v in m["argmax"].items())
+        nan = f"  ({m['nan']} NaN)" if m["nan"] else ""
+        print(f"  {name:<22} {m['min']:.4g} .. {m['max']:.4g} {m['units']}  max at {at}{nan}",
+              file=file)
+    if s.get("out"):
+        print(f"written to {s['out']}", file=file)
+
+
+def run(args) -> int:
+    """Run ``labriform sweep``; returns the exit status."""
+    from . import __version__
+    from .cli import design_from_args
+    from .params import ParameterError
+    from .sweep import canonical_name, evaluate, parse_grid
+    fish, gait, options = design_from_args(args)
+    grid, specs, seen = {}, {}, {}
+    for spec in args.grid:
+        name, vals = parse_grid(spec)
+        c = canonical_name(name)
+        if c in seen:
+            raise ParameterError(f"--grid {spec!r}: parameter {c!r} is already gridded by "
+                                 f"{seen[c]!r}")
+        seen[c] = spec
+        grid[name] = vals
+        specs[name] = spec.split("=", 1)[1].strip()
+    experiment = _EXPERIMENTS[args.experiment]
+    show = args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty())
+    progress = ProgressBar() if show else None
+    t0 = time.perf_counter()
+    ds = evaluate(grid, fish=fish, gait=gait, options=options, experiment=experiment,
+                  engine=args.engine, progress=progress)
+    seconds = time.perf_counter() - t0
+    ds.attrs.update({f"grid_{k}": v for k, v in specs.items()})
+    ds.attrs["labriform_version"] = __version__
+    ds.attrs["command"] = "labriform sweep " + " ".join(
+        shlex.quote(a) for a in (sys.argv[2:] if len(sys.argv) > 2 and sys.argv[1] == "sweep"
+                                 else []))
+    ds.attrs = {k: _netcdf_attr(v) for k, v in ds.attrs.items()}
+    for v in list(ds.variables.values()):
+        v.attrs = {k: _netcdf_attr(x) for k, x in v.attrs.items()}
+    if args.out:
+        ds.to_netcdf(args.out, engine="scipy")
+    s = summary(ds, seconds)
+    if args.out:
+        s["out"] = args.out
+    if args.json:
+        import json
+        print(json.dumps(s, indent=2))
+    else:
+        _print_table(s, sys.stdout)
+    return 0
