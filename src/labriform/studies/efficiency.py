@@ -19,6 +19,8 @@ from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, for
 
 __all__ = ["fig15", "fig16", "table2", "TABLE2_COLUMNS", "efficiency_map_summary"]
 
+#: relative tolerance of the near-optimal K_S band of fig 16(b)
+NEAR_OPTIMAL = 1e-3
 #: columns of table2.csv, in order
 TABLE2_COLUMNS = ("joint", "freq_hz", "efficiency", "strouhal", "speed_m_s")
 _FLX = ("JF1", "JF2", "JF3")
@@ -71,7 +73,8 @@ def fig15(resolution: Resolution = FULL, *, options: ModelOptions | None = None,
 def efficiency_map_summary(ds: xr.Dataset) -> xr.Dataset:
     """Add fig 16(b) and (c) to an efficiency map with dims ``(K_S, freq)``.
 
-    Adds ``K_S_opt`` (freq): the K_S of maximum efficiency at each frequency;
+    Adds ``K_S_opt`` (freq): the K_S of maximum efficiency at each frequency, with
+    ``K_S_opt_lo``/``K_S_opt_hi`` the range of K_S within 0.1 % of that maximum;
     ``efficiency_opt`` (freq): that efficiency; ``max_efficiency`` (K_S): the best efficiency
     over the frequencies for each K_S; ``freq_opt`` (K_S): the frequency where it occurs.
     """
@@ -91,6 +94,16 @@ def efficiency_map_summary(ds: xr.Dataset) -> xr.Dataset:
     out["max_efficiency"] = ("K_S", np.where(row_ok, eff[np.arange(ks.size), i_f], np.nan),
                              {"units": "1", "long_name": "maximum efficiency over frequency"})
     out["freq_opt"] = ("K_S", np.where(row_ok, fr[i_f], np.nan), {"units": "Hz"})
+    # the near-optimal band: every K_S within 0.1 % of the best at that frequency (the arg-max
+    # alone is arbitrary on a plateau)
+    best = np.where(col_ok, safe.max(axis=0), np.nan)
+    near = np.isfinite(eff) & (eff >= best - NEAR_OPTIMAL * np.abs(best))
+    lo = np.array([ks[near[:, k]].min() if near[:, k].any() else np.nan for k in range(fr.size)])
+    hi = np.array([ks[near[:, k]].max() if near[:, k].any() else np.nan for k in range(fr.size)])
+    out["K_S_opt_lo"] = ("freq", lo, {"units": "N m/rad", "long_name": "smallest K_S within "
+                                      "0.1 % of the maximum efficiency"})
+    out["K_S_opt_hi"] = ("freq", hi, {"units": "N m/rad", "long_name": "largest K_S within "
+                                      "0.1 % of the maximum efficiency"})
     return out
 
 
@@ -143,7 +156,10 @@ def _plot16(ds: xr.Dataset):
     a.set(yscale="log", xlabel="fin-beat frequency (Hz)", ylabel="spring constant K_S (N m/rad)",
           title="(a) efficiency map")
     a.legend(loc="lower right")
-    b.plot(f, ds["K_S_opt"].values, "o-", color="C3")
+    b.fill_between(f, ds["K_S_opt_lo"].values, ds["K_S_opt_hi"].values, color="C3", alpha=0.2,
+                   label="within 0.1 % of the maximum")
+    b.plot(f, ds["K_S_opt"].values, "o-", color="C3", label="arg-max")
+    b.legend(loc="upper left")
     b.set(yscale="log", xlabel="fin-beat frequency (Hz)",
           ylabel="K_S of max. efficiency (N m/rad)", title="(b) optimal K_S vs. frequency",
           ylim=(ks.min() / 1.5, ks.max() * 1.5))

@@ -106,8 +106,8 @@ def _spearman(x, y) -> float:
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3:
         return math.nan
-    rx = np.argsort(np.argsort(x[ok])).astype(float)
-    ry = np.argsort(np.argsort(y[ok])).astype(float)
+    from scipy.stats import rankdata
+    rx, ry = rankdata(x[ok]), rankdata(y[ok])   # ties share their average rank
     if rx.std() == 0 or ry.std() == 0:
         return math.nan
     return float(np.corrcoef(rx, ry)[0, 1])
@@ -205,11 +205,12 @@ def _rank_check(var: str, winner: str, rivals, low: bool, split: float | None, w
         i_end = sel[0] if low else sel[-1]
         vals = ", ".join(f"{j} {scale(float(ds[var].sel(joint=j).values[i_end]))}"
                          for j in joints)
-        model = (f"{winner} has the highest {what} at {len(wins)} of {len(sel)} frequencies "
-                 f"{'below' if low else 'above'} "
-                 f"{split:g} Hz" if split is not None else
-                 f"at {f[i_end]:g} Hz the highest {what} is {best[i_end]}'s")
-        model += f"; at {f[i_end]:g} Hz: {vals}"
+        if split is not None:
+            model = (f"{winner} has the highest {what} at {len(wins)} of {len(sel)} "
+                     f"frequencies {'below' if low else 'above'} {split:g} Hz; at "
+                     f"{f[i_end]:g} Hz: {vals}")
+        else:
+            model = f"at {f[i_end]:g} Hz the highest {what} is {best[i_end]}'s: {vals}"
         if not ok:
             model += f" (best there: {', '.join(losers)})"
         order = [str(j) for j in ds["K_S"].sel(joint=joints).to_series()
@@ -547,23 +548,14 @@ def _soft_limit_reason(ds: xr.Dataset) -> str:
     return "Efficiency rises monotonically as K_S falls on this grid." + plateau
 
 
-def _near_optimal_band(eff_col: np.ndarray, ks: np.ndarray, rel: float = 1e-3
-                       ) -> tuple[float, float]:
-    """Smallest and largest K_S whose efficiency is within ``rel`` of the column's maximum."""
-    m = np.nanmax(eff_col)
-    sel = ks[np.isfinite(eff_col) & (eff_col >= m - rel * abs(m))]
-    return float(sel.min()), float(sel.max())
-
-
 def _fig16_trend(results: Results):
     ds = results["fig16"].data
     kopt, f = ds["K_S_opt"].values, ds["freq"].values
     ks = ds["K_S"].values
     if f.size < 3 or ks.size < 3:
         return None, "grid too coarse", ""
-    eff = ds["efficiency"].transpose("K_S", "freq").values
-    lo_band = _near_optimal_band(eff[:, 0], ks)
-    hi_band = _near_optimal_band(eff[:, -1], ks)
+    lo_band = (float(ds["K_S_opt_lo"].values[0]), float(ds["K_S_opt_hi"].values[0]))
+    hi_band = (float(ds["K_S_opt_lo"].values[-1]), float(ds["K_S_opt_hi"].values[-1]))
     rho = _spearman(f, kopt)
     # the optimum must move up clearly: the near-optimal bands (within 0.1 % of the best) at
     # the lowest and highest frequency do not overlap, and the arg-max trend is positive
