@@ -41,7 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import optimize, stats
 
-from .measurements import SWEEP_EXPERIMENT, Measurement, MeasurementSet
+from .measurements import Measurement, MeasurementSet
 from .params import (JOINTS, PARAMETER_NAMES, FeatheringJoint, Fish, Gait, Joint, ModelOptions,
                      ParameterError, RigidJoint, paper_fish)
 
@@ -803,6 +803,11 @@ class Identification:
                         "quantity": mm.quantity})
         d["notes"] = list(self.notes)
         return d
+
+    def plot(self, fig=None):
+        """Data (error bars) vs the fitted model (:func:`labriform.plots.plot_identification`)."""
+        from . import plots
+        return plots.plot_identification(self, fig=fig)
 
 
 def identify(data: MeasurementSet, names: str | Sequence[str], *, fish: Fish | None = None,

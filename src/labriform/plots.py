@@ -13,7 +13,7 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_swim", "plot_turn", "plot_anchored", "new_figure"]
+__all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "new_figure"]
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):
@@ -73,6 +73,65 @@ def plot_anchored(res, fig=None):
     ax[0, 0].set(xlabel="time (s)", ylabel="feathering angle Λ (deg)",
                  title=f"max per cycle: {', '.join(f'{v:.1f}' for v in res.max_feathering_per_cycle_deg)} deg")
     fig.suptitle(_title(ds, "anchored body"), fontsize=10)
+    return fig
+
+
+def _num(v: float, digits: int = 4) -> str:
+    if v is None or not math.isfinite(v):
+        return "inf" if v == math.inf else "nan"
+    return f"{v:.{digits}g}"
+
+
+def plot_identification(result, n_curve: int = 25, fig=None):
+    """Data (error bars) vs the fitted model, one panel per (experiment, quantity): the model
+    at the measured conditions (crosses) and, where the fast engine runs, as a curve over
+    frequency with its +-1 std band (linearised, :func:`labriform.identify.predict`)."""
+    from .engine import fast
+    from .identify import predict
+    from .measurements import Measurement
+    fit, data, model = result.fit, result.data, result.model
+    panels = list(dict.fromkeys((m.experiment, m.quantity) for m in data))
+    ncols = min(3, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = new_figure(nrows, ncols, size=(4.2 * ncols, 3.4 * nrows), fig=fig)
+    scale = {"speed_m_s": (100.0, "speed (cm/s)"), "turning_radius_m": (100.0, "radius (cm)"),
+             "turning_period_s": (1.0, "period (s)"),
+             "max_feathering_deg": (1.0, "max feathering (deg)"),
+             "mean_thrust_n": (1000.0, "mean thrust (mN)")}
+    for k, (exp, qty) in enumerate(panels):
+        ax = axes[k // ncols, k % ncols]
+        sc, ylabel = scale[qty]
+        idx = [i for i, m in enumerate(data) if (m.experiment, m.quantity) == (exp, qty)]
+        series = list(dict.fromkeys((data[i].joint, data[i].amplitude_deg, data[i].pr)
+                                    for i in idx))
+        for s, (joint, amp, pr) in enumerate(series):
+            color = f"C{s % 10}"
+            ii = [i for i in idx if (data[i].joint, data[i].amplitude_deg, data[i].pr) ==
+                  (joint, amp, pr)]
+            f = np.array([data[i].freq_hz for i in ii])
+            lab = f"{joint}, {amp:g} deg, P/R {pr:g}"
+            ax.errorbar(f, sc * fit.y[ii], yerr=sc * fit.sigma[ii], fmt="o", color=color,
+                        capsize=3, label=f"data: {lab}")
+            ax.plot(f, sc * fit.prediction[ii], "x", color="k", ms=7,
+                    label="fitted model" if s == 0 else None)
+            gfish = next(g.fish for g in model.groups if g.joint == joint)
+            sweep_exp = data[ii[0]].sweep_experiment
+            if len(set(f)) > 1 and n_curve and fast.supports(gfish, model.options, sweep_exp):
+                grid = np.linspace(f.min(), f.max(), n_curve)
+                rows = [Measurement(exp, joint, float(g), amp, pr, qty, 0.0) for g in grid]
+                val, std = predict(fit, lambda X, r=rows: model.predict_conditions(X, r),
+                                   vectorized=True)
+                ax.plot(grid, sc * val, "-", color=color, lw=1)
+                ax.fill_between(grid, sc * (val - std), sc * (val + std), color=color,
+                                alpha=0.2, lw=0)
+        ax.set(xlabel="fin-beat frequency (Hz)", ylabel=ylabel, title=f"{exp}")
+        ax.legend(fontsize=7)
+    for k in range(len(panels), nrows * ncols):
+        axes[k // ncols, k % ncols].set_visible(False)
+    fitted = ", ".join(f"{n} = {fit.values[j]:.3g} ± {_num(fit.std[j], 2)}"
+                       for j, n in enumerate(fit.names))
+    fig.suptitle(f"identify: {fitted}; $\\chi^2_\\nu$ = {_num(fit.chi2_reduced, 3)}",
+                 fontsize=9)
     return fig
 
 
