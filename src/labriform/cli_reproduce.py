@@ -128,7 +128,9 @@ def _run_design(args) -> int:
             raise ParameterError(f"--{name.replace('_', '-')} = {v!r} is invalid: must be a "
                                  "finite number > 0 (mm)")
     try:
-        jd = design.joint_design(args.material, args.depth_mm * 1e-3, args.width_mm * 1e-3,
+        material = {m.upper(): m for m in design.MATERIALS}.get(str(args.material).upper(),
+                                                                args.material)
+        jd = design.joint_design(material, args.depth_mm * 1e-3, args.width_mm * 1e-3,
                                  args.thickness_mm * 1e-3)
     except ValueError as e:
         raise ParameterError(str(e)) from None
