@@ -10,10 +10,8 @@ from .params import (Body, FeatheringJoint, Fin, Fish, Fluid, Gait, ModelOptions
                      ParameterError, RigidJoint, joint_preset, paper_fish)
 from .experiments import anchored, forward, turn  # noqa: E402
 from .sweep import evaluate, evaluate_points  # noqa: E402
-from .identify import identify  # noqa: E402
 from .measurements import load_measurements  # noqa: E402
 
 __all__ = ["__version__", "Body", "FeatheringJoint", "Fin", "Fish", "Fluid", "Gait",
            "ModelOptions", "ParameterError", "RigidJoint", "joint_preset", "paper_fish",
-           "forward", "turn", "anchored", "evaluate", "evaluate_points", "identify",
-           "load_measurements"]
+           "forward", "turn", "anchored", "evaluate", "evaluate_points", "load_measurements"]
