@@ -197,7 +197,7 @@ def test_etd_coefficients_are_the_phi_functions():
                         (1e-2, 0.05, 0.01)):
         A = np.array([[0.0, 1.0], [-K_S / fin.I_p, -K_D / fin.I_p]])
         out = np.zeros(16)
-        K.etd_coefficients(A[1, 0], A[1, 1], h, out)
+        K.etd_coefficients(A[1, 0], A[1, 1], h, out, np.zeros((25, 5)))
 
         def phis(Z):
             M = np.zeros((5, 5))

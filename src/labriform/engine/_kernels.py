@@ -103,7 +103,7 @@ _CACHE = True
 # ----------------------------------------------------------------------------------------------
 # ETDRK4 coefficients from the augmented matrix exponential
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _matmul(A, B, n, C):
     """``C = A B`` for n x n matrices (C distinct from A and B)."""
     for i in range(n):
@@ -116,10 +116,11 @@ def _matmul(A, B, n, C):
                     C[i, j] += a * B[k, j]
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _expm(W, n, work):
     """exp(W) of an n x n matrix (n <= 5) by scaling and squaring with a degree-14 Taylor
-    polynomial; ``work`` is a (4, 5, 5) scratch array. Returns a view into ``work``."""
+    polynomial; ``work`` is a (20, 5) scratch array; the result is left in ``work[5:5 + n, :n]``.
+    """
     nrm = 0.0
     for j in range(n):
         s = 0.0
@@ -131,10 +132,10 @@ def _expm(W, n, work):
         nrm *= 0.5
         sq += 1
     scale = 0.5 ** sq
-    X = work[0, :n, :n]
-    E = work[1, :n, :n]
-    T = work[2, :n, :n]
-    U = work[3, :n, :n]
+    X = work[0:n, :n]
+    E = work[5:5 + n, :n]
+    T = work[10:10 + n, :n]
+    U = work[15:15 + n, :n]
     for i in range(n):
         for j in range(n):
             X[i, j] = W[i, j] * scale
@@ -152,11 +153,10 @@ def _expm(W, n, work):
         for i in range(n):
             for j in range(n):
                 E[i, j] = U[i, j]
-    return E
 
 
-@njit(cache=_CACHE)
-def etd_coefficients(a21, a22, h, out):
+@njit(cache=_CACHE, _nrt=False)
+def etd_coefficients(a21, a22, h, out, work):
     """ETDRK4 coefficients for ``A = [[0, 1], [a21, a22]]`` and step ``h`` into ``out[16]``.
 
     ``out[0:4]`` = exp(A h) (row-major), ``out[4:8]`` = exp(A h / 2), ``out[8:10]`` =
@@ -165,16 +165,20 @@ def etd_coefficients(a21, a22, h, out):
     term of the fin equation is ``(0, n)``, so only the phi-functions' second columns matter.
     The phi-functions come from one exponential of the augmented matrix
     ``[[A h, e2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 0]]`` (Al-Mohy & Higham 2011).
+    ``work`` is a (25, 5) scratch array.
     """
-    work = np.zeros((5, 5, 5))
-    W = work[4]
+    W = work[20:25, :]
+    for i in range(5):
+        for j in range(5):
+            W[i, j] = 0.0
     W[0, 1] = h
     W[1, 0] = a21 * h
     W[1, 1] = a22 * h
     W[1, 2] = 1.0
     W[2, 3] = 1.0
     W[3, 4] = 1.0
-    E = _expm(W, 5, work)
+    _expm(W, 5, work[0:20, :])
+    E = work[5:10, :]
     out[0] = E[0, 0]
     out[1] = E[0, 1]
     out[2] = E[1, 0]
@@ -191,7 +195,8 @@ def etd_coefficients(a21, a22, h, out):
     W[1, 0] = a21 * 0.5 * h
     W[1, 1] = a22 * 0.5 * h
     W[1, 2] = 1.0
-    E2 = _expm(W, 3, work)
+    _expm(W, 3, work[0:20, :])
+    E2 = work[5:8, 0:3]
     out[4] = E2[0, 0]
     out[5] = E2[0, 1]
     out[6] = E2[1, 0]
@@ -203,7 +208,7 @@ def etd_coefficients(a21, a22, h, out):
 # ----------------------------------------------------------------------------------------------
 # servo, fin loads, body loads
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def servo(stroke, tau, A, T_p, T_R):
     """``(gamma, gamma_dot, gamma_ddot)`` at time ``tau`` into a stroke (DESIGN §3 item 14)."""
     if stroke == POWER:
@@ -222,7 +227,7 @@ def servo(stroke, tau, A, T_p, T_R):
 _FASTMATH = {"reassoc", "contract", "nsz"}  # lets LLVM vectorise the quadrature sums
 
 
-@njit(cache=_CACHE, fastmath=_FASTMATH)
+@njit(cache=_CACHE, fastmath=_FASTMATH, _nrt=False)
 def _quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, S, o):
     """Blade-element sums over the quadrature points for an element velocity ``R A + c B + U``.
 
@@ -272,7 +277,7 @@ def _quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign,
     S[o + 7] = Sv2
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, Q, aoa, buf,
               o):
     """Loads on a left fin, as :func:`labriform.hydro.fin_loads` (eqs 11-15, DESIGN §3 1-5).
@@ -355,7 +360,7 @@ def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, 
     buf[o + 4] = tz - cp * Fx
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def body_loads(Vx, Vy, om, prm):
     """Body drag, lift and yaw damping ``(f_x, f_y, M_D)``, as :func:`labriform.body.body_loads`."""
     V2 = Vx * Vx + Vy * Vy
@@ -375,7 +380,7 @@ def body_loads(Vx, Vy, om, prm):
     return sgn * (-FD * cb + FL * sb), sgn * (-FD * sb - FL * cb), MD
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def body_rhs(Y, F, fr, prm, G, gr):
     """Time derivative ``G[gr]`` of the momentum-form body state ``Y`` under forcing ``F[fr]``."""
     mx = prm[P_MX]
@@ -405,7 +410,7 @@ def body_rhs(Y, F, fr, prm, G, gr):
 # ----------------------------------------------------------------------------------------------
 # one design: the fins' stage evaluation and a step with events
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _fin_centre(cg, sg, gd, cL, sL, ld, prm):
     """Velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` of the fin centre (s=S/2, c=C/2)."""
     Rc = prm[P_L1] + 0.5 * prm[P_S]
@@ -415,14 +420,14 @@ def _fin_centre(cg, sg, gd, cL, sL, ld, prm):
     return vcx, vcy, Rc * cg - cc * sg * sL, Rc * sg + cc * cg * sL
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _trig(lam):
     if lam == 0.0:
         return 1.0, 0.0
     return math.cos(lam), math.sin(lam)
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     """Evaluate all fins at one stage: forcing channels ``F[r]``, hydro terms ``Nn[r] = M/I_p``.
 
@@ -491,7 +496,7 @@ def _stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
             F[r, F_M] += -sgn * cp * tmp[80]
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
     """Net feathering moment on fin ``i`` at rest on the stop of ``mode`` (N m).
 
@@ -541,14 +546,14 @@ def _stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
     return tmp[82] - prm[P_KS] * lam_s
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _held(mode, m):
     if mode == AT_STOP:
         return m <= HOLD_TOL
     return m >= -HOLD_TOL
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _hermite(y0, d0, y1, d1, h, th):
     t2 = th * th
     t3 = t2 * th
@@ -556,7 +561,7 @@ def _hermite(y0, d0, y1, d1, h, th):
             + (t3 - t2) * h * d1)
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _hermite_cross(y0, d0, y1, d1, h, level, sgn):
     """First theta in (0, 1] where the Hermite cubic passes ``level``.
 
@@ -582,7 +587,7 @@ def _hermite_cross(y0, d0, y1, d1, h, level, sgn):
     return 0.5 * (lo + hi)
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _hermite_max(y0, d0, y1, d1, h):
     """Largest value of the Hermite cubic on [0, 1] where its slope turns from + to -."""
     # derivative (per unit theta): a th^2 + b th + c
@@ -606,7 +611,7 @@ def _hermite_max(y0, d0, y1, d1, h):
     return best
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
           fy_new, Y_new, Fst, Nst, tmp, Gst):
     """One ETDRK4 (fins) / RK4 (body) step of length h from ``tau``; no event handling.
@@ -693,7 +698,7 @@ def _step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
                                               + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y,
              coupled, track, w, tab, ntab):
     """Advance one regular step [tau0, tau0 + H] of a stroke, handling every event inside.
@@ -738,7 +743,7 @@ def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y
         if full_step:
             cf = coef_reg
         else:
-            etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef)
+            etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef, w[7])
             cf = coef
         _step(ctx, opts, prm, Q, strokes, tau, h, cf, fy, modes, Y, coupled, fy_new,
               Y_new, Fst, Nst, tmp, Gst)
@@ -775,7 +780,7 @@ def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y
         if ev_fin >= 0 and th_ev > 0.0:
             # redo the step up to the event
             h = th_ev * h
-            etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef)
+            etd_coefficients(-prm[P_KS] / prm[P_IP], -prm[P_KD] / prm[P_IP], h, coef, w[7])
             _step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled, fy_new,
                   Y_new, Fst, Nst, tmp, Gst)
         if ev_fin < 0 or th_ev > 0.0:
@@ -823,7 +828,7 @@ def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y
             break
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp):
     """Store each fin's (gamma, gamma_dot, Lambda, Lambda_dot) at ``tau`` in ``tmp[16:24]``."""
     for k in range(nf):
@@ -838,7 +843,7 @@ def _store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp):
             tmp[19 + 4 * k] = 0.0
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _liftoff_time(ctx, opts, prm, Q, strokes, tau, h, i, mode, Y0, Y1, fy0, fy1,
                   modes, coupled, tmp):
     """Fraction of the step at which held fin ``i``'s net moment crosses ``HOLD_TOL`` (bisection).
@@ -868,7 +873,7 @@ def _liftoff_time(ctx, opts, prm, Q, strokes, tau, h, i, mode, Y0, Y1, fy0, fy1,
 # ----------------------------------------------------------------------------------------------
 # stroke schedule
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _segment(prm, seg):
     """Segment ``seg`` of a cycle [k T0, (k+1) T0]: (stroke, tau0, duration, n_steps, offset).
 
@@ -889,7 +894,7 @@ def _segment(prm, seg):
 @njit(cache=_CACHE)
 def _new_work(nf):
     return (np.zeros((2, 2)), np.zeros((1, N_BODY)), np.zeros((4, N_CH)), np.zeros((4, 2)),
-            np.zeros((1, 112)), np.zeros((4, N_BODY)), np.zeros((1, 16)))
+            np.zeros((1, 112)), np.zeros((4, N_BODY)), np.zeros((1, 16)), np.zeros((25, 5)))
 
 
 @njit(cache=_CACHE)
@@ -977,7 +982,7 @@ def _surge_table(tab, ns, prm):
     return out
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _replay_1d(u, st, prm, want_deriv):
     """One cycle of the surge equation over a compact table: ``(u_end, int V dt, du_end/du)``.
 
@@ -1012,7 +1017,7 @@ def _replay_1d(u, st, prm, want_deriv):
     return u, X, du
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, _nrt=False)
 def _replay_3d(Y, tab, ns, prm, w):
     """One cycle of the planar body (eqs 23-31, momentum form) over a forcing table; in place."""
     Gst = w[5]
@@ -1339,8 +1344,9 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     a22 = -prm[P_KD] / prm[P_IP]
     coef_p = np.zeros(16)
     coef_r = np.zeros(16)
-    etd_coefficients(a21, a22, 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2), coef_p)
-    etd_coefficients(a21, a22, prm[P_TR] / int(prm[P_NR]), coef_r)
+    scratch = np.zeros((25, 5))
+    etd_coefficients(a21, a22, 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2), coef_p, scratch)
+    etd_coefficients(a21, a22, prm[P_TR] / int(prm[P_NR]), coef_r, scratch)
     exp = opts[O_EXPERIMENT]
     periodic = (opts[O_METHOD] == METHOD_AUTO and opts[O_STOPPER] == STOPPER_RESET
                 and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))
