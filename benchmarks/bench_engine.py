@@ -179,7 +179,7 @@ def main(argv=None) -> int:
     res["map_1e4"] = {"seconds": t4, "designs_per_s": 1e4 / t4, "seconds_1e3": t3,
                       "marginal_s_per_design": marginal, "marginal_designs_per_s": 1 / marginal,
                       "nan": int(np.isnan(m["speed_m_s"]).sum())}
-    print(f"\n[fig-16a map: K_S 1e-5..1e-3 (log, 100) x freq 0.5..3 Hz (100), JF1 kappa]")
+    print("\n[fig-16a map: K_S 1e-5..1e-3 (log, 100) x freq 0.5..3 Hz (100), JF1 kappa]")
     print(f"  10^4 designs: {t4:.2f} s  ({1e4 / t4:.0f} designs/s); 10^3: {t3:.3f} s")
     print(f"  marginal cost: {marginal * 1e6:.0f} us/design ({1 / marginal:.0f} designs/s)")
     print(f"  vs reference: {res['forward, anchored flow, reset stopper']['reference_s_per_design'] / marginal:.0f} x per design")

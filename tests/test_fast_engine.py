@@ -23,7 +23,7 @@ from labriform import experiments as ex
 from labriform import sweep
 from labriform.engine import _kernels as K
 from labriform.engine import fast
-from labriform.params import FeatheringJoint, Gait, ModelOptions, ParameterError, paper_fish
+from labriform.params import Gait, ModelOptions, ParameterError, paper_fish
 
 REL_TOL = {"speed_m_s": 2e-3, "speed_bl_s": 2e-3, "strouhal": 2e-3, "efficiency": 5e-3,
            "froude_efficiency": 5e-3, "cost_of_transport": 5e-3, "turning_radius_m": 5e-3,
@@ -390,3 +390,17 @@ def test_progress_is_reported_between_chunks():
 def test_kernels_are_compiled_with_an_on_disk_cache():
     for fn in (K.run_batch, K.run_serial, K.run_design):
         assert type(fn._cache).__name__ == "FunctionCache", fn
+
+
+def test_signed_aoa_reading_on_the_stopper_is_alpha_90():
+    """A fin held on its stopper in the anchored flow meets the water at alpha = 90 deg, so the
+    ``signed`` reading equals the paper's there: a rigid joint gives identical metrics. (The
+    kernel forms ``v.m = -c gamma_dot sin(Lambda)`` exactly; the reference path's
+    ``vx cos(g) + vy sin(g)`` leaves a roundoff sign on the stopper -- see the engine notes.)"""
+    cols = {"freq": np.array([0.8, 2.0]), "pr": np.array([1.0, 3.0])}
+    a = fast.evaluate_points(cols, 2, fish=paper_fish("rigid"), gait=Gait(),
+                             options=ModelOptions(aoa="signed"), experiment="forward")
+    b = fast.evaluate_points(cols, 2, fish=paper_fish("rigid"), gait=Gait(), options=ANCH,
+                             experiment="forward")
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
