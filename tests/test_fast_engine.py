@@ -87,11 +87,14 @@ CASES = [
     ("forward", "JF2", {"freq": 1.0}, ModelOptions(flow="relative", stopper="contact"), SHORT),
     ("forward", "JF1", {"freq": 2.0}, ModelOptions(aoa="3d"), SHORT),
     ("forward", "JF1", {"freq": 2.5, "max_feathering": 0.25}, ANCH, SHORT),
+    ("forward", "JF1", {"freq": 1.5, "amplitude": 35.0}, ANCH, SHORT),
+    ("forward", "JF2", {"freq": 2.0}, ModelOptions(n_span=12, n_chord=4), SHORT),
     ("turn", "JF1", {"freq": 1.5}, ANCH, SHORT),
     ("turn", "rigid", {"freq": 1.0, "pr": 2.0}, ANCH, SHORT),
     ("turn", "JF1", {"freq": 2.0}, CONTACT, SHORT),
     ("turn", "JF1", {"freq": 1.5}, REL, SHORT),
     ("turn", "JF1", {"freq": 2.0}, ModelOptions(body_moment="full"), SHORT),
+    ("turn", "JF3", {"freq": 1.5, "C_D": 0.6, "C_L": 3.0, "C_M": 1e-3}, ANCH, SHORT),
     ("anchored", "JF1", {"freq": 2.0}, ANCH, {}),
     ("anchored", "JF1", {"freq": 1.5}, CONTACT, {}),
 ]
@@ -99,7 +102,8 @@ CASES = [
 
 def _id(case):
     exp, joint, values, opt, proto = case
-    o = ",".join(f"{k}={getattr(opt, k)}" for k in ("stopper", "flow", "aoa", "body_moment")
+    o = ",".join(f"{k}={getattr(opt, k)}" for k in ("stopper", "flow", "aoa", "body_moment",
+                                                    "n_span", "n_chord")
                  if getattr(opt, k) != getattr(ModelOptions(), k))
     v = ",".join(f"{k}={v:g}" for k, v in values.items())
     return f"{exp}-{joint}-{v}" + (f"-{o}" if o else "") + ("-short" if proto else "")
