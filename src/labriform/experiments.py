@@ -102,8 +102,37 @@ def _max_feathering(run: ReferenceRun, t1: float, t2: float) -> float:
     return max(0.0, max(vals))
 
 
+class _Result:
+    """What every experiment result does: metrics as a dict, xarray, force terms, a figure."""
+
+    METRICS: tuple[str, ...] = ()
+    _PLOT = ""
+
+    def metrics(self) -> dict[str, float]:
+        """The CLI's metrics of this experiment, as a dict (SI units, fractions)."""
+        return {k: float(getattr(self, k)) for k in self.METRICS}
+
+    def to_xarray(self) -> xr.Dataset:
+        """The time series with the metrics as attributes."""
+        ds = self.series.copy() if self.series is not None else xr.Dataset()
+        ds.attrs.update(self.metrics())
+        return ds
+
+    def forces(self) -> xr.Dataset:
+        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
+        if self.run is None:
+            raise ValueError("this result was computed with keep_series=False; rerun with "
+                             "keep_series=True to get its force terms")
+        return terms_dataset(self.run)
+
+    def plot(self, fig=None):
+        """A matplotlib Figure of the result (drawn by :mod:`labriform.plots`)."""
+        from . import plots
+        return getattr(plots, self._PLOT)(self, fig=fig)
+
+
 @dataclass(frozen=True)
-class SwimResult:
+class SwimResult(_Result):
     """Forward swimming from rest (section 4.1, DESIGN §3 item 15). SI units, fractions.
 
     speed_m_s, speed_bl_s : V_mean over the window [m/s], [body lengths/s]
@@ -130,27 +159,11 @@ class SwimResult:
     METRICS = ("speed_m_s", "speed_bl_s", "strouhal", "efficiency", "froude_efficiency",
                "cost_of_transport", "max_feathering_deg")
 
-    def metrics(self) -> dict[str, float]:
-        """The CLI's metrics as a dict."""
-        return {k: float(getattr(self, k)) for k in self.METRICS}
-
-    def to_xarray(self) -> xr.Dataset:
-        ds = self.series.copy() if self.series is not None else xr.Dataset()
-        ds.attrs.update({k: float(v) for k, v in self.metrics().items()})
-        return ds
-
-    def forces(self) -> xr.Dataset:
-        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
-        return terms_dataset(self.run)
-
-    def plot(self, fig=None):
-        """Speed history, trajectory and feathering angle (matplotlib Figure)."""
-        from . import plots
-        return plots.plot_swim(self, fig=fig)
+    _PLOT = "plot_swim"
 
 
 @dataclass(frozen=True)
-class TurnResult:
+class TurnResult(_Result):
     """Turning with the left fin only (section 4.4, DESIGN §3 item 15).
 
     turning_radius_m [m], turning_period_s [s], yaw_rate [rad/s] (mean, signed; negative is a
@@ -168,25 +181,11 @@ class TurnResult:
 
     METRICS = ("turning_radius_m", "turning_period_s")
 
-    def metrics(self) -> dict[str, float]:
-        return {k: float(getattr(self, k)) for k in self.METRICS}
-
-    def to_xarray(self) -> xr.Dataset:
-        ds = self.series.copy() if self.series is not None else xr.Dataset()
-        ds.attrs.update(self.metrics())
-        return ds
-
-    def forces(self) -> xr.Dataset:
-        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
-        return terms_dataset(self.run)
-
-    def plot(self, fig=None):
-        from . import plots
-        return plots.plot_turn(self, fig=fig)
+    _PLOT = "plot_turn"
 
 
 @dataclass(frozen=True)
-class AnchoredResult:
+class AnchoredResult(_Result):
     """Anchored body (section 4.4, fig 9): the fins beat, the body is held.
 
     max_feathering_per_cycle_deg : (n_cycles,) largest Lambda in each cycle [deg]
@@ -203,21 +202,7 @@ class AnchoredResult:
 
     METRICS = ("max_feathering_deg", "mean_thrust_n")
 
-    def metrics(self) -> dict[str, float]:
-        return {k: float(getattr(self, k)) for k in self.METRICS}
-
-    def to_xarray(self) -> xr.Dataset:
-        ds = self.series.copy() if self.series is not None else xr.Dataset()
-        ds.attrs.update(self.metrics())
-        return ds
-
-    def forces(self) -> xr.Dataset:
-        """The physics broken into its terms at each sample (:func:`terms_dataset`)."""
-        return terms_dataset(self.run)
-
-    def plot(self, fig=None):
-        from . import plots
-        return plots.plot_anchored(self, fig=fig)
+    _PLOT = "plot_anchored"
 
 
 def _run(model: Model, t2: float, t1: float, **kw) -> ReferenceRun:
