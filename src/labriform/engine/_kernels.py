@@ -40,7 +40,25 @@ interpolant.
 every power stroke, so its loads are an exactly periodic function of time: one cycle is
 integrated per design (:func:`_fin_cycle_table`), storing the four stage values of the body
 forcing per step, and the body's RK4 is then replayed over that table for as many cycles as
-needed, or its periodic orbit is found by Newton's method on the cycle map.
+needed, or its periodic orbit is found by Newton's method on the cycle map. Replaying the
+table is the same discrete scheme as marching fins and body together (tested to roundoff).
+
+*Transient.* The reference protocol starts from rest and measures after ``ceil(30 s / T0)``
+cycles; a slow design has not settled by then. The steady state is used only when the
+contraction of the cycle map at its fixed point, ``lambda``, makes the remainder of the
+transient, ``~2 |V*| lambda^K`` for quadratic drag, smaller than :data:`TRANSIENT_TOL`;
+otherwise the protocol is integrated cycle by cycle over the table.
+
+*Blade elements.* The element velocity is affine in the span and chord coordinates, so the
+eq-11 sums reduce to eight scalar quadrature sums (:func:`_quad_sums`, vectorised with
+``fastmath`` reassociation: deterministic for a given build, independent of the batch).
+``v.m = -c gamma_dot sin(Lambda)`` comes out exactly, so the ``aoa="signed"`` reading has no
+roundoff sign on the stopper, where ``alpha = 90 deg``.
+
+*Performance notes.* Functions on the hot path that allocate nothing are compiled with
+``_nrt=False``: numba otherwise increfs and decrefs every array argument of every call
+(atomic operations), which cost more than the physics of a stage. Scratch arrays are
+allocated once per design (:func:`_new_work`) and passed down.
 """
 
 from __future__ import annotations
@@ -704,9 +722,9 @@ def _advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y
     """Advance one regular step [tau0, tau0 + H] of a stroke, handling every event inside.
 
     ``forced[i]``: fin i is held on its stopper whatever the moment (reset stopper, power
-    stroke). ``fy``, ``modes``, ``Y`` are updated in place. ``track`` accumulates the largest
-    Lambda (``w.lmax`` is ``track[0]``). When ``tab`` has rows, every sub-step's ``h`` and stage
-    forcing are appended to it at row ``ntab[0]``. Returns nothing.
+    stroke). ``fy``, ``modes``, ``Y`` are updated in place. ``track[0]`` accumulates the
+    largest Lambda while ``track[1]`` is set. When ``tab`` has rows, every sub-step's ``h`` and
+    stage forcing are appended to it at row ``ntab[0]``. ``w`` is :func:`_new_work`'s scratch.
     """
     nf = int(ctx[0])
     fy_new = w[0]
@@ -893,6 +911,11 @@ def _segment(prm, seg):
 
 @njit(cache=_CACHE)
 def _new_work(nf):
+    """Scratch of one design: ``(fin states, body state, stage forcing [4, N_CH], stage hydro
+    terms [4, 2], temporaries [112], body stage derivatives [4, N_BODY], ETD coefficients [16],
+    matrix-exponential scratch [25, 5])``; see :func:`_stage` and :func:`_step` for ``tmp``'s
+    layout (0-7 fin trig, 16-23 fin kinematics, 24-25 servo rates, 40-57 stage states,
+    64-73 interpolated body state, 80-92 fin loads)."""
     return (np.zeros((2, 2)), np.zeros((1, N_BODY)), np.zeros((4, N_CH)), np.zeros((4, 2)),
             np.zeros((1, 112)), np.zeros((4, N_BODY)), np.zeros((1, 16)), np.zeros((25, 5)))
 

@@ -18,6 +18,18 @@ What it computes, and how (see :mod:`labriform.engine._kernels` for the numerics
 
 Every design is evaluated independently and deterministically, so results are bitwise the same
 whatever the batch size, the chunking or the number of threads.
+
+Agreement with the reference path (``tests/test_fast_engine.py``): speed and Strouhal number
+within ~1e-5 relative on typical designs (2e-4 at worst, on designs with almost no net
+thrust), efficiencies within ~1e-4, max feathering within 1e-4 deg, turning radius and period
+within ~1e-4; the stated tolerances are 0.2 %, 0.5 %, 0.2 deg and 0.5 %. The ``aoa="signed"``
+reading cannot be checked against the reference at present: the reference integration stalls
+on a roundoff-level sign of ``v.m`` on the stopper (see :mod:`labriform.engine._kernels`).
+
+Cost (``benchmarks/bench_engine.py``, 2 cores): ~0.3 ms for one design after warm-up, ~70 us
+per design in a 10^4-design map, ~3 ms per design marched (relative flow, contact stopper).
+The first call compiles the kernels (~25 s) into numba's on-disk cache; later processes load
+them in ~0.2 s.
 """
 
 from __future__ import annotations
