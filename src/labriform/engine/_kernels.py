@@ -958,7 +958,7 @@ def _fin_cycle_table(prm, opts, Q, nf_active, mult, coef_p, coef_r):
     ctx = np.array([float(nf_active), mult, 0.0])
     n_p = int(prm[P_NP])
     n_r = int(prm[P_NR])
-    cap = n_p + n_r + 4 * MAX_EVENTS_PER_STEP + 16
+    cap = n_p + n_r + 16 * MAX_EVENTS_PER_STEP   # room for event sub-steps
     tab = np.zeros((cap, 25))
     ntab = np.zeros(1, dtype=np.int64)
     w = _new_work(2)
