@@ -90,3 +90,20 @@ def test_rigid_power_stroke_integrates_to_closed_form():
     work = run.acc[i, ACCUMULATORS.index("water_work")]
     assert thrust == pytest.approx(K * Q2 * math.pi * A * w * j1(A) / 2, rel=1e-7)
     assert work == pytest.approx(2 / 3 * K * Q3 * A ** 3 * w ** 2, rel=1e-7)
+
+
+def test_signed_aoa_on_the_stopper_is_the_closed_form():
+    """Held on the stopper alpha = 90 deg: the signed reading equals the paper's in both strokes,
+    whatever the roundoff in v.m."""
+    for gamma, gdot, sign in [(1.3, 2.0, -1.0), (1.9, -2.5, 1.0), (0.7, 3.1, -1.0)]:
+        a = hydro.locked_loads(gamma, gdot, FIN, FLUID)
+        b = hydro.fin_loads(gamma, gdot, 0.0, 0.0, FIN, FLUID, Q, aoa="signed", stroke_sign=sign)
+        np.testing.assert_allclose(b.force, a.force, rtol=1e-12, atol=1e-18)
+        assert b.feather_moment == pytest.approx(a.feather_moment, rel=1e-12)
+
+
+def test_signed_aoa_reference_run_finishes():
+    import labriform as lf
+    r = lf.forward(lf.paper_fish("JF1"), lf.Gait.from_deg(1.5, 25.0), lf.ModelOptions(aoa="signed"),
+                   settle=2.0, n_cycles=1, keep_series=False)
+    assert r.speed_m_s == r.speed_m_s  # finite, not NaN

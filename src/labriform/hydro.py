@@ -96,8 +96,11 @@ def _sin_alpha(vn, vm, vabs, aoa: str, stroke_sign: float):
         ratio = np.where(h > 0.0, vn / np.where(h > 0, h, 1.0), 0.0)
     if aoa == "paper":
         return np.abs(ratio)
-    # signed: sin(atan(v.n' / v.m')) with the stroke's own normal n' = stroke_sign * n
-    return stroke_sign * ratio * np.where(vm < 0.0, -1.0, 1.0)
+    # signed: sin(atan(v.n' / v.m')) with the stroke's own normal n' = stroke_sign * n. An element
+    # moving along n has v.m = 0 in exact arithmetic (atan(+-inf) = +-90 deg); roundoff must not
+    # flip that sign, so |v.m| at roundoff level counts as +0.
+    vm_sign = np.where(vm < -1e-12 * np.maximum(vabs, 1e-300), -1.0, 1.0)
+    return stroke_sign * ratio * vm_sign
 
 
 def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, fluid: Fluid,

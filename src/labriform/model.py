@@ -154,7 +154,8 @@ def _hydro_loads(t: float, gamma: float, gdot: float, Lam: float, Ldot: float, y
     fish, opt = p.fish, p.options
     relative = opt.flow == "relative" and not p.hold_body
     base, yaw = _left_frame_motion(y, side, relative)
-    if Lam == 0.0 and Ldot == 0.0 and base == (0.0, 0.0) and yaw == 0.0 and opt.aoa != "signed":
+    # on the stopper in still water alpha = 90 deg, where all three aoa readings agree
+    if Lam == 0.0 and Ldot == 0.0 and base == (0.0, 0.0) and yaw == 0.0:
         return hydro.locked_loads(gamma, gdot, fish.fin, fish.fluid, fish.body.c_p)
     sign = -1.0 if in_power_stroke(t, p.gaits[side]) else 1.0
     return hydro.fin_loads(gamma, gdot, Lam, Ldot, fish.fin, fish.fluid, p.quad, aoa=opt.aoa,
