@@ -86,6 +86,8 @@ CASES = [
     ("forward", "JF1", {"freq": 1.5}, REL, SHORT),
     ("forward", "JF2", {"freq": 1.0}, ModelOptions(flow="relative", stopper="contact"), SHORT),
     ("forward", "JF1", {"freq": 2.0}, ModelOptions(aoa="3d"), SHORT),
+    ("forward", "JF1", {"freq": 2.0}, ModelOptions(aoa="signed", stopper="contact"), SHORT),
+    ("forward", "JF2", {"freq": 1.5}, ModelOptions(aoa="signed", flow="relative"), SHORT),
     ("forward", "JF1", {"freq": 2.5, "max_feathering": 0.25}, ANCH, SHORT),
     ("forward", "JF1", {"freq": 1.5, "amplitude": 35.0}, ANCH, SHORT),
     ("forward", "JF2", {"freq": 2.0}, ModelOptions(n_span=12, n_chord=4), SHORT),

@@ -10,8 +10,9 @@ Readings of the paper (DESIGN §3):
 
 * item 1 — eq 4's ``|v_p|`` is ``|v|^2``: ``dF = -1/2 rho C_n |v| v C ds``;
 * item 2 — ``C_n = C_n_max |sin(alpha)|`` with ``tan(alpha) = (v.n)/(v.m)`` as printed
-  (option ``aoa``: ``"signed"`` keeps the sign of sin(alpha) with the stroke's own normal,
-  eq 2's in the power stroke and eq 9's in the recovery; ``"3d"`` uses ``|v.n| / |v|``);
+  (option ``aoa``: ``"signed"`` keeps the sign of sin(alpha), ``alpha = atan2(v.n', v.m)`` with
+  the stroke's own normal ``n'``, eq 2's in the power stroke and eq 9's in the recovery, so that
+  C_n < 0 where the water strikes the fin's rear face; ``"3d"`` uses ``|v.n| / |v|``);
 * item 3 — the element area is ``dc ds``;
 * item 5 — the feathering moment is ``m . int c p x dF``.
 
@@ -96,11 +97,11 @@ def _sin_alpha(vn, vm, vabs, aoa: str, stroke_sign: float):
         ratio = np.where(h > 0.0, vn / np.where(h > 0, h, 1.0), 0.0)
     if aoa == "paper":
         return np.abs(ratio)
-    # signed: sin(atan(v.n' / v.m')) with the stroke's own normal n' = stroke_sign * n. An element
-    # moving along n has v.m = 0 in exact arithmetic (atan(+-inf) = +-90 deg); roundoff must not
-    # flip that sign, so |v.m| at roundoff level counts as +0.
-    vm_sign = np.where(vm < -1e-12 * np.maximum(vabs, 1e-300), -1.0, 1.0)
-    return stroke_sign * ratio * vm_sign
+    # signed: sin(alpha) = v.n' / |v_mn| with the stroke's own normal n' = stroke_sign * n, i.e.
+    # alpha = atan2(v.n', v.m): of the two branches of eq 11's tan(alpha) the one continuous in
+    # the element velocity. (The atan branch flips C_n wherever v.m changes sign — at every
+    # gamma = 90 deg in the relative flow — which makes the loads discontinuous in the state.)
+    return stroke_sign * ratio
 
 
 def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, fluid: Fluid,

@@ -256,7 +256,8 @@ class ModelOptions:
         ``"contact"``: a one-sided stop all cycle long, no reset.
     aoa
         Angle of attack for ``C_n = C_n_max sin(alpha)`` (item 2): ``"paper"`` uses
-        ``|sin(atan(v.n / v.m))|``; ``"signed"`` keeps the sign; ``"3d"`` uses ``|v.n| / |v|``.
+        ``|sin(atan(v.n / v.m))|``; ``"signed"`` keeps the sign, ``sin(atan2(v.n', v.m))`` with
+        the stroke's own normal (see :mod:`labriform.hydro`); ``"3d"`` uses ``|v.n| / |v|``.
     flow
         ``"anchored"`` (paper, item 12): element velocities ignore the body's motion;
         ``"relative"``: velocities relative to the water, including body translation and yaw.

@@ -52,8 +52,8 @@ otherwise the protocol is integrated cycle by cycle over the table.
 *Blade elements.* The element velocity is affine in the span and chord coordinates, so the
 eq-11 sums reduce to eight scalar quadrature sums (:func:`_quad_sums`, vectorised with
 ``fastmath`` reassociation: deterministic for a given build, independent of the batch).
-``v.m = -c gamma_dot sin(Lambda)`` comes out exactly, so the ``aoa="signed"`` reading has no
-roundoff sign on the stopper, where ``alpha = 90 deg``.
+The ``aoa="signed"`` reading takes ``sin(alpha) = v.n' / |v_mn|`` (``alpha = atan2``, the
+branch continuous in the velocity), as :mod:`labriform.hydro` does.
 
 *Performance notes.* Functions on the hot path that allocate nothing are compiled with
 ``_nrt=False``: numba otherwise increfs and decrefs every array argument of every call
@@ -275,8 +275,8 @@ def _quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign,
         elif aoa == AOA_PAPER:
             kk = Q[5, k] * abs(vn) * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
         else:
-            sv = ssign * (-1.0 if vm < 0.0 else 1.0)
-            kk = Q[5, k] * sv * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+            # signed: sin(atan2(v.n', v.m)) = ssign v.n / |v_mn| (labriform.hydro._sin_alpha)
+            kk = Q[5, k] * ssign * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
         S1 += kk
         SR += kk * R
         Sc += kk * c
