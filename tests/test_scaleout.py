@@ -58,3 +58,20 @@ def test_dask_cluster_gives_the_same_numbers(tmp_path):
     ref = lf.evaluate({"freq": [0.8, 1.6]}, experiment="anchored", engine="reference")
     for k in ref.data_vars:
         np.testing.assert_array_equal(ds[k].values, ref[k].values)
+
+
+def test_cli_sweep_store_resumes_and_matches(tmp_path, capsys):
+    import json
+
+    from labriform.cli import main
+    args = ["sweep", "--grid", "freq=0.8,1.6", "--grid", "K_S=1e-4,3e-4", "--json",
+            "--store", str(tmp_path / "st"), "--chunk-size", "3", "--out", str(tmp_path / "a.nc")]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert len(list((tmp_path / "st").glob("chunk-*.nc"))) == 2
+    (tmp_path / "st" / "chunk-00001.nc").unlink()  # as if interrupted before the last chunk
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["metrics"] == first["metrics"]
+    assert main(["sweep", "--grid", "freq=1", "--scheduler", "tcp://x:1"]) == 2
+    assert "--scheduler needs --store" in capsys.readouterr().err

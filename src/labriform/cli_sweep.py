@@ -43,6 +43,14 @@ def register(subparsers) -> None:
     p.add_argument("--engine", choices=("fast", "reference"), default="fast",
                    help="fast: batched numba kernel (default); reference: scipy, ~5 s a design")
     p.add_argument("--out", metavar="FILE.nc", help="write the Dataset to this netCDF file")
+    p.add_argument("--store", metavar="DIR",
+                   help="save each finished chunk under DIR as it completes; rerunning the same "
+                        "command resumes an interrupted sweep without recomputing finished chunks")
+    p.add_argument("--chunk-size", type=int, default=2000, metavar="N",
+                   help="designs per saved chunk with --store (default 2000)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the chunks on a Dask cluster (needs --store and the dask extra), "
+                        "e.g. tcp://10.0.0.5:8786")
     p.add_argument("--progress", action="store_true",
                    help="show a progress bar on stderr (default: only when stderr is a terminal)")
     p.set_defaults(func=run)
@@ -155,8 +163,18 @@ def run(args) -> int:
     show = args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty())
     progress = ProgressBar() if show else None
     t0 = time.perf_counter()
-    ds = evaluate(grid, fish=fish, gait=gait, options=options, experiment=experiment,
-                  engine=args.engine, progress=progress)
+    if args.scheduler and not args.store:
+        raise ParameterError("--scheduler needs --store DIR (the chunks are saved there as the "
+                             "workers finish them)")
+    if args.store:
+        from .scaleout import sweep_to_store
+        ds = sweep_to_store(grid, args.store, fish=fish, gait=gait, options=options,
+                            experiment=experiment, engine=args.engine,
+                            chunk_size=args.chunk_size, scheduler=args.scheduler,
+                            progress=progress)
+    else:
+        ds = evaluate(grid, fish=fish, gait=gait, options=options, experiment=experiment,
+                      engine=args.engine, progress=progress)
     seconds = time.perf_counter() - t0
     ds.attrs.update({f"grid_{k}": v for k, v in specs.items()})
     ds.attrs["labriform_version"] = __version__
