@@ -4,7 +4,6 @@ materials, the paper joints JF1–JF4, and the joint's own time scales."""
 from __future__ import annotations
 
 import ast
-import math
 from pathlib import Path
 
 import pytest

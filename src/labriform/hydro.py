@@ -138,10 +138,10 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
     cL, sL = math.cos(Lam), math.sin(Lam)
     s, c, w = quad.s, quad.c, quad.w
     R = fin.l1 + s
-    # element position relative to the servo base, r = (l1 + s) m + c p (fig 5, eqs 8-10)
+    # element position relative to the servo base, r = (l1 + s) m + c p (fig 5, eqs 8-10);
+    # only its x, y components enter the z moments and the relative flow
     rx = R * cg - c * sg * sL
     ry = R * sg + c * cg * sL
-    rz = -c * cL
     # eq 12, with v_z = + c Ldot sin(Lambda) (DESIGN §3 item 4)
     vx = -R * gdot * sg - c * gdot * cg * sL - c * Ldot * sg * cL
     vy = R * gdot * cg - c * gdot * sg * sL + c * Ldot * cg * cL
