@@ -83,19 +83,6 @@ class ProgressBar:
         self.stream.flush()
 
 
-def _netcdf_attr(v):
-    """An attribute value netCDF can store: str or number (bools as int, None as "none")."""
-    if isinstance(v, (bool, np.bool_)):
-        return int(v)
-    if v is None:
-        return "none"
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v)
-    return str(v)
-
-
 def summary(ds, seconds: float | None = None) -> dict:
     """A JSON-able summary of a sweep Dataset: size, timing, and per metric its range and where
     its maximum lies."""
@@ -146,6 +133,7 @@ def run(args) -> int:
     """Run ``labriform sweep``; returns the exit status."""
     from . import __version__
     from .cli import design_from_args
+    from .io import netcdf_safe, write_netcdf
     from .params import ParameterError
     from .sweep import canonical_name, evaluate, parse_grid
     fish, gait, options = design_from_args(args)
@@ -181,11 +169,9 @@ def run(args) -> int:
     ds.attrs["command"] = "labriform sweep " + " ".join(
         shlex.quote(a) for a in (sys.argv[2:] if len(sys.argv) > 2 and sys.argv[1] == "sweep"
                                  else []))
-    ds.attrs = {k: _netcdf_attr(v) for k, v in ds.attrs.items()}
-    for v in list(ds.variables.values()):
-        v.attrs = {k: _netcdf_attr(x) for k, x in v.attrs.items()}
+    ds = netcdf_safe(ds)
     if args.out:
-        ds.to_netcdf(args.out, engine="scipy")
+        write_netcdf(ds, args.out)
     s = summary(ds, seconds)
     if args.out:
         s["out"] = args.out

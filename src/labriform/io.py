@@ -31,11 +31,14 @@ import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
+import numpy as np
+import xarray as xr
+
 from .params import (Body, FeatheringJoint, Fin, Fish, Fluid, Gait, ModelOptions,
                      ParameterError, RigidJoint, joint_preset, paper_fish)
 
 __all__ = ["Config", "load_config", "parse_config", "dump_config", "write_config",
-           "apply_option"]
+           "apply_option", "netcdf_safe", "write_netcdf"]
 
 
 @dataclass(frozen=True)
@@ -218,4 +221,34 @@ def write_config(path: str | Path, fish: Fish, gait: Gait | None = None,
     """Write :func:`dump_config` to ``path``."""
     path = Path(path)
     path.write_text(dump_config(fish, gait, options, header))
+    return path
+
+
+def netcdf_safe(ds: xr.Dataset) -> xr.Dataset:
+    """A copy whose attributes netCDF-3 can store: None -> "none", bools -> int, sequences ->
+    arrays, anything else that is not a number or a string -> its ``str``."""
+    def fix(attrs):
+        out = {}
+        for k, v in attrs.items():
+            if v is None:
+                v = "none"
+            elif isinstance(v, (bool, np.bool_)):
+                v = int(v)
+            elif isinstance(v, (list, tuple)):
+                v = np.asarray(v)
+            elif not isinstance(v, (str, int, float, np.integer, np.floating, np.ndarray)):
+                v = str(v)
+            out[k] = v
+        return out
+    ds = ds.copy()
+    ds.attrs = fix(ds.attrs)
+    for name in list(ds.variables):
+        ds[name].attrs = fix(ds[name].attrs)
+    return ds
+
+
+def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write ``ds`` as netCDF (scipy backend: no netCDF4 dependency), attributes made safe."""
+    path = Path(path)
+    netcdf_safe(ds).to_netcdf(path, engine="scipy")
     return path

@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .io import write_netcdf
 from .params import Fish, Gait, ModelOptions, ParameterError, paper_fish
 from .sweep import canonical_name, evaluate_points
 
@@ -56,7 +57,7 @@ def _write_chunk(path: Path, out: dict, start: int) -> None:
     ds = xr.Dataset({k: ("design", np.asarray(v, dtype=float)) for k, v in out.items()},
                     coords={"design": np.arange(start, start + n)})
     tmp = path.with_suffix(".nc.tmp")
-    ds.to_netcdf(tmp, engine="scipy")
+    write_netcdf(ds, tmp)
     os.replace(tmp, path)
 
 

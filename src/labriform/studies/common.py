@@ -21,7 +21,7 @@ from ..sweep import evaluate_points
 
 __all__ = ["StudyResult", "Resolution", "FULL", "QUICK", "RESOLUTIONS", "Progress",
            "AMPLITUDE_DEG", "SERVO_RATE_LIMIT_DEG_S", "VALIDATION_RANGE_HZ", "TABLE2_FREQS",
-           "JF4_ALT", "forward_by_joint", "stage_progress", "study_attrs", "options_attrs", "options_text", "netcdf_safe", "frange"]
+           "JF4_ALT", "forward_by_joint", "stage_progress", "study_attrs", "options_attrs", "options_text", "frange"]
 
 #: fin-beat amplitude gamma_A of every study [deg] — paper sections 4.2 and 4.4
 AMPLITUDE_DEG = 25.0
@@ -148,26 +148,6 @@ def options_text(options: ModelOptions) -> str:
     return (f"stopper = {options.stopper}, flow = {options.flow}, aoa = {options.aoa}, "
             f"body moment = {options.body_moment}, servo rate limit {lim}, "
             f"quadrature {options.n_span} x {options.n_chord}")
-
-
-def netcdf_safe(ds: xr.Dataset) -> xr.Dataset:
-    """A copy whose attributes netCDF-3 can store (None -> "none", bool -> int)."""
-    def fix(attrs):
-        out = {}
-        for k, v in attrs.items():
-            if v is None:
-                v = "none"
-            elif isinstance(v, (bool, np.bool_)):
-                v = int(v)
-            elif isinstance(v, (list, tuple)):
-                v = np.asarray(v)
-            out[k] = v
-        return out
-    ds = ds.copy()
-    ds.attrs = fix(ds.attrs)
-    for name in list(ds.variables):
-        ds[name].attrs = fix(ds[name].attrs)
-    return ds
 
 
 def study_attrs(key: str, options: ModelOptions, engine: str, **extra) -> dict:

@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from ..io import write_netcdf
 from ..params import ModelOptions
-from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint, netcdf_safe,
+from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,
                      options_text)
 from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
 from .findings import Finding, evaluate_findings, evaluate_joint_findings
@@ -199,7 +200,7 @@ def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> d
         if r.figure is not None:
             paths, pngs[key] = save(r.figure, out / key)
             written += [Path(p).name for p in paths]
-        netcdf_safe(r.data).to_netcdf(out / f"{key}.nc")
+        write_netcdf(r.data, out / f"{key}.nc")
         written.append(f"{key}.nc")
         if key == "table2":
             write_table2(r, out / "table2.csv")
