@@ -179,7 +179,7 @@ class TurnResult(_Result):
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
 
-    METRICS = ("turning_radius_m", "turning_period_s")
+    METRICS = ("turning_radius_m", "turning_period_s", "max_feathering_deg")
 
     _PLOT = "plot_turn"
 
