@@ -42,8 +42,9 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from .. import metrics as mt
-from ..params import (PARAMETER_NAMES, FeatheringJoint, Fish, Gait, ModelOptions,
+from ..params import (FeatheringJoint, Fish, Gait, ModelOptions,
                       ParameterError)
+from ..sweep import canonical_name
 from . import _kernels as K
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "warmup",
@@ -59,8 +60,6 @@ CHUNK = 1024
 SERIAL_MAX = 4
 
 _EXPERIMENTS = {"forward": K.EXP_FORWARD, "turn": K.EXP_TURN, "anchored": K.EXP_ANCHORED}
-_GAIT = {"freq": "freq", "freq_hz": "freq", "amplitude": "amplitude",
-         "amplitude_deg": "amplitude", "pr": "pr"}
 
 
 def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
@@ -70,15 +69,6 @@ def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
 
 # ----------------------------------------------------------------------------------------------
 # designs -> parameter table
-
-def _canonical(name: str) -> str:
-    if name in _GAIT:
-        return _GAIT[name]
-    if name in PARAMETER_NAMES:
-        return name
-    from ..sweep import canonical_name
-    return canonical_name(name)  # raises ParameterError naming the valid ones
-
 
 def _valid_values(name: str, vals: np.ndarray, fish: Fish, gait: Gait) -> np.ndarray:
     """Boolean mask: which values of one design column the parameter classes accept.
@@ -128,7 +118,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     st = dict(STEP_SETTINGS, **(steps or {}))
     named = {}
     for name, v in cols.items():
-        c = _canonical(name)
+        c = canonical_name(name)
         if c in named:
             raise ParameterError(f"design parameter {c!r} given twice")
         named[c] = np.broadcast_to(np.asarray(v, dtype=float), (n,))
@@ -204,7 +194,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
             valid &= ~(peak > lim * (1 + 1e-12))
         finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
         valid &= finite
-        kset = np.ceil(float(settle) / T0 - 1e-9)   # t1 = ceil(settle / T0) T0, metrics.py
+        kset = mt.settle_cycles(T0, float(settle))   # t1 = ceil(settle / T0) T0
         n_p = np.maximum(st["n_power"], 2 * np.ceil(Tp / (2 * st["max_step"])))
         n_r = np.maximum(st["n_recovery"], np.ceil(TR / st["max_step"]))
     n_p = 2 * np.ceil(n_p / 2)
@@ -263,29 +253,22 @@ def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
     lam_deg[~ok] = np.nan
     with np.errstate(all="ignore"):
         if experiment == "forward":
+            # the metrics of eqs 34-38 by the same functions as the reference path (metrics.py)
             V = raw[:, K.R_SPEED]
             W_T = raw[:, K.R_WORK]
             T0 = P[:, K.P_T0]
-            thrust = raw[:, K.R_THRUST]
-            rho, S_A, C_D = P[:, K.P_RHO], P[:, K.P_SA], P[:, K.P_CD]
-            moving = V > 0.0
-            st = np.where(moving, P[:, K.P_FREQ] * 2.0 * P[:, K.P_S] * np.sin(P[:, K.P_AMP]) / V,
-                          np.inf)
-            W_b = np.where(moving, 0.5 * rho * V ** 3 * S_A * C_D * T0, 0.0)
-            eff = np.where(W_T > 0.0, W_b / W_T, 0.0)
             Pm = W_T / T0
-            froude = np.where((Pm > 0.0) & moving, thrust * V / Pm, 0.0)
-            cot = np.where(moving, Pm / (P[:, K.P_MASS] * V), np.inf)
-            out = {"speed_m_s": V, "speed_bl_s": V / length, "strouhal": st, "efficiency": eff,
-                   "froude_efficiency": froude, "cost_of_transport": cot,
+            out = {"speed_m_s": V, "speed_bl_s": V / length,
+                   "strouhal": mt.strouhal(P[:, K.P_FREQ], P[:, K.P_AMP], P[:, K.P_S], V),
+                   "efficiency": mt.mechanical_efficiency(V, W_T, P[:, K.P_RHO], P[:, K.P_SA],
+                                                          P[:, K.P_CD], T0),
+                   "froude_efficiency": mt.froude_efficiency(raw[:, K.R_THRUST], V, Pm),
+                   "cost_of_transport": mt.cost_of_transport(Pm, P[:, K.P_MASS], V),
                    "max_feathering_deg": lam_deg}
         elif experiment == "turn":
             dpsi = raw[:, K.R_DPSI]
-            arc = raw[:, K.R_ARC]
-            dur = raw[:, K.R_DUR]
-            radius = np.where(dpsi == 0.0, np.inf, arc / np.abs(dpsi))
-            period = np.where(dpsi == 0.0, np.inf, 2.0 * math.pi * dur / np.abs(dpsi))
-            out = {"turning_radius_m": radius, "turning_period_s": period,
+            out = {"turning_radius_m": mt.turning_radius(raw[:, K.R_ARC], dpsi),
+                   "turning_period_s": mt.turning_period(dpsi, raw[:, K.R_DUR]),
                    "max_feathering_deg": lam_deg}
         else:
             out = {"max_feathering_deg": lam_deg, "mean_thrust_n": raw[:, K.R_THRUST].copy()}
