@@ -3,6 +3,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from labriform.cli import main
@@ -76,3 +77,29 @@ def test_bad_config_key_names_file_and_key(tmp_path, capsys):
 def test_console_script_entry_point_error_exit_code():
     r = run_cli("swim", "--freq", "inf")
     assert r.returncode == 2 and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("options = 3\n", "[options] must be a table"),
+    ("gait = 5\n", "[gait] must be a table"),
+    ("joint = 5\n", "joint = 5 is invalid"),
+    ('[joint]\ntype = "rigid"\nK_S = 1e-4\n', 'has no K_S'),
+    ('[joint]\ntype = "springy"\n', "valid choices are rigid, feathering"),
+])
+def test_malformed_config_is_one_line_exit_2(tmp_path, capsys, text, needle):
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    assert main(["anchored", "--config", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1
+
+
+def test_plot_needs_reference_engine(capsys):
+    assert main(["swim", "--engine", "fast", "--plot", "x.png"]) == 2
+    assert "--plot needs the reference engine" in capsys.readouterr().err
+
+
+def test_reference_sweep_marks_invalid_designs_nan():
+    import labriform as lf
+    ds = lf.evaluate_points({"freq": [0.0, 1.0]}, experiment="anchored", engine="reference")
+    assert np.isnan(ds.max_feathering_deg.values[0]) and ds.max_feathering_deg.values[1] > 0

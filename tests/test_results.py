@@ -34,3 +34,19 @@ def test_forces_need_the_series():
     r = lf.anchored(lf.paper_fish("JF1"), lf.Gait(), n_cycles=1, keep_series=False)
     with pytest.raises(ValueError, match="keep_series"):
         r.forces()
+
+
+def test_forces_know_a_fin_held_on_the_upper_stop():
+    """With the optional upper stop (fabrication limit) a held fin has no feathering acceleration."""
+    import math
+    from dataclasses import replace
+    fish = lf.paper_fish("JF3")
+    fish = replace(fish, joint=replace(fish.joint, max_feathering=math.radians(10.0)))
+    r = lf.anchored(fish, lf.Gait.from_deg(2.0, 25.0), n_cycles=1)
+    lam = r.series.Lambda_left.values
+    assert lam.max() == pytest.approx(math.radians(10.0), abs=1e-12)
+    f = r.forces()
+    at = lam == math.radians(10.0)
+    assert at.any()
+    # held on the stop: the net moment pushes the fin onto it (>= 0), it is not accelerated
+    assert np.all(f.damper_power.values[at, 0] == 0.0)

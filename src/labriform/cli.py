@@ -127,6 +127,9 @@ def _simulate(args, experiment: str):
     from . import experiments as ex
     from .sweep import evaluate_points
     fish, gait, options = design_from_args(args)
+    if args.plot and args.engine == "fast":
+        raise UsageError("--plot needs the reference engine (the fast engine keeps no time "
+                         "series)")
     if args.engine == "fast":
         ds = evaluate_points({}, fish=fish, gait=gait, options=options,
                              experiment={"swim": "forward"}.get(experiment, experiment))
@@ -188,6 +191,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"labriform: error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # an integration that failed: not the user's input
+        print(f"labriform: failed: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("labriform: interrupted", file=sys.stderr)
         return 130

@@ -47,13 +47,22 @@ def terms_dataset(run: ReferenceRun) -> xr.Dataset:
     inertial load ``-m_p a_c`` (x), the force transmitted to the body ``F_A1`` (x, y), its z
     moment on the body, the feathering moment ``m . M_hp``, the power delivered to the water,
     the servo power and the damper dissipation; for the body: drag + lift (x, y) and the yaw
-    damping moment. Body frame, SI. A fin with Lambda = Lambda_dot = 0 is taken to be on its
-    stopper (at a lift-off instant the two readings coincide).
+    damping moment. Body frame, SI. A fin at rest on a stop (Lambda = 0, or the optional upper
+    stop) is taken to be held there (at a lift-off instant the two readings coincide).
     """
     from dataclasses import replace
 
-    from .joint import AT_STOP, FREE
+    from .joint import AT_LIMIT, AT_STOP, FREE
     from .model import terms
+
+    lim = getattr(run.model.fish.joint, "max_feathering", None)
+
+    def mode(lam: float, ldot: float) -> int:
+        if ldot == 0.0 and lam == 0.0:
+            return AT_STOP
+        if ldot == 0.0 and lim is not None and lam == lim:
+            return AT_LIMIT
+        return FREE
 
     n = run.t.size
     names = ("F_hp_x", "F_hp_y", "inertial_x", "F_A1_x", "F_A1_y", "fin_moment_z",
@@ -62,7 +71,7 @@ def terms_dataset(run: ReferenceRun) -> xr.Dataset:
     body = {k: np.zeros(n) for k in ("drag_x", "drag_y", "drag_moment")}
     for i in range(n):
         y = run.y[i]
-        modes = tuple(FREE if (y[j] != 0.0 or y[j + 1] != 0.0) else AT_STOP for j in (6, 8))
+        modes = tuple(mode(float(y[j]), float(y[j + 1])) for j in (6, 8))
         tm = terms(float(run.t[i]), y, replace(run.model, modes=modes))
         for s, ft in enumerate(tm.fins):
             vals = (ft.loads.force[0], ft.loads.force[1], ft.inertial[0], ft.transmitted[0],

@@ -27,6 +27,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .kinematics import frames
 from .params import Fin, Fluid
 
 __all__ = ["Quadrature", "quadrature", "FinLoads", "fin_loads", "locked_loads", "span_moments"]
@@ -150,9 +151,9 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
         # flow="relative": add the velocity of the body point, V + omega k x (c_p j + r)
         vx = vx + base_velocity[0] - yaw_rate * (c_p + ry)
         vy = vy + base_velocity[1] + yaw_rate * rx
-    n = (sg * cL, -cg * cL, -sL)
+    m, n, _ = frames(gamma, Lam)  # eqs 8-10
     vn = vx * n[0] + vy * n[1] + vz * n[2]
-    vm = vx * cg + vy * sg
+    vm = vx * m[0] + vy * m[1]
     vabs = np.sqrt(vx * vx + vy * vy + vz * vz)
     Cn = fin.C_n_max * _sin_alpha(vn, vm, vabs, aoa, stroke_sign)
     # eq 11: dF = -1/2 C_n rho |v|^2 e_v dc ds = -1/2 C_n rho |v| v dA

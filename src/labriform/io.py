@@ -60,6 +60,10 @@ def _number(where: str, key: str, value):
     return float(value)
 
 
+def _is_none(value) -> bool:
+    return value is None or (isinstance(value, str) and value.strip().lower() in ("none", "off", ""))
+
+
 def apply_option(options: ModelOptions, key: str, value) -> ModelOptions:
     """``options`` with one option set from text or a TOML value (``--option key=value``)."""
     names = _field_names(ModelOptions) | {"servo_rate_limit_deg_s"}
@@ -67,7 +71,7 @@ def apply_option(options: ModelOptions, key: str, value) -> ModelOptions:
         raise ParameterError(f"unknown option {key!r}; valid options: {', '.join(sorted(names))}")
     if key == "servo_rate_limit_deg_s":
         key = "servo_rate_limit"
-        if isinstance(value, str) and value.lower() in ("none", "off", ""):
+        if _is_none(value):
             value = None
         else:
             try:
@@ -82,9 +86,9 @@ def apply_option(options: ModelOptions, key: str, value) -> ModelOptions:
             raise ParameterError(f"option {key} = {value!r} is invalid: must be an integer "
                                  "from 1 to 256") from None
     elif key == "servo_rate_limit":
-        if isinstance(value, str) and value.lower() in ("none", "off", ""):
+        if _is_none(value):
             value = None
-        elif value is not None:
+        else:
             try:
                 value = float(value)
             except (TypeError, ValueError):
@@ -102,7 +106,13 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
                                  f"{', '.join(sorted(known))}")
     base = base or Config(paper_fish("JF1"), Gait(), ModelOptions())
     fish = base.fish
+    for section in ("gait", "options"):
+        if not isinstance(data.get(section, {}), dict):
+            raise ParameterError(f"{where}: [{section}] must be a table")
     jsec = data.get("joint")
+    if jsec is not None and not isinstance(jsec, (str, dict)):
+        raise ParameterError(f"{where}: joint = {jsec!r} is invalid: must be a preset name "
+                             "or a [joint] table")
     if isinstance(jsec, str):
         fish = replace(fish, joint=joint_preset(jsec))
         jsec = None
@@ -128,7 +138,14 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
             if k not in valid:
                 raise ParameterError(f"{where}: unknown key {k!r} in [joint]; valid keys: "
                                      f"{', '.join(sorted(valid))}")
+        if jsec.get("type") not in (None, "rigid", "feathering"):
+            raise ParameterError(f"{where}: [joint] type = {jsec['type']!r} is invalid: valid "
+                                 "choices are rigid, feathering")
         if jsec.get("type") == "rigid":
+            extra = sorted(set(jsec) & {"K_S", "K_D", "max_feathering_deg"})
+            if extra:
+                raise ParameterError(f"{where}: [joint] type = \"rigid\" has no "
+                                     f"{', '.join(extra)}")
             fish = replace(fish, joint=RigidJoint())
         else:
             for k in ("K_S", "K_D"):

@@ -23,7 +23,6 @@ __all__ = [
     "servo_angle",
     "phase",
     "in_power_stroke",
-    "power_stroke_starts",
     "stroke_boundaries",
     "frames",
     "fin_point_kinematics",
@@ -66,13 +65,6 @@ def servo_angle(t: float, gait: Gait | None) -> tuple[float, float, float]:
     tau -= T_p
     c, s = math.cos(w * tau), math.sin(w * tau)
     return HALF_PI + A * c, -A * w * s, -A * w * w * c
-
-
-def power_stroke_starts(gait: Gait, t_end: float) -> np.ndarray:
-    """Start times in ``(0, t_end]`` of the power strokes after t = 0 [s]."""
-    T0 = gait.period
-    k = np.arange(1, int(math.floor((t_end + 0.5 * gait.T_p) / T0)) + 1)
-    return k * T0 - 0.5 * gait.T_p
 
 
 def stroke_boundaries(gait: Gait | None, t0: float, t1: float) -> list[tuple[float, str]]:

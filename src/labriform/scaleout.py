@@ -99,6 +99,8 @@ def sweep_to_store(grid: Mapping[str, Sequence[float]], store: str | Path, *,
     for k in names:
         canonical_name(k)
     axes = [np.atleast_1d(np.asarray(grid[k], dtype=float)) for k in names]
+    if not axes or any(a.size == 0 for a in axes):
+        raise ParameterError("the grid needs at least one axis, each with at least one value")
     mesh = np.meshgrid(*axes, indexing="ij")
     cols = {k: m.ravel() for k, m in zip(names, mesh)}
     n = int(np.prod([a.size for a in axes]))

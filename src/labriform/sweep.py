@@ -153,8 +153,8 @@ def evaluate_points(points: Mapping[str, Sequence[float]], *, fish: Fish | None 
         raise ParameterError(f"engine = {engine!r} is invalid: valid choices are fast, reference")
     out = {k: np.full(n, np.nan) for k in METRICS[experiment]}
     for i in range(n):
-        f, g = design_fish_gait(fish, gait, {k: v[i] for k, v in cols.items()})
         try:
+            f, g = design_fish_gait(fish, gait, {k: v[i] for k, v in cols.items()})
             res = _reference_point(f, g, options, experiment)
         except ParameterError:
             res = {}

@@ -126,7 +126,12 @@ def _forced(p: Model, side: int, t: float) -> bool:
 
 def _impulse(p: Model, t: float, side: int, before: tuple[float, float],
              after: tuple[float, float]) -> tuple[float, float, float]:
-    """Impulse ``-m_p * (v_c+ - v_c-)`` on the body and its z moment (DESIGN §3 item 7)."""
+    """Impulse ``-m_p * (v_c+ - v_c-)`` on the body and its z moment (DESIGN §3 item 7).
+
+    With ``body_moment="full"`` the lever arm is the fin centre's position after the jump (at a
+    reset the fin's position jumps too; the paper is silent, and the ``"paper"`` reading's lever
+    ``c_p j`` does not depend on it).
+    """
     fin = p.fish.fin
     dv = (fin_centre_velocity(t, *after, p, side) - fin_centre_velocity(t, *before, p, side))
     J = -fin.m_p * dv
@@ -223,7 +228,7 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
         if guard > 200000:
             raise RuntimeError("reference integrator made no progress (event chattering)")
         p = replace(model, modes=tuple(modes))
-        t_next = next(ts for ts in sched if ts > t + 1e-13)
+        t_next = next((ts for ts in sched if ts > t + 1e-13), t_end)
         events, kinds = [], []
         if flexible:
             for side in (0, 1):
