@@ -24,7 +24,7 @@ import xarray as xr
 from . import __version__
 from .io import write_netcdf
 from .params import Fish, Gait, ModelOptions, ParameterError, paper_fish
-from .sweep import canonical_name, evaluate_points
+from .sweep import _provenance, evaluate_points, grid_columns, grid_dataset
 
 __all__ = ["sweep_to_store", "sweep_spec_hash"]
 
@@ -95,15 +95,10 @@ def sweep_to_store(grid: Mapping[str, Sequence[float]], store: str | Path, *,
     options = options or ModelOptions()
     if not isinstance(chunk_size, int) or chunk_size < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r} is invalid: must be an integer >= 1")
-    names = list(grid)
-    for k in names:
-        canonical_name(k)
-    axes = [np.atleast_1d(np.asarray(grid[k], dtype=float)) for k in names]
-    if not axes or any(a.size == 0 for a in axes):
+    axes, cols = grid_columns(grid)
+    if not axes or any(a.size == 0 for a in axes.values()):
         raise ParameterError("the grid needs at least one axis, each with at least one value")
-    mesh = np.meshgrid(*axes, indexing="ij")
-    cols = {k: m.ravel() for k, m in zip(names, mesh)}
-    n = int(np.prod([a.size for a in axes]))
+    n = int(np.prod([a.size for a in axes.values()]))
     store = Path(store)
     store.mkdir(parents=True, exist_ok=True)
     spec = _spec(grid, fish, gait, options, experiment, engine)
@@ -165,12 +160,7 @@ def sweep_to_store(grid: Mapping[str, Sequence[float]], store: str | Path, *,
             if not isinstance(scheduler, Client):
                 client.close()
     keys = list(next(iter(results.values())).keys())
-    shape = tuple(a.size for a in axes)
     flat = {k: np.concatenate([results[i][k] for i in range(nchunks)]) for k in keys}
-    from .sweep import UNITS, _provenance
-    ds = xr.Dataset({k: (names, v.reshape(shape), {"units": UNITS.get(k, "")}) for k, v in flat.items()},
-                    coords={k: (k, a, {"units": UNITS.get(canonical_name(k), "SI")})
-                            for k, a in zip(names, axes)})
-    ds.attrs.update(_provenance(fish, gait, options, experiment, engine))
+    ds = grid_dataset(axes, flat, _provenance(fish, gait, options, experiment, engine))
     ds.attrs["store"] = str(store)
     return ds

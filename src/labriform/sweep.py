@@ -26,7 +26,7 @@ from . import __version__
 from .params import PARAMETER_NAMES, Fish, Gait, ModelOptions, ParameterError, paper_fish
 
 __all__ = ["GAIT_NAMES", "EXPERIMENTS", "METRICS", "evaluate", "evaluate_points",
-           "canonical_name", "design_fish_gait", "parse_grid"]
+           "canonical_name", "design_fish_gait", "parse_grid", "grid_columns", "grid_dataset"]
 
 #: gait names a design may vary, and their canonical form
 GAIT_NAMES = {"freq": "freq", "freq_hz": "freq", "amplitude": "amplitude",
@@ -200,15 +200,31 @@ def evaluate(grid: Mapping[str, Sequence[float]], *, fish: Fish | None = None,
     Example: ``evaluate({"K_S": np.geomspace(1e-5, 1e-3, 50), "freq": np.linspace(.5, 3, 50)})``
     returns a Dataset with dims ``("K_S", "freq")`` and the metrics of ``experiment``.
     """
-    names = list(grid)
-    axes = [np.atleast_1d(np.asarray(grid[k], dtype=float)) for k in names]
-    mesh = np.meshgrid(*axes, indexing="ij") if axes else []
-    cols = {k: m.ravel() for k, m in zip(names, mesh)}
+    axes, cols = grid_columns(grid)
     flat = evaluate_points(cols, fish=fish, gait=gait, options=options, experiment=experiment,
                            engine=engine, progress=progress)
-    shape = tuple(a.size for a in axes)
-    data = {k: (names, flat[k].values.reshape(shape), flat[k].attrs) for k in flat.data_vars}
-    coords = {k: (k, a, {"units": UNITS.get(canonical_name(k), "SI")}) for k, a in zip(names, axes)}
+    return grid_dataset(axes, {k: flat[k].values for k in flat.data_vars}, flat.attrs)
+
+
+def grid_columns(grid: Mapping[str, Sequence[float]]) -> tuple[dict[str, np.ndarray],
+                                                               dict[str, np.ndarray]]:
+    """``(axes, columns)`` of a grid: each axis as an array, and the outer product flattened
+    into one column per name (C order, first name slowest), as :func:`evaluate_points` takes."""
+    axes = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
+    for k in axes:
+        canonical_name(k)
+    mesh = np.meshgrid(*axes.values(), indexing="ij") if axes else []
+    return axes, {k: m.ravel() for k, m in zip(axes, mesh)}
+
+
+def grid_dataset(axes: Mapping[str, np.ndarray], flat: Mapping[str, np.ndarray],
+                 attrs: Mapping) -> xr.Dataset:
+    """The Dataset over the grid ``axes`` of flat metric columns (inverse of :func:`grid_columns`)."""
+    names = list(axes)
+    shape = tuple(a.size for a in axes.values())
+    data = {k: (names, np.asarray(v).reshape(shape), {"units": UNITS.get(k, "")})
+            for k, v in flat.items()}
+    coords = {k: (k, a, {"units": UNITS.get(canonical_name(k), "SI")}) for k, a in axes.items()}
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update(flat.attrs)
+    ds.attrs.update(attrs)
     return ds
