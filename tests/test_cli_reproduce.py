@@ -65,12 +65,13 @@ def test_table2_csv_matches_labriform_swim(quick_out, capsys):
     for k in ("efficiency", "strouhal", "speed_m_s"):
         assert float(row[k]) == pytest.approx(fast[k], rel=1e-12), k
     # and the reference path of `labriform swim` (default engine) within the fast-path tolerance
+    # of issue 3 (speed and Strouhal 0.2 %, efficiency 0.5 %)
     assert main(["swim", "--joint", "JF1", "--freq", "1", "--json"]) == 0
     ref = json.loads(capsys.readouterr().out)
     row = rows[("JF1", 1.0)]
-    assert float(row["speed_m_s"]) == pytest.approx(ref["speed_m_s"], rel=2e-2)
-    assert float(row["efficiency"]) == pytest.approx(ref["efficiency"], rel=3e-2)
-    assert float(row["strouhal"]) == pytest.approx(ref["strouhal"], rel=2e-2)
+    assert float(row["speed_m_s"]) == pytest.approx(ref["speed_m_s"], rel=2e-3)
+    assert float(row["efficiency"]) == pytest.approx(ref["efficiency"], rel=5e-3)
+    assert float(row["strouhal"]) == pytest.approx(ref["strouhal"], rel=2e-3)
 
 
 @pytest.mark.parametrize("argv, word", [

@@ -319,9 +319,9 @@ def test_table2_cells_match_the_swim_reference_path():
     for joint, f in (("JF2", 1.0),):
         ref = lf.forward(paper_fish(joint), Gait.from_deg(f, 25.0, 1.0))
         cell = t2.data.sel(joint=joint, freq=f)
-        assert float(cell["speed_m_s"]) == pytest.approx(ref.speed_m_s, rel=2e-2)
-        assert float(cell["efficiency"]) == pytest.approx(ref.efficiency, rel=3e-2)
-        assert float(cell["strouhal"]) == pytest.approx(ref.strouhal, rel=2e-2)
+        assert float(cell["speed_m_s"]) == pytest.approx(ref.speed_m_s, rel=2e-3)
+        assert float(cell["efficiency"]) == pytest.approx(ref.efficiency, rel=5e-3)
+        assert float(cell["strouhal"]) == pytest.approx(ref.strouhal, rel=2e-3)
 
 
 def test_quick_resolution_covers_table2_and_validation_frequencies():
