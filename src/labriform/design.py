@@ -219,10 +219,8 @@ def joint_design(material: Material | str, depth: float, width: float = JOINT_WI
                  thickness: float = JOINT_THICKNESS) -> JointDesign:
     """Design a joint: eq 33 for ``K_S``, ``K_D = kappa K_S``, and which paper joint it is."""
     material = material_preset(material)
-    depth = _positive("depth", depth, "m")
-    width = _positive("width", width, "m")
-    thickness = _positive("thickness", thickness, "m")
-    K_S, K_D = joint_coefficients(material, depth, width, thickness)
+    K_S, K_D = joint_coefficients(material, depth, width, thickness)  # validates the geometry
+    depth, width, thickness = float(depth), float(width), float(thickness)
     match = None
     for name, (mat, d) in PAPER_JOINTS.items():
         if (mat == material.name and math.isclose(d, depth, rel_tol=1e-9)
