@@ -33,7 +33,7 @@ import time
 import numpy as np
 
 import labriform as lf
-from labriform import sweep
+from labriform import designspace
 from labriform.engine import fast
 from labriform.params import Gait, ModelOptions, paper_fish
 
@@ -77,7 +77,7 @@ def _reference_vs_fast(designs, options, label, out):
     """Reference and fast path on the same designs; timing and deviations."""
     ref_t, ref_m = [], []
     for K_S, f in designs:
-        fish, gait = sweep.design_fish_gait(paper_fish("JF1"), Gait(), {"K_S": K_S, "freq": f})
+        fish, gait = designspace.design_fish_gait(paper_fish("JF1"), Gait(), {"K_S": K_S, "freq": f})
         t = time.perf_counter()
         r = lf.forward(fish, gait, options, keep_series=False)
         ref_t.append(time.perf_counter() - t)

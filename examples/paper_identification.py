@@ -65,7 +65,7 @@ def report(title: str, ident, truth: dict) -> None:
         pull = (fit.values[j] - truth[n]) / fit.std[j]
         print(f"  {n:<5} {fit.values[j]:>11.4g} {fit.std[j]:>9.2g} {truth[n]:>10.4g} "
               f"{pull:>15.2f}")
-    print(f"  correlation: " + ", ".join(f"{fit.names[a]}-{fit.names[b]} "
+    print("  correlation: " + ", ".join(f"{fit.names[a]}-{fit.names[b]} "
                                          f"{fit.correlation[a, b]:+.3f}"
                                          for a in range(len(fit.names))
                                          for b in range(a + 1, len(fit.names))))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from labriform import __version__, sweep
+from labriform import __version__, designspace, sweep
 from labriform.cli import main
 from labriform.params import Gait, ModelOptions, paper_fish
 
@@ -52,7 +52,7 @@ def test_turn_experiment_and_options(tmp_path, capsys):
                               "--option", "stopper=contact", "--out", str(out))
     assert rc == 0, stderr
     ds = xr.open_dataset(out, engine="scipy")
-    assert set(ds.data_vars) == set(sweep.METRICS["turn"])
+    assert set(ds.data_vars) == set(designspace.METRICS["turn"])
     assert ds["turning_radius_m"].dims == ("pr",)
     assert ds.attrs["option_stopper"] == "contact" and ds.attrs["experiment"] == "turn"
     assert np.all(np.isfinite(ds["turning_period_s"].values))

@@ -20,7 +20,7 @@ import pytest
 import scipy.linalg
 
 from labriform import experiments as ex
-from labriform import sweep
+from labriform import designspace, sweep
 from labriform.engine import _kernels as K
 from labriform.engine import fast
 from labriform.params import Gait, ModelOptions, ParameterError, paper_fish
@@ -42,7 +42,7 @@ def _fast(joint, values, options, experiment, settle=30.0, n_cycles=None):
 
 
 def _reference(joint, values, options, experiment, settle=30.0, n_cycles=None):
-    fish, gait = sweep.design_fish_gait(paper_fish(joint), Gait(), values)
+    fish, gait = designspace.design_fish_gait(paper_fish(joint), Gait(), values)
     kw = {} if n_cycles is None else {"n_cycles": n_cycles}
     if experiment == "forward":
         r = ex.forward(fish, gait, options, settle=settle, keep_series=False, **kw)
@@ -50,7 +50,7 @@ def _reference(joint, values, options, experiment, settle=30.0, n_cycles=None):
         r = ex.turn(fish, gait, options, settle=settle, keep_series=False, **kw)
     else:
         r = ex.anchored(fish, gait, options, keep_series=False, **kw)
-    return {k: float(getattr(r, k)) for k in sweep.METRICS[experiment]}
+    return {k: float(getattr(r, k)) for k in designspace.METRICS[experiment]}
 
 
 def _assert_agree(fast_m, ref_m, label):
@@ -352,9 +352,9 @@ def test_k_s_sweep_keeps_kappa_unless_k_d_given():
                              fish=paper_fish("JF2"), gait=Gait(), options=ANCH,
                              experiment="forward")
     np.testing.assert_array_equal(P[:, K.P_KD], [1e-6, 2e-6])
-    # same semantics as Fish.replace / sweep.design_fish_gait, rigid base included
+    # same semantics as Fish.replace / designspace.design_fish_gait, rigid base included
     for base in ("JF1", "rigid"):
-        fish, _ = sweep.design_fish_gait(paper_fish(base), Gait(), {"K_S": 2e-4})
+        fish, _ = designspace.design_fish_gait(paper_fish(base), Gait(), {"K_S": 2e-4})
         P, _ = fast.design_table({"K_S": np.array([2e-4])}, 1, fish=paper_fish(base),
                                  gait=Gait(), options=ANCH, experiment="forward")
         assert P[0, K.P_KD] == pytest.approx(fish.joint.K_D, rel=1e-15)
@@ -375,11 +375,11 @@ def test_invalid_designs_are_nan_like_the_reference_path():
 
 
 def test_sweep_api_uses_the_fast_engine_with_the_contract_keys():
-    for exp in sweep.EXPERIMENTS:
+    for exp in designspace.EXPERIMENTS:
         assert fast.supports(paper_fish(), ModelOptions(), exp)
         out = fast.evaluate_points({"freq": np.array([1.0, 2.0])}, 2, fish=paper_fish(),
                                    gait=Gait(), options=ANCH, experiment=exp)
-        assert set(out) == set(sweep.METRICS[exp])
+        assert set(out) == set(designspace.METRICS[exp])
         assert all(v.shape == (2,) for v in out.values())
     ds = sweep.evaluate({"K_S": np.geomspace(1e-5, 1e-3, 3), "freq": [1.0, 2.0]})
     assert ds["efficiency"].dims == ("K_S", "freq") and ds.attrs["engine"] == "fast"

@@ -287,13 +287,14 @@ def test_joint_parameters_need_one_flexible_joint():
 def test_measurement_model_groups_and_maps_rows(monkeypatch):
     """One evaluate_points call per (experiment, joint), covering k vectors x conditions."""
     import labriform.sweep as sweep
+    from labriform import designspace
     import xarray as xr
     calls = []
 
     def fake(cols, *, fish, gait, options, experiment, engine):
         calls.append((experiment, fish.joint.name, len(cols["freq"])))
         v = cols["C_D"] * 10 + cols["freq"] + 100 * cols["pr"]
-        data = {q: ("design", v + i) for i, q in enumerate(sweep.METRICS[experiment])}
+        data = {q: ("design", v + i) for i, q in enumerate(designspace.METRICS[experiment])}
         return xr.Dataset(data)
     monkeypatch.setattr(sweep, "evaluate_points", fake)
     data = _rows(("forward", "rigid", 1.0, 25, 2, "speed_m_s", 1, 0.1),

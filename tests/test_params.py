@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from labriform import design
+from labriform import flexure
 from labriform.params import (JOINTS, Body, FeatheringJoint, Fin, Gait, ModelOptions,
                               ParameterError, paper_fish)
 
@@ -50,7 +50,7 @@ def test_jf1_to_jf3_scale_with_depth_and_keep_kappa():
     assert jf3.K_S == pytest.approx(jf1.K_S / 3, rel=1e-12)
     for j in (jf2, jf3):
         assert j.kappa == pytest.approx(jf1.kappa, rel=1e-12)
-        assert (j.K_S, j.K_D) == design.joint_coefficients("FLX980", {"JF2": 1e-3, "JF3": 1.5e-3}[j.name])
+        assert (j.K_S, j.K_D) == flexure.joint_coefficients("FLX980", {"JF2": 1e-3, "JF3": 1.5e-3}[j.name])
     assert (JOINTS["JF4"].K_S, JOINTS["JF4"].K_D) == (0.0018, 0.0064)  # section 5, as printed
 
 

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 import labriform as lf
-from labriform import sweep
+from labriform import designspace, sweep
 from labriform.params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
 from labriform.studies import common, findings, rigid
 from labriform.studies.common import QUICK, Resolution, forward_by_joint
@@ -57,14 +57,14 @@ def fake_evaluate_points(points, *, fish=None, gait=None, options=None, experime
     options = options or ModelOptions()
     cols = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in points.items()}
     n = next(iter(cols.values())).size if cols else 1
-    out = {k: np.full(n, np.nan) for k in sweep.METRICS[experiment]}
+    out = {k: np.full(n, np.nan) for k in designspace.METRICS[experiment]}
     for i in range(n):
-        f, g = sweep.design_fish_gait(fish, gait, {k: v[i] for k, v in cols.items()})
+        f, g = designspace.design_fish_gait(fish, gait, {k: v[i] for k, v in cols.items()})
         for k, v in fake_metrics(f, g, experiment).items():
             out[k][i] = v
         if progress:
             progress(i + 1, n)
-    ds = xr.Dataset({k: ("design", v, {"units": sweep.UNITS[k]}) for k, v in out.items()},
+    ds = xr.Dataset({k: ("design", v, {"units": designspace.UNITS[k]}) for k, v in out.items()},
                     coords={"design": np.arange(n), **{k: ("design", v) for k, v in cols.items()}})
     ds.attrs.update({"engine": "stand-in", **common.options_attrs(options)})
     return ds

@@ -4,8 +4,7 @@ The model of Behbahani & Tan 2016 (Bioinspir. Biomim. 11 036009), with the readi
 documented in DESIGN.md. The few names most users need are re-exported here.
 """
 
-__version__ = "0.1.0"
-
+from ._version import __version__
 from .params import (Body, FeatheringJoint, Fin, Fish, Fluid, Gait, ModelOptions,  # noqa: E402
                      ParameterError, RigidJoint, joint_preset, paper_fish)
 from .experiments import anchored, forward, turn  # noqa: E402

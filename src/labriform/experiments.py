@@ -14,14 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
+from . import designspace as dsp
 from . import metrics as mt
 from .engine.reference import ACCUMULATORS, ReferenceRun, simulate
 from .model import Model
 from .params import Fish, Gait, ModelOptions
 
 __all__ = ["SwimResult", "TurnResult", "AnchoredResult", "forward", "turn", "anchored",
-           "series_dataset", "terms_dataset"]
+           "series_dataset", "terms_dataset", "RUNNERS", "run"]
 
 _A = {name: k for k, name in enumerate(ACCUMULATORS)}
 
@@ -165,8 +166,7 @@ class SwimResult(_Result):
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
 
-    METRICS = ("speed_m_s", "speed_bl_s", "strouhal", "efficiency", "froude_efficiency",
-               "cost_of_transport", "max_feathering_deg")
+    METRICS = dsp.EXPERIMENTS["forward"].metrics
 
     _PLOT = "plot_swim"
 
@@ -188,7 +188,7 @@ class TurnResult(_Result):
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
 
-    METRICS = ("turning_radius_m", "turning_period_s", "max_feathering_deg")
+    METRICS = dsp.EXPERIMENTS["turn"].metrics
 
     _PLOT = "plot_turn"
 
@@ -209,7 +209,7 @@ class AnchoredResult(_Result):
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
 
-    METRICS = ("max_feathering_deg", "mean_thrust_n")
+    METRICS = dsp.EXPERIMENTS["anchored"].metrics
 
     _PLOT = "plot_anchored"
 
@@ -301,3 +301,13 @@ def anchored(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
     return AnchoredResult(per, float(per[-1]), float(thrust), model,
                           series_dataset(run, _attrs(model)) if keep_series else None,
                           run if keep_series else None)
+
+
+#: the reference path's function for each experiment of :data:`labriform.designspace.EXPERIMENTS`
+RUNNERS = {"forward": forward, "turn": turn, "anchored": anchored}
+
+
+def run(name: str, fish: Fish, gait: Gait, options: ModelOptions | None = None, **kw):
+    """Run the experiment called ``name`` (or an alias, e.g. ``swim``) on the reference path."""
+    return RUNNERS[dsp.experiment(name).name](fish, gait, options, **kw)
+

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import optimize, stats
 
+from .designspace import GAIT_NAMES
 from .measurements import Measurement, MeasurementSet
 from .params import (JOINTS, PARAMETER_NAMES, FeatheringJoint, Fish, Gait, Joint, ModelOptions,
                      ParameterError, RigidJoint, paper_fish)
@@ -581,9 +582,6 @@ def predict(result: FitResult, model: Callable, *, vectorized: bool = False,
 # The labriform model as a function of named parameters
 
 
-_GAIT_NAMES = {"freq", "freq_hz", "amplitude", "amplitude_deg", "pr"}
-
-
 def parse_names(spec: str | Sequence[str]) -> tuple[str, ...]:
     """Validate fit parameter names (``"K_S,K_D"`` or a list); raise ParameterError."""
     items = [s.strip() for s in spec.split(",")] if isinstance(spec, str) else list(spec)
@@ -592,7 +590,7 @@ def parse_names(spec: str | Sequence[str]) -> tuple[str, ...]:
         raise ParameterError("no parameters to fit: give names such as K_S,K_D or C_D,C_L,C_M")
     out = []
     for n in items:
-        if n in _GAIT_NAMES:
+        if n in GAIT_NAMES:
             raise ParameterError(f"cannot fit {n!r}: the gait (freq_hz, amplitude_deg, pr) is "
                                  "given per measurement row")
         if n not in PARAMETER_NAMES:

@@ -56,7 +56,7 @@ __all__ = ["COLUMNS", "REQUIRED_COLUMNS", "QUANTITIES", "SWEEP_EXPERIMENT", "Mea
 COLUMNS = ("experiment", "joint", "freq_hz", "amplitude_deg", "pr", "quantity", "value", "std")
 #: columns every file must have (``std`` is optional)
 REQUIRED_COLUMNS = COLUMNS[:-1]
-#: the quantities each experiment can measure (names as in :data:`labriform.sweep.METRICS`)
+#: the quantities each experiment can measure (names as in :data:`labriform.designspace.METRICS`)
 QUANTITIES: dict[str, tuple[str, ...]] = {
     "forward": ("speed_m_s", "max_feathering_deg"),
     "turning": ("turning_radius_m", "turning_period_s", "max_feathering_deg"),

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Union
 
-from . import design
+from . import flexure
 
 __all__ = [
     "ParameterError",
@@ -364,7 +364,7 @@ JF_DEPTHS = {"JF1": 0.5e-3, "JF2": 1.0e-3, "JF3": 1.5e-3}
 
 def _flx_joint(name: str) -> FeatheringJoint:
     # JF1–JF3: eq 33 with FLX980's E and kappa (themselves from JF1), DESIGN §3 item 13
-    K_S, K_D = design.joint_coefficients(design.FLX980, JF_DEPTHS[name])
+    K_S, K_D = flexure.joint_coefficients(flexure.FLX980, JF_DEPTHS[name])
     return FeatheringJoint(K_S=K_S, K_D=K_D, name=name)
 
 

@@ -146,7 +146,7 @@ def _option_speeds(result) -> str:
 
 def _joint_dynamics() -> str:
     """The joints' own time scales (eq 17 without the water): why the stopper reading matters."""
-    from .design import damping_ratio, natural_frequency
+    from .flexure import damping_ratio, natural_frequency
     from .params import JOINTS, paper_fish
 
     I_p = paper_fish("JF1").fin.I_p

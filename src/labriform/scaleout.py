@@ -21,10 +21,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
 from .io import write_netcdf
 from .params import Fish, Gait, ModelOptions, ParameterError, paper_fish
-from .sweep import _provenance, evaluate_points, grid_columns, grid_dataset
+from .designspace import grid_columns, grid_dataset, provenance
+from .sweep import evaluate_points
 
 __all__ = ["sweep_to_store", "sweep_spec_hash"]
 
@@ -161,6 +162,6 @@ def sweep_to_store(grid: Mapping[str, Sequence[float]], store: str | Path, *,
                 client.close()
     keys = list(next(iter(results.values())).keys())
     flat = {k: np.concatenate([results[i][k] for i in range(nchunks)]) for k in keys}
-    ds = grid_dataset(axes, flat, _provenance(fish, gait, options, experiment, engine))
+    ds = grid_dataset(axes, flat, provenance(fish, gait, options, experiment, engine))
     ds.attrs["store"] = str(store)
     return ds

@@ -44,7 +44,7 @@ import numpy as np
 from .. import metrics as mt
 from ..params import (FeatheringJoint, Fish, Gait, ModelOptions,
                       ParameterError)
-from ..sweep import canonical_name
+from ..designspace import EXPERIMENTS, canonical_name
 from . import _kernels as K
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "warmup",
@@ -59,7 +59,8 @@ CHUNK = 1024
 #: batches up to this size run on the calling thread (no thread start-up; same results)
 SERIAL_MAX = 4
 
-_EXPERIMENTS = {"forward": K.EXP_FORWARD, "turn": K.EXP_TURN, "anchored": K.EXP_ANCHORED}
+#: kernel code of each registered experiment (labriform.designspace.EXPERIMENTS)
+_EXPERIMENTS = {name: e.code for name, e in EXPERIMENTS.items()}
 
 
 def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
@@ -75,7 +76,7 @@ def _valid_values(name: str, vals: np.ndarray, fish: Fish, gait: Gait) -> np.nda
 
     Each distinct value is validated once by the parameter classes themselves (the same
     ``ParameterError`` the reference path would raise), so the fast path rejects exactly what
-    :func:`labriform.sweep.design_fish_gait` rejects.
+    :func:`labriform.designspace.design_fish_gait` rejects.
     """
     uniq, inv = np.unique(vals, return_inverse=True)
     ok = np.zeros(uniq.size, dtype=bool)
@@ -107,7 +108,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     ``steps`` overrides :data:`STEP_SETTINGS`.
 
     Applies the design columns to the base fish and gait as
-    :func:`labriform.sweep.design_fish_gait` does (``K_S`` keeps the joint's ``kappa`` unless
+    :func:`labriform.designspace.design_fish_gait` does (``K_S`` keeps the joint's ``kappa`` unless
     ``K_D`` is given; a rigid base joint becomes a feathering one when a joint parameter is
     set). Designs the parameter classes reject, or whose gait exceeds the servo rate limit,
     get ``valid = 0`` (their metrics are NaN).
@@ -244,7 +245,7 @@ def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
 
 def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
                      length: np.ndarray | float = 0.15) -> dict[str, np.ndarray]:
-    """The experiment's metrics (:data:`labriform.sweep.METRICS`) from raw kernel outputs.
+    """The experiment's metrics (:data:`labriform.designspace.METRICS`) from raw kernel outputs.
 
     The same formulas as :mod:`labriform.metrics` (eqs 34-38), vectorised.
     """
@@ -285,7 +286,7 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     """Metrics of ``n`` designs given column-wise (the contract of :mod:`labriform.sweep`).
 
     Returns ``{metric: array (n,)}`` with exactly the keys of
-    ``labriform.sweep.METRICS[experiment]``; designs that cannot run are NaN. ``progress``
+    ``labriform.designspace.METRICS[experiment]``; designs that cannot run are NaN. ``progress``
     is called as ``progress(done, n)`` after every ``chunk`` designs. ``settle`` and
     ``n_cycles`` are the protocol's, as in :func:`labriform.experiments.forward`.
     """

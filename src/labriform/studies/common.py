@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import xarray as xr
 
-from .. import __version__
+from .._version import __version__
 from ..params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
 from ..sweep import evaluate_points
 
@@ -184,7 +184,7 @@ def forward_by_joint(joints: Sequence[str | FeatheringJoint], freqs: Sequence[fl
     Returns
     -------
     xarray.Dataset
-        Dims ``(joint, freq)``; the forward metrics of :data:`labriform.sweep.METRICS`, and
+        Dims ``(joint, freq)``; the forward metrics of :data:`labriform.designspace.METRICS`, and
         coordinates ``K_S``, ``K_D`` per joint.
     """
     options = options or ModelOptions()

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from ..io import write_netcdf
 from ..params import ModelOptions
 from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,

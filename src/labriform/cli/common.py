@@ -1,36 +1,26 @@
-"""``labriform`` command line: parses, loads, calls, prints. No physics here.
+"""What the commands share: the design arguments, the fish/gait/options they build, the tables.
 
-Subcommands: ``swim``, ``turn``, ``anchored`` (this module); ``sweep``, ``reproduce``,
-``design``, ``identify`` (modules ``labriform.cli_*``, each with ``register(subparsers)``).
-Any user error prints one line on stderr and exits with status 2, without a traceback.
+Also the runner of the three simulation commands (``swim``, ``turn``, ``anchored``), which
+differ only in the experiment they run.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
 from dataclasses import replace
 
-from . import __version__
-from .io import Config, apply_option, load_config
-from .params import Gait, ModelOptions, ParameterError, joint_preset, paper_fish
+from ..designspace import experiment as experiment_spec
+from ..io import Config, apply_option, load_config
+from ..params import Gait, ModelOptions, ParameterError, joint_preset, paper_fish
 
-__all__ = ["main", "add_design_arguments", "design_from_args", "print_metrics", "jsonable"]
-
-#: modules contributing subcommands, in help order
-PLUGINS = ("labriform.cli_sweep", "labriform.cli_reproduce", "labriform.cli_identify")
-
+__all__ = ["UsageError", "add_design_arguments", "add_simulation_command", "design_from_args",
+           "print_metrics", "jsonable"]
 
 class UsageError(Exception):
     """A command-line usage error (exit 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump
-        raise UsageError(f"{self.prog.removeprefix('labriform').strip() or 'usage'}: {message}")
 
 
 def add_design_arguments(p: argparse.ArgumentParser, *, gait: bool = True) -> None:
@@ -124,23 +114,19 @@ def _header(fish, gait, options, what: str) -> str:
 
 
 def _simulate(args, experiment: str):
-    from . import experiments as ex
-    from .sweep import evaluate_points
+    from .. import experiments as ex
+    from ..sweep import evaluate_points
     fish, gait, options = design_from_args(args)
     if args.plot and args.engine == "fast":
         raise UsageError("--plot needs the reference engine (the fast engine keeps no time "
                          "series)")
     if args.engine == "fast":
-        ds = evaluate_points({}, fish=fish, gait=gait, options=options,
-                             experiment={"swim": "forward"}.get(experiment, experiment))
+        ds = evaluate_points({}, fish=fish, gait=gait, options=options, experiment=experiment)
         metrics = {k: float(ds[k].values[0]) for k in ds.data_vars}
         res = None
     else:
-        fn = {"swim": ex.forward, "turn": ex.turn, "anchored": ex.anchored}[experiment]
-        res = fn(fish, gait, options)
+        res = ex.run(experiment, fish, gait, options)
         metrics = res.metrics()
-    if experiment == "swim":
-        metrics = {k: metrics[k] for k in ex.SwimResult.METRICS}
     print_metrics(metrics, args.json, _header(fish, gait, options, experiment))
     if args.plot and res is not None:
         res.plot().savefig(args.plot, dpi=120)
@@ -148,56 +134,12 @@ def _simulate(args, experiment: str):
     return 0
 
 
-def _add_sim(sub, name: str, help_: str) -> None:
+def add_simulation_command(sub, name: str) -> None:
+    """Register one of the simulation commands (``swim``, ``turn``, ``anchored``)."""
+    help_ = experiment_spec(name).description
     p = sub.add_parser(name, help=help_, description=help_)
     add_design_arguments(p)
     p.add_argument("--engine", choices=("reference", "fast"), default="reference",
                    help="reference: scipy solve_ivp with events (default); fast: batched kernel")
     p.add_argument("--plot", metavar="FILE.png", help="also save the result's figure")
     p.set_defaults(func=lambda a, n=name: _simulate(a, n))
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="labriform", description="Simulate and design pectoral-fin robotic "
-                     "fish with passive feathering joints (Behbahani & Tan 2016).")
-    parser.add_argument("--version", action="version", version=f"labriform {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    _add_sim(sub, "swim", "forward swimming from rest: speed, Strouhal number, efficiencies")
-    _add_sim(sub, "turn", "turning with the left fin only: turning radius and period")
-    _add_sim(sub, "anchored", "anchored body: max feathering angle per cycle, mean thrust")
-    for mod in PLUGINS:
-        try:
-            m = importlib.import_module(mod)
-        except ModuleNotFoundError as e:
-            if e.name == mod:
-                continue
-            raise
-        m.register(sub)
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``labriform`` console script; returns the exit status."""
-    try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if not getattr(args, "func", None):
-            parser.print_help()
-            return 2
-        return int(args.func(args) or 0)
-    except (UsageError, ParameterError) as e:
-        print(f"labriform: error: {e}", file=sys.stderr)
-        return 2
-    except (ValueError, OSError) as e:
-        print(f"labriform: error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:  # an integration that failed: not the user's input
-        print(f"labriform: failed: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("labriform: interrupted", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -11,7 +11,7 @@ import json
 import math
 import sys
 
-from . import __version__
+from .._version import __version__
 
 __all__ = ["register", "run"]
 
@@ -31,7 +31,7 @@ an unknown parameter name, or bad options."""
 
 def register(subparsers) -> None:
     """Add the ``identify`` subcommand."""
-    from .cli import add_design_arguments
+    from .common import add_design_arguments
     p = subparsers.add_parser(
         "identify", help="fit model parameters to tank measurements, with uncertainty",
         description="Weighted nonlinear least squares of named model parameters to measured "
@@ -77,7 +77,7 @@ def register(subparsers) -> None:
 
 
 def _pairs(items, what: str, parse) -> dict:
-    from .params import ParameterError
+    from ..params import ParameterError
     out = {}
     for item in items:
         if "=" not in item:
@@ -95,8 +95,8 @@ def _pairs(items, what: str, parse) -> dict:
 
 def _select(data, specs, source):
     """The rows matching every ``COLUMN=V1[,V2...]`` of ``specs``."""
-    from .measurements import COLUMNS, MeasurementSet
-    from .params import ParameterError
+    from ..measurements import COLUMNS, MeasurementSet
+    from ..params import ParameterError
     for spec in specs:
         col, _, vals = (x.strip() for x in spec.partition("="))
         if col not in COLUMNS[:-2] or not vals:
@@ -136,11 +136,11 @@ def _start(v: str) -> float:
 
 def run(args) -> int:
     """Run ``labriform identify``; returns the exit status."""
-    from .cli import design_from_args, jsonable
-    from .identify import identify, parse_names
-    from .io import write_config
-    from .measurements import load_measurements
-    from .params import ParameterError
+    from .common import design_from_args, jsonable
+    from ..identify import identify, parse_names
+    from ..io import write_config
+    from ..measurements import load_measurements
+    from ..params import ParameterError
     names = parse_names(args.fit)
     start = _pairs(args.start, "start", _start)
     bounds = _pairs(args.bounds, "bounds", _bounds)

@@ -1,4 +1,4 @@
-"""Joint design: torsional stiffness of the flexible feathering joint from material and geometry.
+"""Flexure (eq 33): torsional stiffness of the flexible feathering joint from material and geometry.
 
 Behbahani & Tan 2016, section 5, eq 33::
 

@@ -22,14 +22,18 @@ import time
 
 import numpy as np
 
+from ..designspace import EXPERIMENTS
+from ..designspace import experiment as experiment_spec
+
 __all__ = ["register", "run", "ProgressBar", "summary"]
 
-_EXPERIMENTS = {"forward": "forward", "swim": "forward", "turn": "turn", "anchored": "anchored"}
+#: --experiment choices: every registered experiment and its aliases
+_EXPERIMENTS = sorted({n for e in EXPERIMENTS.values() for n in (e.name, *e.aliases)})
 
 
 def register(subparsers) -> None:
     """Add the ``sweep`` subcommand to the ``labriform`` parser."""
-    from .cli import add_design_arguments
+    from .common import add_design_arguments
     desc = ("evaluate a grid of designs (outer product of the --grid axes) on the fast batched "
             "engine and save the metrics as a netCDF Dataset")
     p = subparsers.add_parser("sweep", help=desc, description=desc)
@@ -38,7 +42,7 @@ def register(subparsers) -> None:
                    help="a grid axis: NAME=start:stop:num[:log] or NAME=v1,v2,... ; NAME is any "
                         "parameter (SI units, e.g. K_S, K_D, C_D) or freq [Hz], amplitude [deg], "
                         "pr (repeatable; one dimension each)")
-    p.add_argument("--experiment", choices=sorted(_EXPERIMENTS), default="forward",
+    p.add_argument("--experiment", choices=_EXPERIMENTS, default="forward",
                    help="forward swimming (default), turning, or anchored body")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast",
                    help="fast: batched numba kernel (default); reference: scipy, ~5 s a design")
@@ -86,7 +90,7 @@ class ProgressBar:
 def summary(ds, seconds: float | None = None) -> dict:
     """A JSON-able summary of a sweep Dataset: size, timing, and per metric its range and where
     its maximum lies."""
-    from .cli import jsonable
+    from .common import jsonable
     dims = {d: int(ds.sizes[d]) for d in ds.dims}
     n = int(np.prod(list(dims.values()))) if dims else 1
     out = {"experiment": ds.attrs.get("experiment"), "engine": ds.attrs.get("engine"),
@@ -131,11 +135,12 @@ def _print_table(s: dict, file) -> None:
 
 def run(args) -> int:
     """Run ``labriform sweep``; returns the exit status."""
-    from . import __version__
-    from .cli import design_from_args
-    from .io import netcdf_safe, write_netcdf
-    from .params import ParameterError
-    from .sweep import canonical_name, evaluate, parse_grid
+    from .._version import __version__
+    from .common import design_from_args
+    from ..io import netcdf_safe, write_netcdf
+    from ..params import ParameterError
+    from ..designspace import canonical_name, parse_grid
+    from ..sweep import evaluate
     fish, gait, options = design_from_args(args)
     grid, specs, seen = {}, {}, {}
     for spec in args.grid:
@@ -147,7 +152,7 @@ def run(args) -> int:
         seen[c] = spec
         grid[name] = vals
         specs[name] = spec.split("=", 1)[1].strip()
-    experiment = _EXPERIMENTS[args.experiment]
+    experiment = experiment_spec(args.experiment).name
     show = args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty())
     progress = ProgressBar() if show else None
     t0 = time.perf_counter()
@@ -155,7 +160,7 @@ def run(args) -> int:
         raise ParameterError("--scheduler needs --store DIR (the chunks are saved there as the "
                              "workers finish them)")
     if args.store:
-        from .scaleout import sweep_to_store
+        from ..scaleout import sweep_to_store
         ds = sweep_to_store(grid, args.store, fish=fish, gait=gait, options=options,
                             experiment=experiment, engine=args.engine,
                             chunk_size=args.chunk_size, scheduler=args.scheduler,

@@ -1,0 +1,7 @@
+"""``labriform anchored``: the anchored body of one design (:mod:`labriform.experiments`)."""
+
+from .common import add_simulation_command
+
+
+def register(subparsers) -> None:
+    add_simulation_command(subparsers, "anchored")

@@ -1,0 +1,7 @@
+"""``labriform turn``: turning with one fin of one design (:mod:`labriform.experiments`)."""
+
+from .common import add_simulation_command
+
+
+def register(subparsers) -> None:
+    add_simulation_command(subparsers, "turn")
