@@ -7,6 +7,7 @@ starting at ``t1 = ceil(settle / T0) T0`` with ``settle = 30 s``.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -36,6 +37,20 @@ def _out(x):
     return float(x) if x.ndim == 0 else x
 
 
+def _quiet(fn):
+    """Silence numpy's floating-point warnings inside ``fn``.
+
+    The undefined branches (no forward motion, no heading change) are selected away by
+    :func:`_where`, so the divide-by-zero warnings raised while computing them are noise. A new
+    ``errstate`` per call, since one shared instance is not safe to nest.
+    """
+    @functools.wraps(fn)
+    def quiet(*args, **kwargs):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return fn(*args, **kwargs)
+    return quiet
+
+
 def _where(cond, a, b):
     with np.errstate(all="ignore"):
         return _out(np.where(cond, a, b))
@@ -58,6 +73,7 @@ def mean_speed(dX: float, dY: float, mean_heading: float, duration: float) -> fl
     return (dX * math.cos(mean_heading) + dY * math.sin(mean_heading)) / duration
 
 
+@_quiet
 def strouhal(frequency: float, amplitude: float, span: float, speed: float) -> float:
     """Strouhal number, eq 38: ``St = f A / V`` with ``A = 2 S sin(gamma_A)``.
 
@@ -68,12 +84,14 @@ def strouhal(frequency: float, amplitude: float, span: float, speed: float) -> f
                   frequency * 2.0 * span * np.sin(amplitude) / np.asarray(speed, dtype=float), np.inf)
 
 
+@_quiet
 def useful_work(speed: float, rho: float, S_A: float, C_D: float, period: float) -> float:
     """``W_b = 1/2 rho V_mean^3 S_A C_D T0`` [J], eqs 35–36 (0 for V_mean <= 0)."""
     return _where(np.asarray(speed) > 0.0,
                   0.5 * rho * np.asarray(speed, dtype=float) ** 3 * S_A * C_D * period, 0.0)
 
 
+@_quiet
 def mechanical_efficiency(speed: float, fin_work_per_cycle: float, rho: float, S_A: float,
                           C_D: float, period: float) -> float:
     """``eta = W_b / W_T``, eq 34, as a fraction.
@@ -85,6 +103,7 @@ def mechanical_efficiency(speed: float, fin_work_per_cycle: float, rho: float, S
     return _where(W_T > 0.0, useful_work(speed, rho, S_A, C_D, period) / W_T, 0.0)
 
 
+@_quiet
 def froude_efficiency(mean_thrust: float, speed: float, mean_power: float) -> float:
     """Froude-type efficiency ``T_mean V_mean / P_mean`` (fraction; 0 if not moving forward).
 
@@ -95,18 +114,21 @@ def froude_efficiency(mean_thrust: float, speed: float, mean_power: float) -> fl
     return _where((P > 0.0) & (V > 0.0), mean_thrust * V / P, 0.0)
 
 
+@_quiet
 def cost_of_transport(mean_power: float, mass: float, speed: float) -> float:
     """Mechanical cost of transport ``P_mean / (m_b V_mean)`` [J kg^-1 m^-1] (inf if not moving)."""
     V = np.asarray(speed, dtype=float)
     return _where(V > 0.0, mean_power / (mass * V), np.inf)
 
 
+@_quiet
 def turning_radius(arc_length: float, heading_change: float) -> float:
     """Turning radius [m] = arc length / |heading change| (DESIGN §3 item 15)."""
     d = np.abs(np.asarray(heading_change, dtype=float))
     return _where(d > 0.0, arc_length / d, np.inf)
 
 
+@_quiet
 def turning_period(heading_change: float, duration: float) -> float:
     """Turning period [s] = 2 pi / |mean yaw rate| (DESIGN §3 item 15)."""
     d = np.abs(np.asarray(heading_change, dtype=float))
