@@ -92,5 +92,9 @@ def test_one_experiment_registry():
         assert all(k in designspace.UNITS for k in e.metrics)
     assert len({e.code for e in designspace.EXPERIMENTS.values()}) == len(designspace.EXPERIMENTS)
     assert common.experiment_spec("swim").name == "forward"
+    # what a tank trial can measure is a metric of its experiment
+    from labriform import measurements
+    for name, qs in measurements.QUANTITIES.items():
+        assert set(qs) <= set(designspace.METRICS[measurements.SWEEP_EXPERIMENT[name]])
     with pytest.raises(ParameterError, match="valid choices"):
         designspace.experiment("sprint")

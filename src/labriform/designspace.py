@@ -50,7 +50,8 @@ class Experiment:
     code
         Stable small integer identifying it to the compiled fast engine.
     aliases
-        Other names the command line accepts (``swim`` for ``forward``).
+        Other names accepted for it (``swim`` for ``forward``, as the CLI command is called;
+        ``turning`` for ``turn``, as measurement files name it).
     """
 
     name: str
@@ -69,7 +70,7 @@ EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
                n_cycles=10, settles=True, code=0, aliases=("swim",),
                description="forward swimming from rest: speed, Strouhal number, efficiencies"),
     Experiment("turn", ("turning_radius_m", "turning_period_s", "max_feathering_deg"),
-               n_cycles=10, settles=True, code=1,
+               n_cycles=10, settles=True, code=1, aliases=("turning",),
                description="turning with the left fin only: turning radius and period"),
     Experiment("anchored", ("max_feathering_deg", "mean_thrust_n"),
                n_cycles=5, settles=False, code=2,

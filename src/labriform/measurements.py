@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .designspace import experiment
 from .params import ParameterError
 
 __all__ = ["COLUMNS", "REQUIRED_COLUMNS", "QUANTITIES", "SWEEP_EXPERIMENT", "Measurement",
@@ -56,14 +57,16 @@ __all__ = ["COLUMNS", "REQUIRED_COLUMNS", "QUANTITIES", "SWEEP_EXPERIMENT", "Mea
 COLUMNS = ("experiment", "joint", "freq_hz", "amplitude_deg", "pr", "quantity", "value", "std")
 #: columns every file must have (``std`` is optional)
 REQUIRED_COLUMNS = COLUMNS[:-1]
-#: the quantities each experiment can measure (names as in :data:`labriform.designspace.METRICS`)
+#: the quantities each experiment can measure (a subset of its metrics in
+#: :data:`labriform.designspace.METRICS`: those a tank trial can record)
 QUANTITIES: dict[str, tuple[str, ...]] = {
     "forward": ("speed_m_s", "max_feathering_deg"),
     "turning": ("turning_radius_m", "turning_period_s", "max_feathering_deg"),
     "anchored": ("max_feathering_deg", "mean_thrust_n"),
 }
-#: the experiment name in a measurement file -> the name :func:`labriform.sweep.evaluate_points` uses
-SWEEP_EXPERIMENT = {"forward": "forward", "turning": "turn", "anchored": "anchored"}
+#: the experiment name in a measurement file -> its canonical name in the registry
+#: (:data:`labriform.designspace.EXPERIMENTS`), which the sweeps and engines use
+SWEEP_EXPERIMENT = {name: experiment(name).name for name in QUANTITIES}
 #: quantities that are positive (> 0) or non-negative (>= 0) by definition
 _POSITIVE = {"turning_radius_m", "turning_period_s"}
 _NON_NEGATIVE = {"max_feathering_deg"}
