@@ -168,6 +168,266 @@ def _auto_method(p: Model) -> str:
     return "DOP853"
 
 
+#: segments after which the integrator gives up (events chattering at one instant)
+MAX_SEGMENTS = 200000
+
+
+@dataclass
+class _March:
+    """The mutable state of one reference integration, carried from segment to segment.
+
+    The fast kernel's ``_march`` keeps the same things in flat arrays: the time, the state with
+    its running integrals (``ya``, ``N_STATE + NA``), each fin's joint mode, and the next
+    output sample to fill.
+    """
+
+    model: Model
+    t_end: float
+    grid: np.ndarray            # output sample times [s]
+    sched: list[float]          # scheduled stroke changes of both fins and t_end [s]
+    ya: np.ndarray              # state and running integrals at ``t``
+    modes: list[int]            # FREE | AT_STOP | AT_LIMIT per fin
+    lim: float | None           # the optional upper stop [rad], None without one
+    solver: dict                # solve_ivp method and tolerances
+    run: ReferenceRun
+    t: float = 0.0
+    gi: int = 0                 # next grid index to fill
+    out: tuple[list, list, list] = field(default_factory=lambda: ([], [], []))
+
+    def current(self) -> Model:
+        """The model with the fins' present modes."""
+        return replace(self.model, modes=tuple(self.modes))
+
+
+def _start(model: Model, t_end: float, samples_per_second: float, sample_times, rtol: float,
+           atol: float, method: str, y0) -> _March:
+    """Output grid, stroke schedule, initial state and modes, solver settings."""
+    if method == "auto":
+        method = _auto_method(model)
+    n = max(2, int(math.ceil(t_end * samples_per_second)) + 1)
+    grid = np.linspace(0.0, t_end, n)
+    if sample_times is not None:
+        grid = np.union1d(grid, np.asarray(sample_times, dtype=float))
+    grid = grid[(grid >= 0) & (grid <= t_end)]
+    ya = np.zeros(N_STATE + NA)
+    ya[:N_STATE] = initial_state() if y0 is None else np.asarray(y0, dtype=float)
+    atol_v = np.full(N_STATE + NA, atol)
+    atol_v[N_STATE:] = atol * 1e-2
+    # fins start on their stoppers (DESIGN §2) unless y0 puts them off it
+    modes = [FREE if model.flexible and (ya[i] > 0.0 or ya[i + 1] != 0.0) else AT_STOP
+             for i in _LAM]
+    lim = model.fish.joint.max_feathering if model.flexible else None
+    periods = [g.period for g in model.gaits if g is not None]
+    max_step = min(periods) / 40.0 if periods else t_end / 40.0
+    sched = sorted({round(tb, 12) for g in model.gaits
+                    for tb, _ in stroke_boundaries(g, 0.0, t_end)} | {t_end})
+    run = ReferenceRun(model, np.empty(0), np.empty((0, N_STATE)), np.empty((0, NA)))
+    solver = dict(method=method, rtol=rtol, atol=atol_v, max_step=max_step)
+    return _March(model, t_end, grid, sched, ya, modes, lim, solver, run)
+
+
+def _stop_events(m: _March, p: Model, t_next: float) -> tuple[list, list[tuple[str, int]]]:
+    """The solve_ivp events of the segment ``(m.t, t_next)`` and what each one means.
+
+    A free fin: an impact on the stopper (Lambda falling through 0, terminal), on the upper
+    stop (terminal) and a local maximum of Lambda (recorded only). A held fin that the reset
+    stopper does not force: its lift-off, the net moment at the stop crossing ``HOLD_TOL``
+    (terminal; the fast kernel's ``_stop_moment`` / ``_liftoff_time``).
+    """
+    events, kinds = [], []
+    if not m.model.flexible:
+        return events, kinds
+    lim = m.lim
+    for side in (0, 1):
+        i = _LAM[side]
+        if m.modes[side] == FREE:
+            ev = (lambda tt, yy, _p, i=i: yy[i])
+            ev.terminal, ev.direction = True, -1.0
+            events.append(ev)
+            kinds.append(("impact", side))
+            if lim is not None:
+                ev = (lambda tt, yy, _p, i=i: yy[i] - lim)
+                ev.terminal, ev.direction = True, 1.0
+                events.append(ev)
+                kinds.append(("limit", side))
+            ev = (lambda tt, yy, _p, i=i: yy[i + 1])
+            ev.terminal, ev.direction = False, -1.0
+            events.append(ev)
+            kinds.append(("max", side))
+        elif not _forced(p, side, 0.5 * (m.t + t_next)):
+            mode = m.modes[side]
+            off = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
+            ev = (lambda tt, yy, _p, side=side, mode=mode, off=off:
+                  moment_at_stop(tt, yy[:N_STATE], _p, side, mode) - off)
+            ev.terminal = True
+            ev.direction = 1.0 if mode == AT_STOP else -1.0
+            events.append(ev)
+            kinds.append(("liftoff", side))
+    return events, kinds
+
+
+def _advance(m: _March, t_next: float) -> tuple[str, int] | None:
+    """Integrate to ``t_next`` (the next stroke change) or to the first terminal event.
+
+    Records the Lambda maxima and the samples inside the segment, moves ``m`` to the segment's
+    end, and returns the terminal event that ended it, ``(kind, side)``, or None.
+    """
+    p = m.current()
+    events, kinds = _stop_events(m, p, t_next)
+    sol = solve_ivp(_augmented, (m.t, t_next), m.ya, args=(p,), events=events or None,
+                    dense_output=True, **m.solver)
+    if sol.status < 0:
+        raise RuntimeError(f"solve_ivp failed at t = {m.t:.6g} s: {sol.message}")
+    m.run.nfev += sol.nfev
+    t_stop = float(sol.t[-1])
+    hit = None
+    for k, te in enumerate(sol.t_events or ()):
+        kind, side = kinds[k]
+        if kind == "max":
+            for tt, yy in zip(te, sol.y_events[k]):
+                m.run.maxima.append((float(tt), side, float(yy[_LAM[side]])))
+        elif len(te) and sol.status == 1 and abs(te[-1] - t_stop) < 1e-12 * max(1, t_stop):
+            hit = (kind, side)
+    _sample(m, sol, t_stop)
+    m.ya = sol.y[:, -1].copy()
+    m.t = t_stop
+    return hit
+
+
+def _sample(m: _March, sol, t_stop: float) -> None:
+    """The output samples inside the segment ending at ``t_stop`` (right-continuous at jumps:
+    a sample at ``t_stop`` is left to the next segment)."""
+    j0 = m.gi
+    while m.gi < len(m.grid) and m.grid[m.gi] < t_stop - 1e-13:
+        m.gi += 1
+    if m.gi > j0:
+        vals = sol.sol(m.grid[j0:m.gi])
+        m.out[0].append(m.grid[j0:m.gi])
+        m.out[1].append(vals[:N_STATE].T)
+        m.out[2].append(vals[N_STATE:].T)
+
+
+def _contacts(m: _March, y: np.ndarray, hit) -> list[tuple[str, int]]:
+    """The fins reaching a stop at ``m.t``: the event that ended the segment and any other.
+
+    A contact of the other fin at the same instant (mirror-symmetric gaits) is found an ulp
+    past its root; it is treated here, or the next segment would miss it.
+    """
+    contacts = [hit] if hit is not None and hit[0] in ("impact", "limit") else []
+    for side in (0, 1):
+        i = _LAM[side]
+        if m.modes[side] != FREE or (hit is not None and hit[1] == side):
+            continue
+        if y[i] <= 1e-9 and y[i + 1] < 0.0:
+            contacts.append(("impact", side))
+        elif m.lim is not None and y[i] >= m.lim - 1e-9 and y[i + 1] > 0.0:
+            contacts.append(("limit", side))
+    return contacts
+
+
+def _impact(m: _March, p: Model, y: np.ndarray, kind: str, side: int) -> None:
+    """A free fin reaching its stopper (``"impact"``) or upper stop (``"limit"``): perfectly
+    inelastic, Lambda_dot -> 0, with the body's impulse; the fin then stays on the stop while
+    the net moment pushes it on (or the reset stopper forces it), else it is free again."""
+    t = m.t
+    i = _LAM[side]
+    before = (float(y[i]), float(y[i + 1]))
+    stop_mode = AT_STOP if kind == "impact" else AT_LIMIT
+    y[i] = p.stop_angle(stop_mode)
+    y[i + 1] = 0.0
+    J = _impulse(p, t, side, before, (float(y[i]), 0.0))
+    w = _apply_impulse(p, y, J)
+    m.run.jumps.append(Jump(t, side, kind, J, impact_energy(before[1], p.fish.fin), w,
+                            before[0]))
+    pm = m.current()
+    m_stop = moment_at_stop(t, y, pm, side, stop_mode)
+    m.modes[side] = stop_mode if (held(stop_mode, m_stop) or _forced(pm, side, t + 1e-12)) \
+        else FREE
+
+
+def _lift_off(m: _March, p: Model, y: np.ndarray, side: int) -> None:
+    """A held fin whose net moment at the stop has turned: free, from rest on the stop."""
+    m.modes[side] = FREE
+    y[_LAM[side]] = p.stop_angle(p.modes[side])
+    y[_LAM[side] + 1] = 0.0
+
+
+def _reset(m: _March, p: Model, y: np.ndarray, side: int) -> None:
+    """Reset stopper at the start of a power stroke: Lambda, Lambda_dot -> 0 and the fin held;
+    the joint's spring and kinetic energy are removed, the body takes the impulse."""
+    t, model = m.t, m.model
+    i = _LAM[side]
+    free = m.modes[side] == FREE
+    before = ((float(y[i]) if free else p.stop_angle(m.modes[side])),
+              float(y[i + 1]) if free else 0.0)
+    y[i] = 0.0
+    y[i + 1] = 0.0
+    J = _impulse(p, t, side, before, (0.0, 0.0))
+    w = _apply_impulse(p, y, J)
+    m.run.jumps.append(Jump(t, side, "reset", J,
+                            joint_energy(*before, model.fish.joint, model.fish.fin), w,
+                            before[0]))
+    m.modes[side] = AT_STOP
+
+
+def _stroke_changes(m: _March, p: Model, y: np.ndarray) -> None:
+    """Scheduled stroke changes at ``m.t``: a reset at a power stroke's start; at a recovery
+    stroke's start a fin on its stopper is released unless the moment still holds it."""
+    t, model = m.t, m.model
+    for side in (0, 1):
+        g = model.gaits[side]
+        if g is None:
+            continue
+        for tb, kind in stroke_boundaries(g, t - 1e-10, t + 1e-10):
+            if kind == "power" and model.options.stopper == "reset" \
+                    and m.modes[side] != AT_STOP:
+                _reset(m, p, y, side)
+            elif kind == "recovery" and m.modes[side] == AT_STOP:
+                dt = 1e-9 * g.period
+                if not held(AT_STOP, moment_at_stop(t + dt, y, m.current(), side, AT_STOP)):
+                    m.modes[side] = FREE
+
+
+def _release_turned(m: _March, y: np.ndarray) -> None:
+    """A held fin whose holding moment has already turned (e.g. after a reset) lifts off."""
+    t = m.t
+    for side in (0, 1):
+        pm = m.current()
+        if m.modes[side] != FREE and not _forced(pm, side, t + 1e-12):
+            if not held(m.modes[side], moment_at_stop(t + 1e-9, y, pm, side, m.modes[side])):
+                y[_LAM[side]] = pm.stop_angle(m.modes[side])
+                y[_LAM[side] + 1] = 0.0
+                m.modes[side] = FREE
+
+
+def _transitions(m: _March, hit) -> None:
+    """The discrete logic of DESIGN §3 items 6-7 at a segment's end, in place on ``m.ya``:
+    impacts, a lift-off, the scheduled stroke changes, then any fin no longer held."""
+    p = m.current()            # the modes the segment ran with
+    y = m.ya[:N_STATE]         # a view: the jumps change the state carried on
+    for kind, side in _contacts(m, y, hit):
+        _impact(m, p, y, kind, side)
+    if hit is not None and hit[0] == "liftoff":
+        _lift_off(m, p, y, hit[1])
+    _stroke_changes(m, p, y)
+    _release_turned(m, y)
+
+
+def _finish(m: _March) -> ReferenceRun:
+    """Samples at or after the last segment's end (the final state), and the run's arrays."""
+    out_t, out_y, out_acc = m.out
+    k = len(m.grid) - m.gi
+    if k > 0:
+        out_t.append(m.grid[m.gi:])
+        out_y.append(np.tile(m.ya[:N_STATE], (k, 1)))
+        out_acc.append(np.tile(m.ya[N_STATE:], (k, 1)))
+    run = m.run
+    run.t = np.concatenate(out_t)
+    run.y = np.concatenate(out_y)
+    run.acc = np.concatenate(out_acc)
+    return run
+
+
 def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
              sample_times: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-11,
              method: str = "auto", y0: np.ndarray | None = None) -> ReferenceRun:
@@ -193,165 +453,25 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
     Returns
     -------
     ReferenceRun
+
+    Notes
+    -----
+    One loop over smooth segments, each ended by a stroke change or a stopper event
+    (:func:`_advance`), followed by the discrete transitions at its end (:func:`_transitions`:
+    :func:`_impact`, :func:`_lift_off`, :func:`_reset`, :func:`_release_turned`) — the steps
+    of the fast kernel's ``_march`` / ``_advance``, with solve_ivp's events in place of its
+    Hermite and bisection root finding.
     """
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end = {t_end!r} is invalid: must be a finite number > 0 (s)")
-    if method == "auto":
-        method = _auto_method(model)
-    n = max(2, int(math.ceil(t_end * samples_per_second)) + 1)
-    grid = np.linspace(0.0, t_end, n)
-    if sample_times is not None:
-        grid = np.union1d(grid, np.asarray(sample_times, dtype=float))
-    grid = grid[(grid >= 0) & (grid <= t_end)]
-    ya = np.zeros(N_STATE + NA)
-    ya[:N_STATE] = initial_state() if y0 is None else np.asarray(y0, dtype=float)
-    atol_v = np.full(N_STATE + NA, atol)
-    atol_v[N_STATE:] = atol * 1e-2
-    # fins start on their stoppers (DESIGN §2) unless y0 puts them off it
-    modes = [FREE if model.flexible and (ya[i] > 0.0 or ya[i + 1] != 0.0) else AT_STOP
-             for i in _LAM]
-    flexible = model.flexible
-    lim = model.fish.joint.max_feathering if flexible else None
-    periods = [g.period for g in model.gaits if g is not None]
-    max_step = min(periods) / 40.0 if periods else t_end / 40.0
-
-    # scheduled stroke changes of both fins
-    sched = sorted({round(tb, 12) for g in model.gaits
-                    for tb, _ in stroke_boundaries(g, 0.0, t_end)} | {t_end})
-    out_t, out_y, out_acc = [], [], []
-    run = ReferenceRun(model, np.empty(0), np.empty((0, N_STATE)), np.empty((0, NA)))
-    t = 0.0
-    gi = 0  # next grid index to fill
-    guard = 0
-    while t < t_end - 1e-14:
-        guard += 1
-        if guard > 200000:
+    m = _start(model, t_end, samples_per_second, sample_times, rtol, atol, method, y0)
+    segments = 0
+    while m.t < t_end - 1e-14:
+        segments += 1
+        if segments > MAX_SEGMENTS:
             raise RuntimeError("reference integrator made no progress (event chattering)")
-        p = replace(model, modes=tuple(modes))
-        t_next = next((ts for ts in sched if ts > t + 1e-13), t_end)
-        events, kinds = [], []
-        if flexible:
-            for side in (0, 1):
-                i = _LAM[side]
-                if modes[side] == FREE:
-                    ev = (lambda tt, yy, _p, i=i: yy[i])
-                    ev.terminal, ev.direction = True, -1.0
-                    events.append(ev)
-                    kinds.append(("impact", side))
-                    if lim is not None:
-                        ev = (lambda tt, yy, _p, i=i: yy[i] - lim)
-                        ev.terminal, ev.direction = True, 1.0
-                        events.append(ev)
-                        kinds.append(("limit", side))
-                    ev = (lambda tt, yy, _p, i=i: yy[i + 1])
-                    ev.terminal, ev.direction = False, -1.0
-                    events.append(ev)
-                    kinds.append(("max", side))
-                elif not _forced(p, side, 0.5 * (t + t_next)):
-                    mode = modes[side]
-                    off = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
-                    ev = (lambda tt, yy, _p, side=side, mode=mode, off=off:
-                          moment_at_stop(tt, yy[:N_STATE], _p, side, mode) - off)
-                    ev.terminal = True
-                    ev.direction = 1.0 if mode == AT_STOP else -1.0
-                    events.append(ev)
-                    kinds.append(("liftoff", side))
-        sol = solve_ivp(_augmented, (t, t_next), ya, method=method, args=(p,), rtol=rtol,
-                        atol=atol_v, events=events or None, dense_output=True, max_step=max_step)
-        if sol.status < 0:
-            raise RuntimeError(f"solve_ivp failed at t = {t:.6g} s: {sol.message}")
-        run.nfev += sol.nfev
-        t_stop = float(sol.t[-1])
-        hit = None
-        if events:
-            for k, te in enumerate(sol.t_events):
-                kind, side = kinds[k]
-                if kind == "max":
-                    for tt, yy in zip(te, sol.y_events[k]):
-                        run.maxima.append((float(tt), side, float(yy[_LAM[side]])))
-                elif len(te) and sol.status == 1 and abs(te[-1] - t_stop) < 1e-12 * max(1, t_stop):
-                    hit = (kind, side)
-        # samples inside this segment (right-continuous at jumps)
-        j0 = gi
-        while gi < len(grid) and grid[gi] < t_stop - 1e-13:
-            gi += 1
-        if gi > j0:
-            vals = sol.sol(grid[j0:gi])
-            out_t.append(grid[j0:gi])
-            out_y.append(vals[:N_STATE].T)
-            out_acc.append(vals[N_STATE:].T)
-        ya = sol.y[:, -1].copy()
-        t = t_stop
-        y = ya[:N_STATE]
-        p = replace(model, modes=tuple(modes))
-        if not flexible:
-            continue
-        # --- discrete transitions at t ---
-        # a contact of the other fin at the same instant (mirror-symmetric gaits) is found
-        # an ulp past its root; treat it here, or it would be missed by the next segment
-        contacts = [hit] if hit is not None and hit[0] in ("impact", "limit") else []
-        for side in (0, 1):
-            i = _LAM[side]
-            if modes[side] != FREE or (hit is not None and hit[1] == side):
-                continue
-            if y[i] <= 1e-9 and y[i + 1] < 0.0:
-                contacts.append(("impact", side))
-            elif lim is not None and y[i] >= lim - 1e-9 and y[i + 1] > 0.0:
-                contacts.append(("limit", side))
-        for kind, side in contacts:
-            i = _LAM[side]
-            before = (float(y[i]), float(y[i + 1]))
-            stop_mode = AT_STOP if kind == "impact" else AT_LIMIT
-            y[i] = p.stop_angle(stop_mode)
-            y[i + 1] = 0.0
-            J = _impulse(p, t, side, before, (float(y[i]), 0.0))
-            w = _apply_impulse(p, y, J)
-            run.jumps.append(Jump(t, side, kind, J, impact_energy(before[1], p.fish.fin), w,
-                                  before[0]))
-            pm = replace(model, modes=tuple(modes))
-            m_stop = moment_at_stop(t, y, pm, side, stop_mode)
-            modes[side] = stop_mode if (held(stop_mode, m_stop) or _forced(pm, side, t + 1e-12)) else FREE
-        if hit is not None and hit[0] == "liftoff":
-            modes[hit[1]] = FREE
-            y[_LAM[hit[1]]] = p.stop_angle(p.modes[hit[1]])
-            y[_LAM[hit[1]] + 1] = 0.0
-        # scheduled stroke changes at t
-        for side in (0, 1):
-            g = model.gaits[side]
-            if g is None:
-                continue
-            i = _LAM[side]
-            for tb, kind in stroke_boundaries(g, t - 1e-10, t + 1e-10):
-                if kind == "power" and model.options.stopper == "reset" and modes[side] != AT_STOP:
-                    before = ((float(y[i]) if modes[side] == FREE else p.stop_angle(modes[side])),
-                              float(y[i + 1]) if modes[side] == FREE else 0.0)
-                    y[i] = 0.0
-                    y[i + 1] = 0.0
-                    J = _impulse(p, t, side, before, (0.0, 0.0))
-                    w = _apply_impulse(p, y, J)
-                    run.jumps.append(Jump(t, side, "reset", J,
-                                          joint_energy(*before, model.fish.joint, model.fish.fin), w,
-                                          before[0]))
-                    modes[side] = AT_STOP
-                elif kind == "recovery" and modes[side] == AT_STOP:
-                    pm = replace(model, modes=tuple(modes))
-                    dt = 1e-9 * g.period
-                    if not held(AT_STOP, moment_at_stop(t + dt, y, pm, side, AT_STOP)):
-                        modes[side] = FREE
-        # a held fin whose holding moment has already turned (e.g. after a reset) lifts off
-        for side in (0, 1):
-            if modes[side] != FREE and not _forced(replace(model, modes=tuple(modes)), side, t + 1e-12):
-                pm = replace(model, modes=tuple(modes))
-                if not held(modes[side], moment_at_stop(t + 1e-9, y, pm, side, modes[side])):
-                    y[_LAM[side]] = pm.stop_angle(modes[side])
-                    y[_LAM[side] + 1] = 0.0
-                    modes[side] = FREE
-    # final sample(s)
-    if gi < len(grid):
-        out_t.append(grid[gi:])
-        out_y.append(np.tile(ya[:N_STATE], (len(grid) - gi, 1)))
-        out_acc.append(np.tile(ya[N_STATE:], (len(grid) - gi, 1)))
-    run.t = np.concatenate(out_t)
-    run.y = np.concatenate(out_y)
-    run.acc = np.concatenate(out_acc)
-    return run
+        t_next = next((ts for ts in m.sched if ts > m.t + 1e-13), t_end)
+        hit = _advance(m, t_next)
+        if model.flexible:
+            _transitions(m, hit)
+    return _finish(m)
