@@ -237,10 +237,13 @@ def browser(tmp_path_factory):
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     """A real quick reproduction (fast engine, coarse grids) written to a folder."""
+    from labriform.report import write_report
     from labriform.studies import QUICK, run_all, write_outputs
     out = tmp_path_factory.mktemp("reproduce")
     run = run_all(QUICK)
-    write_outputs(run, out, command="labriform reproduce --quick (test)")
+    written = write_outputs(run, out)
+    write_report(run, out / "index.html", files=written.files, pngs=written.pngs,
+                 command="labriform reproduce --quick (test)")
     return out, run
 
 

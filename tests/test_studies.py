@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 import labriform as lf
-from labriform import designspace, sweep
+from labriform import designspace, report, sweep
 from labriform.params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
 from labriform.studies import common, findings, rigid
 from labriform.studies.common import QUICK, Resolution, forward_by_joint
@@ -209,11 +209,14 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     assert set(stages) == set(lf.studies.reproduce.STAGES)
     assert len(run.findings) == len(findings.ORDER)
     assert set(run.option_findings) == set(lf.studies.options.OPTION_SETS)
-    files = lf.studies.write_outputs(run, tmp_path)
+    written = lf.studies.write_outputs(run, tmp_path)
     for k in range(8, 17):
         for ext in ("png", "svg", "nc"):
             assert (tmp_path / f"fig{k:02d}.{ext}").stat().st_size > 0
-    assert "fig16.png" in files["fig16"]
+    assert "fig16.png" in written.files["fig16"]
+    assert written.pngs["fig16"] == (tmp_path / "fig16.png").read_bytes()
+    assert (tmp_path / "findings.json").stat().st_size > 0
+    assert not (tmp_path / "index.html").exists()   # the report is the shell's to write
     back = xr.open_dataset(tmp_path / "fig13.nc")
     xr.testing.assert_allclose(back["speed_m_s"].load(), run.results["fig13"].data["speed_m_s"])
     back.close()
@@ -223,6 +226,7 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     joint, f, eff, st, v = lines[1].split(",")
     want = fake_metrics(*_fg(joint, float(f)), "forward")
     assert float(eff) == pytest.approx(want["efficiency"])
+    report.write_report(run, tmp_path / "index.html", files=written.files, pngs=written.pngs)
     assert (tmp_path / "index.html").read_text().count("data:image/png;base64,") == 11
 
 
@@ -260,6 +264,45 @@ def test_joint_findings_follow_the_curves():
     assert got["13b"].reproduced is True
     assert got["13c"].reproduced is False and got["13c"].reason
     assert got["15b"].reproduced is False
+
+
+def test_findings_registry_is_one_ordered_list_of_claims():
+    keys = [c.key for c in findings.CLAIMS]
+    assert len(set(keys)) == len(keys) == 23
+    assert tuple(keys) == findings.ORDER
+    assert keys[:3] == ["8a", "8b", "8c"] and keys[-3:] == ["T2a", "T2b", "T2c"]
+    assert [c.key for c in findings.JOINT_CLAIMS] == ["13a", "13b", "13c", "15a", "15b", "15c"]
+    # each figure's checks sit beside the study that makes the data they read
+    home = {"fig08": "rigid", "fig09": "validation", "fig10": "validation",
+            "fig11": "validation", "fig12": "validation", "fig13": "joints", "fig14": "joints",
+            "fig15": "efficiency", "fig16": "efficiency", "table2": "efficiency"}
+    for c in findings.CLAIMS:
+        mod = getattr(lf.studies, home[c.source])
+        assert c in mod.CLAIMS, (c.key, c.source)
+    with pytest.raises(ValueError, match="8a"):
+        findings.CLAIMS[0].evaluate_dataset(xr.Dataset())
+
+
+def test_studies_do_not_import_the_shell():
+    """DESIGN §1: the studies (analysis) never import report, cli or plots (shell), not even
+    inside a function."""
+    import ast
+    from pathlib import Path
+    shell = {"report", "cli", "plots"}
+    for path in Path(lf.studies.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                names = [(node.module or "")] + [a.name for a in node.names]
+                rel = node.level > 0
+            elif isinstance(node, ast.Import):
+                names, rel = [a.name for a in node.names], False
+            else:
+                continue
+            for n in names:
+                parts = n.split(".")
+                hit = (shell & set(parts[:1])) if rel else \
+                    (parts[0] == "labriform" and shell & set(parts[1:2]))
+                assert not hit, f"{path.name} imports {n}"
 
 
 def test_findings_missing_studies_are_not_evaluated():

@@ -64,6 +64,7 @@ class _StderrProgress:
 def _run_reproduce(args) -> int:
     from ..io import apply_option
     from ..params import ModelOptions
+    from ..report import write_report
     from ..studies import FULL, QUICK, run_all, write_outputs
 
     options = ModelOptions()
@@ -81,7 +82,9 @@ def _run_reproduce(args) -> int:
                        + (["--quick"] if args.quick else [])
                        + ([f"--engine {args.engine}"] if args.engine != "fast" else [])
                        + [f"--option {shlex.quote(o)}" for o in args.option])
-    write_outputs(run, args.out, command=command)
+    written = write_outputs(run, args.out)
+    write_report(run, written.folder / "index.html", files=written.files, pngs=written.pngs,
+                 command=command)
     el = time.perf_counter() - t0
     if not args.quiet:
         print(f"[{el:6.1f} s] wrote {args.out}/index.html — the model reproduces "

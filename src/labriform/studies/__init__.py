@@ -13,21 +13,23 @@ a :class:`StudyResult` — a labelled Dataset, a figure and a caption:
 :func:`options_study`      what the stopper and flow readings change
 =========================  =======================================================
 
-:func:`run_all` runs them all and checks the paper's findings (:mod:`.findings`);
-:func:`write_outputs` writes the figures, data and the HTML report. Grid sizes come from a
+:func:`run_all` runs them all and checks the paper's findings (:mod:`.findings`: each figure's
+checks sit beside its study); :func:`write_outputs` writes the figures and data, and
+:func:`labriform.report.write_report` the HTML report. Grid sizes come from a
 :class:`Resolution`: :data:`FULL` or the coarse :data:`QUICK`.
 """
 
 from .common import FULL, QUICK, RESOLUTIONS, Resolution, StudyResult, forward_by_joint
 from .efficiency import fig15, fig16, table2
-from .findings import Finding, evaluate_findings
+from .checks import Claim
+from .findings import CLAIMS, Finding, evaluate_findings
 from .joints import fig13, fig14
 from .options import options_study
-from .reproduce import ReproduceRun, run_all, write_outputs
+from .reproduce import Outputs, ReproduceRun, run_all, write_outputs
 from .rigid import fig08
 from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
 __all__ = ["FULL", "QUICK", "RESOLUTIONS", "Resolution", "StudyResult", "forward_by_joint",
            "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16",
-           "table2", "options_study", "turn_sweep", "Finding", "evaluate_findings",
-           "ReproduceRun", "run_all", "write_outputs"]
+           "table2", "options_study", "turn_sweep", "Finding", "Claim", "CLAIMS",
+           "evaluate_findings", "ReproduceRun", "Outputs", "run_all", "write_outputs"]

@@ -8,16 +8,20 @@ frequency x K_S grid. Table 2 lists efficiency and Strouhal number (eq 38) of JF
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import xarray as xr
 
 from ..params import Gait, ModelOptions, joint_preset, paper_fish
 from ..sweep import evaluate
 from . import figures as F
+from .checks import Claim, Outcome, Results, interior_max, pct, spearman
 from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, forward_by_joint,
                      options_text, study_attrs)
+from .joints import peak_check, rank_check
 
-__all__ = ["fig15", "fig16", "table2", "TABLE2_COLUMNS", "efficiency_map_summary"]
+__all__ = ["fig15", "fig16", "table2", "TABLE2_COLUMNS", "efficiency_map_summary", "CLAIMS"]
 
 #: relative tolerance of the near-optimal K_S band of fig 16(b)
 NEAR_OPTIMAL = 1e-3
@@ -209,3 +213,183 @@ def table2(resolution: Resolution = FULL, *, options: ModelOptions | None = None
            f"and run as figs 13 and 15. Model: {options_text(options)}.")
     return StudyResult("table2", "Mechanical efficiency and Strouhal number, JF1–JF3", ds, fig,
                        cap, extra={"rows": rows})
+
+
+# ------------------------------------------------------------- findings: figs 15, 16, Table 2
+
+def _fig16_low_interior(results: Results) -> Outcome:
+    ds = results["fig16"].data
+    eff = ds["efficiency"].transpose("K_S", "freq").values
+    ks, f = ds["K_S"].values, ds["freq"].values
+    if ks.size < 3:
+        return None, "fewer than 3 values of K_S", ""
+    ok, i = interior_max(eff[:, 0])
+    model = (f"at {f[0]:g} Hz the efficiency is largest at K_S = {ks[i]:.3g} N m/rad "
+             f"({pct(eff[i, 0])}) of {ks.min():.2g}–{ks.max():.2g}")
+    reason = "" if ok else (_soft_limit_reason(ds) if i == 0 else
+                            "The stiffest joint on the grid is the most efficient at this "
+                            "frequency.")
+    return ok, model, reason
+
+
+def _soft_limit_reason(ds: xr.Dataset) -> str:
+    """Why efficiency only grows as K_S falls, ending on a plateau (reset stopper)."""
+    ks = ds["K_S"].values
+    lam = ds["max_feathering_deg"].transpose("K_S", "freq").values if "max_feathering_deg" \
+        in ds else None
+    eff = ds["efficiency"].transpose("K_S", "freq").values
+    i0 = int(np.argmin(ks))
+    plateau = (f" Toward K_S → 0 the efficiency levels off at {pct(float(np.nanmax(eff[i0])))} "
+               f"(K_S = {ks[i0]:.2g} N m/rad" + (f", the fin then feathering up to "
+                                                 f"{float(np.nanmax(lam[i0])):.0f}°"
+                                                 if lam is not None else "") + "): a free fin "
+               "is the best the model can do, so there is no optimum stiffness to find.")
+    if ds.attrs.get("option_stopper", "reset") == "reset":
+        return ("With the stopper read as a reset the power stroke is the same whatever K_S "
+                "(the fin is put back on the stopper, vertical, at its start), and a softer "
+                "joint only feathers further in the recovery stroke, dragging less: efficiency "
+                "rises monotonically as K_S falls." + plateau)
+    return "Efficiency rises monotonically as K_S falls on this grid." + plateau
+
+
+def _fig16_trend(results: Results) -> Outcome:
+    ds = results["fig16"].data
+    kopt, f = ds["K_S_opt"].values, ds["freq"].values
+    ks = ds["K_S"].values
+    if f.size < 3 or ks.size < 3:
+        return None, "grid too coarse", ""
+    lo_band = (float(ds["K_S_opt_lo"].values[0]), float(ds["K_S_opt_hi"].values[0]))
+    hi_band = (float(ds["K_S_opt_lo"].values[-1]), float(ds["K_S_opt_hi"].values[-1]))
+    rho = spearman(f, kopt)
+    # the optimum must move up clearly: the near-optimal bands (within 0.1 % of the best) at
+    # the lowest and highest frequency do not overlap, and the arg-max trend is positive
+    ok = bool(hi_band[0] > lo_band[1] and rho > 0)
+    at_min = bool(lo_band[0] == ks.min() and hi_band[0] == ks.min())
+    model = (f"K_S of maximum efficiency: {kopt[0]:.3g} N m/rad at {f[0]:g} Hz, {kopt[-1]:.3g} "
+             f"at {f[-1]:g} Hz (Spearman ρ = {rho:.2f}); within 0.1 % of the best: "
+             f"{lo_band[0]:.2g}–{lo_band[1]:.2g} at {f[0]:g} Hz, {hi_band[0]:.2g}–"
+             f"{hi_band[1]:.2g} at {f[-1]:g} Hz")
+    reason = "" if ok else (
+        ("At every frequency the most flexible K_S on the grid is (within 0.1 %) the most "
+         "efficient, so the optimum does not move with frequency. " if at_min else
+         "The optimum does not move clearly toward stiffer joints. ") + _soft_limit_reason(ds))
+    return ok, model, reason
+
+
+def _fig16_optimum(results: Results) -> Outcome:
+    ds = results["fig16"].data
+    m, ks = ds["max_efficiency"].values, ds["K_S"].values
+    if ks.size < 3:
+        return None, "fewer than 3 values of K_S", ""
+    ok, i = interior_max(m)
+    model = (f"max. efficiency over frequency peaks at K_S = {ks[i]:.3g} N m/rad "
+             f"({pct(m[i])}); at the ends: {pct(m[0])} (K_S = {ks[0]:.2g}), {pct(m[-1])} "
+             f"(K_S = {ks[-1]:.2g})")
+    reason = ""
+    if not ok:
+        reason = ("The maximum lies at the end of the K_S grid. " + (
+            _soft_limit_reason(ds) if i == 0 else "Stiffer is more efficient on this grid."))
+    return ok, model, reason
+
+
+def _table_corr(results: Results) -> Outcome:
+    ds = results["table2"].data
+    parts, oks = [], []
+    for j in ds["joint"].values:
+        rho = spearman(ds["strouhal"].sel(joint=j).values, ds["efficiency"].sel(joint=j).values)
+        parts.append(f"{j} ρ = {rho:.2f}")
+        oks.append(rho < 0 if math.isfinite(rho) else None)
+    if any(o is None for o in oks):
+        return None, "; ".join(parts), ""
+    ok = all(oks)
+    st, eff = ds["strouhal"].values.ravel(), ds["efficiency"].values.ravel()
+    m = np.isfinite(st) & np.isfinite(eff) & (st > 0) & (eff > 0)
+    slope = ""
+    if m.sum() >= 3:
+        b = np.polyfit(np.log(st[m]), np.log(eff[m]), 1)[0]
+        slope = f"; all joints pooled, d ln η / d ln St = {b:.2f}"
+    return ok, "Spearman correlation of efficiency with St: " + "; ".join(parts) + slope, \
+        "" if ok else "Efficiency and St rise together for some joint in the model."
+
+
+def _table_argmax(results: Results) -> Outcome:
+    ds = results["table2"].data
+    parts, oks = [], []
+    f = ds["freq"].values
+    for j in ds["joint"].values:
+        e = ds["efficiency"].sel(joint=j).values
+        s = ds["strouhal"].sel(joint=j).values
+        ie, is_ = int(np.nanargmax(e)), int(np.nanargmin(s))
+        oks.append(ie == is_)
+        parts.append(f"{j}: max efficiency at {f[ie]:g} Hz, min St at {f[is_]:g} Hz")
+    ok = all(oks)
+    return ok, "; ".join(parts), "" if ok else (
+        "Efficiency is not a function of St alone in the model: the fin work per cycle also "
+        "depends on how far the fin feathers.")
+
+
+def _table_range(results: Results) -> Outcome:
+    ds = results["table2"].data
+    s = ds["strouhal"].values
+    lo = float(np.nanmin(s))
+    ok = bool(lo > 0.6)
+    return ok, f"St over Table 2: {lo:.2f}–{float(np.nanmax(s)):.2f}", "" if ok else (
+        "The model swims fast enough to bring St into the biological range.")
+
+
+#: the paper's findings on figs 15, 16 and Table 2 (section 6)
+CLAIMS: list[Claim] = [
+    Claim(key="15a", section="6", source="fig15",
+          paper="JF3 has the highest efficiency at lower frequencies.",
+          check="At the lowest grid frequency JF3 has the highest mechanical efficiency of "
+                "JF1–JF3.",
+          test=rank_check("efficiency", "JF3", ("JF1", "JF2", "JF3"), low=True, split=None,
+                          what="efficiency"),
+          on_dataset=True),
+    Claim(key="15b", section="6", source="fig15",
+          paper="JF1 is the most efficient at higher frequencies.",
+          check="At the highest grid frequency (3 Hz) JF1 has the highest mechanical efficiency "
+                "of JF1–JF3.",
+          test=rank_check("efficiency", "JF1", ("JF1", "JF2", "JF3"), low=False, split=None,
+                          what="efficiency"),
+          on_dataset=True),
+    Claim(key="15c", section="6", source="fig15",
+          paper="Each joint has a maximum efficiency at a certain frequency.",
+          check="Each of JF1–JF3 has its efficiency maximum strictly inside the frequency grid.",
+          test=peak_check("efficiency", ("JF1", "JF2", "JF3"), "efficiency"),
+          on_dataset=True),
+    Claim(key="16a", section="6", source="fig16",
+          paper="At lower frequencies the fish is more efficient with more flexible joints, up to "
+                "a certain optimal stiffness.",
+          check="At the lowest map frequency, efficiency vs. K_S peaks strictly inside the K_S "
+                "grid.",
+          test=_fig16_low_interior),
+    Claim(key="16b", section="6", source="fig16",
+          paper="The K_S of maximum efficiency increases with frequency: flexible joints are more "
+                "efficient at low frequency, stiffer ones at high frequency.",
+          check="K_S of maximum efficiency is non-decreasing in frequency and larger at the top "
+                "than at the bottom of the grid.",
+          test=_fig16_trend),
+    Claim(key="16c", section="6", source="fig16",
+          paper="There is an optimal spring constant for maximum efficiency; stiffer or more "
+                "flexible joints are less efficient.",
+          check="The maximum efficiency over frequency, as a function of K_S, peaks strictly "
+                "inside the K_S grid.",
+          test=_fig16_optimum),
+    Claim(key="T2a", section="6", source="table2",
+          paper="Efficiency and Strouhal number are consistently negatively correlated.",
+          check="For each of JF1–JF3 the rank correlation of efficiency with St over Table 2 is "
+                "negative.",
+          test=_table_corr),
+    Claim(key="T2b", section="6", source="table2",
+          paper="For each joint, at the frequency of maximum efficiency the Strouhal number is "
+                "the lowest.",
+          check="For each of JF1–JF3 the arg-max of efficiency equals the arg-min of St in "
+                "Table 2.",
+          test=_table_argmax),
+    Claim(key="T2c", section="6", source="table2",
+          paper="The Strouhal numbers are above the biological range 0.05–0.6 (pectoral fins "
+                "alone swim slowly).",
+          check="Every St of Table 2 is above 0.6.",
+          test=_table_range),
+]

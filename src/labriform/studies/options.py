@@ -11,6 +11,7 @@ four combinations, so the report can show which findings hinge on a reading.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -18,10 +19,11 @@ import xarray as xr
 
 from ..params import ModelOptions
 from . import figures as F
+from .checks import Claim, Finding
 from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, forward_by_joint,
                      options_text, stage_progress, study_attrs)
 
-__all__ = ["OPTION_SETS", "option_sets", "options_study"]
+__all__ = ["OPTION_SETS", "option_sets", "options_study", "by_option", "option_findings"]
 
 #: the combinations compared: label -> (stopper, flow)
 OPTION_SETS = {
@@ -95,3 +97,25 @@ def _plot(ds: xr.Dataset):
     ax[1][0].set_ylabel("mechanical efficiency (%)")
     ax[0][0].legend(loc="upper left")
     return F.finish(fig, "Model options — stopper and flow readings, JF1–JF3")
+
+
+# ------------------------------------------------------------- findings per option set
+
+def by_option(ds: xr.Dataset) -> dict[str, xr.Dataset]:
+    """The option study's data split by option set: label -> a ``(joint, freq)`` Dataset whose
+    ``option_stopper`` / ``option_flow`` attributes name that set's readings (the joint checks'
+    reasons read them)."""
+    out = {}
+    for label in ds["option"].values:
+        sub = ds.sel(option=label)
+        sub.attrs = dict(ds.attrs, option_stopper=str(sub["stopper"].values),
+                         option_flow=str(sub["flow"].values))
+        out[str(label)] = sub
+    return out
+
+
+def option_findings(result: StudyResult, claims: Sequence[Claim]) -> dict[str, list[Finding]]:
+    """The one-Dataset ``claims`` (the joint findings of figs 13 and 15) evaluated on the data of
+    each option set of :func:`options_study`: label -> findings, with source ``"options"``."""
+    return {label: [c.evaluate_dataset(sub, result.key) for c in claims]
+            for label, sub in by_option(result.data).items()}

@@ -1,10 +1,11 @@
 """Run every study of the paper (figs 8–16, Table 2, the model-option comparison), check the
-paper's findings, and write figures, data and the HTML report to a folder.
+paper's findings, and write figures and data to a folder.
 
 :func:`run_all` computes (no files); :func:`write_outputs` writes ``figNN.png/.svg``,
-``figNN.nc``, ``table2.csv``, ``findings.json`` and ``index.html``. Shared sweeps are computed
-once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table 2, the turning sweep
-figs 11 and 12.
+``figNN.nc``, ``table2.csv`` and ``findings.json``, and returns what the HTML report
+(:func:`labriform.report.write_report`, the shell's) embeds and links. Shared sweeps are
+computed once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table 2, the turning
+sweep figs 11 and 12.
 """
 
 from __future__ import annotations
@@ -23,13 +24,15 @@ from ..params import ModelOptions
 from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,
                      options_text)
 from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
-from .findings import Finding, evaluate_findings, evaluate_joint_findings
+from .figures import save
+from .findings import Finding, evaluate_findings, evaluate_option_findings
 from .joints import fig13, fig14
 from .options import options_study
 from .rigid import fig08
 from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
-__all__ = ["ReproduceRun", "run_all", "write_outputs", "STAGES", "FIGURE_ORDER"]
+__all__ = ["ReproduceRun", "Outputs", "run_all", "write_outputs", "write_table2", "STAGES",
+           "FIGURE_ORDER"]
 
 #: report order of the studies
 FIGURE_ORDER = ("fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15",
@@ -156,14 +159,7 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
                      ("turn", s_turn), ("fig16", s_fig16), ("options", s_options)):
         timed(name, fn)
     findings = evaluate_findings(res)
-    option_findings = {}
-    if "options" in res:
-        od = res["options"].data
-        for label in od["option"].values:
-            sub = od.sel(option=label)
-            sub.attrs = dict(od.attrs, option_stopper=str(sub["stopper"].values),
-                             option_flow=str(sub["flow"].values))
-            option_findings[str(label)] = evaluate_joint_findings(sub, "options")
+    option_findings = evaluate_option_findings(res)
     timings["total"] = time.perf_counter() - t_all
     ordered = {k: res[k] for k in FIGURE_ORDER if k in res}
     return ReproduceRun(ordered, findings, option_findings, resolution, options, engine,
@@ -184,12 +180,29 @@ def _num(v: float) -> str:
                                                     "-inf" if v < 0 else "nan")
 
 
-def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> dict[str, list[str]]:
-    """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv``, ``findings.json`` and
-    ``index.html`` to ``out`` (created if needed). Returns study key -> the files written."""
-    from ..report import write_report
-    from .figures import save
+@dataclass(frozen=True)
+class Outputs:
+    """What :func:`write_outputs` wrote, for the report to link and embed.
 
+    Attributes
+    ----------
+    folder : Path
+        The output folder.
+    files : dict
+        Study key -> names of the files written for it (relative to ``folder``).
+    pngs : dict
+        Study key -> the bytes of its PNG figure (embedded by the report without re-rendering).
+    """
+
+    folder: Path
+    files: dict[str, list[str]]
+    pngs: dict[str, bytes]
+
+
+def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
+    """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv`` and ``findings.json`` to
+    ``out`` (created if needed). The HTML report is the shell's:
+    :func:`labriform.report.write_report` takes the returned :class:`Outputs`."""
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -213,5 +226,4 @@ def write_outputs(run: ReproduceRun, out: str | Path, *, command: str = "") -> d
         "findings": [f.as_dict() for f in run.findings],
         "option_findings": {k: [f.as_dict() for f in v] for k, v in run.option_findings.items()},
         "timings_s": run.timings}, indent=2, ensure_ascii=False))
-    write_report(run, out / "index.html", files=files, pngs=pngs, command=command)
-    return files
+    return Outputs(out, files, pngs)

@@ -18,10 +18,11 @@ import xarray as xr
 from ..params import Gait, ModelOptions, paper_fish
 from ..sweep import evaluate_points
 from . import figures as F
+from .checks import Claim, Outcome, Results, cm
 from .common import (AMPLITUDE_DEG, FULL, SERVO_RATE_LIMIT_DEG_S, Progress, Resolution,
                      StudyResult, options_text, stage_progress, study_attrs)
 
-__all__ = ["fig08", "servo_limited_tp"]
+__all__ = ["fig08", "servo_limited_tp", "CLAIMS"]
 
 
 def servo_limited_tp(amplitude_deg: float = AMPLITUDE_DEG,
@@ -119,3 +120,124 @@ def _plot(ds: xr.Dataset):
     a.legend(loc="best")
     F.speed_axis_bl(b)
     return F.finish(fig, "Fig 8 — rigid joint with asymmetric strokes vs. flexible joint JF1")
+
+
+# ------------------------------------------------------------- findings of fig 8
+
+def _fig8_low(results: Results) -> Outcome:
+    ds = results["fig08"].data
+    jf = ds.sel(case="JF1")
+    jf_f, jf_v = jf["freq"].values, jf["speed_m_s"].values
+    order = np.argsort(jf_f)
+    jf_f, jf_v = jf_f[order], jf_v[order]
+    n = wins = 0
+    best_ratio = []
+    for case in ds["case"].values:
+        if case == "JF1" or float(ds["pr"].sel(case=case)) <= 1.0:
+            continue
+        d = ds.sel(case=case)
+        f, v, ok = d["freq"].values, d["speed_m_s"].values, d["servo_feasible"].values > 0
+        m = ok & (f < 1.3) & (f >= jf_f.min()) & (f <= jf_f.max()) & np.isfinite(v)
+        ref = np.interp(f[m], jf_f, jf_v)
+        n += int(m.sum())
+        wins += int(np.sum(v[m] > ref))
+        best_ratio += list(v[m] / np.where(ref > 0, ref, np.nan))
+    if n == 0:
+        return None, "no rigid gait below 1.3 Hz within the servo limit on the grid", ""
+    ok = wins > n / 2
+    r = np.nanmedian(best_ratio) if best_ratio else math.nan
+    model = (f"Within the servo limit and below 1.3 Hz, a rigid gait (P/R ≥ 2) is faster than "
+             f"JF1 at the same frequency at {wins} of {n} grid points (median speed ratio "
+             f"rigid/JF1 {r:.2f}).")
+    reason = "" if ok else (
+        "In the model the feathering JF1 recovers with less drag than the slow rigid recovery "
+        "stroke saves, at these frequencies.")
+    return ok, model, reason
+
+
+def _fig8_high(results: Results) -> Outcome:
+    ds = results["fig08"].data
+    jf = ds.sel(case="JF1")
+    rig = ds.sel(case=[c for c in ds["case"].values
+                       if c != "JF1" and float(ds["pr"].sel(case=c)) > 1.0])
+    feas = rig["servo_feasible"].values > 0
+    v = rig["speed_m_s"].values
+    if not feas.any():
+        return None, "no rigid gait within the servo limit on the grid", ""
+    vmax = float(np.nanmax(np.where(feas, v, np.nan)))
+    fmax = float(np.nanmax(np.where(feas, rig["freq"].values, np.nan)))
+    f, s = jf["freq"].values, jf["speed_m_s"].values
+    hi = f >= 1.3
+    if not hi.any():
+        return None, "no JF1 frequency of 1.3 Hz or more on the grid", ""
+    beats = s > vmax
+    ok = bool(np.all(beats[hi]))
+    above = np.sort(f[beats])
+    cross = float(above[0]) if above.size else math.nan
+    # the same-frequency comparison, beyond the servo limit (the model has no limit)
+    same = []
+    for case in rig["case"].values:
+        d = rig.sel(case=case)
+        if float(d["pr"]) <= 1:
+            continue
+        ff, vv = d["freq"].values, d["speed_m_s"].values
+        m = (ff >= 1.3) & np.isfinite(vv)
+        if m.any():
+            jv = np.interp(ff[m], np.sort(f), s[np.argsort(f)])
+            same.append(f"{case}: JF1 faster at {int(np.sum(jv > vv[m]))}/{int(m.sum())}")
+    model = (f"Within {SERVO_RATE_LIMIT_DEG_S:g} deg/s the rigid joint reaches at most "
+             f"{fmax:.2f} Hz and {cm(vmax)}; JF1 beats that top rigid speed from "
+             f"{cross:.2f} Hz on (JF1 at 1.3 Hz: {cm(float(np.interp(1.3, np.sort(f), s[np.argsort(f)])))})."
+             + (f" Without the servo limit, at equal frequency ≥ 1.3 Hz: {'; '.join(same)}."
+                if same else ""))
+    reason = ""
+    if not ok:
+        lam = float(jf["max_feathering_deg"].values[np.argmin(np.abs(f - 1.3))])
+        cut = 1.0 - math.cos(math.radians(lam))**2
+        reason = (f"In the model JF1 feathers little at moderate frequency ({lam:.0f}° at most "
+                  f"near 1.3 Hz): the recovery drag along the stroke falls roughly as cos²Λ, so "
+                  f"feathering removes only about {100 * cut:.0f} % of it at the peak angle and "
+                  f"the recovery stroke nearly cancels the power stroke. A rigid recovery at "
+                  f"P/R times lower speed instead carries about 1/(P/R) of the power stroke's "
+                  f"impulse (quadratic drag, P/R times longer). So JF1 overtakes the best rigid "
+                  f"gait the servo allows only at {cross:.2f} Hz, not at 1.3 Hz; qualitatively "
+                  f"the flexible joint does win at the high frequencies the rigid one cannot "
+                  f"reach.")
+    return ok, model, reason
+
+
+def _fig8_rigid_pr1(results: Results) -> Outcome:
+    ds = results["fig08"].data
+    cases = [c for c in ds["case"].values if c != "JF1" and float(ds["pr"].sel(case=c)) == 1.0]
+    if not cases:
+        return None, "P/R = 1 not in the grid", ""
+    v = ds["speed_m_s"].sel(case=cases[0]).values
+    jf = ds["speed_m_s"].sel(case="JF1").values
+    worst = float(np.nanmax(np.abs(v)))
+    ok = worst < 0.05 * float(np.nanmax(np.abs(jf)))
+    model = (f"rigid P/R = 1: |speed| ≤ {cm(worst)} over the grid, vs. JF1 up to "
+             f"{cm(float(np.nanmax(jf)))}")
+    return ok, model, "" if ok else "The symmetric rigid stroke produces net thrust in the model."
+
+
+#: the paper's findings on fig 8 (section 4.3)
+CLAIMS: list[Claim] = [
+    Claim(key="8a", section="4.3", source="fig08",
+          paper="With a rigid joint the strokes must differ (P/R ≠ 1) to produce net thrust; "
+                "symmetric rowing (P/R = 1) with a rigid joint does not propel the fish.",
+          check="Rigid P/R = 1 gives |speed| below 5 % of JF1's top speed at every grid point.",
+          test=_fig8_rigid_pr1),
+    Claim(key="8b", section="4.3", source="fig08",
+          paper="For lower fin-beat frequencies the rigid joint cases outperform the flexible "
+                "feathering joint.",
+          check="Below 1.3 Hz, within the servo's 200 deg/s, compare each rigid gait (P/R ≥ 2) "
+                "with JF1 at the same frequency (interpolated): the rigid gait is faster at most "
+                "points.",
+          test=_fig8_low),
+    Claim(key="8c", section="4.3", source="fig08",
+          paper="The flexible feathering joint outperforms the rigid joint at higher frequencies "
+                "(1.3 Hz and above); the rigid curves end at the servo limit of 200 deg/s.",
+          check="At every grid frequency ≥ 1.3 Hz JF1 is faster than the fastest rigid gait the "
+                "servo allows.",
+          test=_fig8_high),
+]
