@@ -43,7 +43,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from labriform.identify import MeasurementModel, identify, predict
+from labriform.fitting import predict
+from labriform.identify import MeasurementModel, identify
 from labriform.io import load_config
 from labriform.measurements import MeasurementSet, bundled_path, load_measurements
 from labriform.params import joint_preset, paper_fish

@@ -1,17 +1,25 @@
 """Matplotlib figures of experiment results. Units converted here, at the edge (deg, cm/s).
 
-Nothing in the physics core imports this module; result objects call it from ``plot()``.
+Plot functions only draw: they take a result's stored data (its ``series`` Dataset and
+metrics, or a Dataset a result computed for its figure, such as
+:meth:`labriform.identify.Identification.curves`) and never run the model, so this module
+imports nothing of labriform. Nothing in the physics core imports it; result objects call it
+from ``plot()``.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "new_figure"]
 
@@ -82,45 +90,35 @@ def _num(v: float, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def plot_identification(result, n_curve: int = 25, fig=None):
+def plot_identification(curves: xr.Dataset, fig=None):
     """Data (error bars) vs the fitted model, one panel per (experiment, quantity): the model
-    at the measured conditions (crosses) and, where the fast engine runs, as a curve over
-    frequency with its +-1 std band (linearised, :func:`labriform.identify.predict`)."""
-    from .engine import fast
-    from .identify import predict
-    from .measurements import Measurement
-    fit, data, model = result.fit, result.data, result.model
-    panels = list(dict.fromkeys((m.experiment, m.quantity) for m in data))
+    at the measured conditions (crosses) and, where computed, as a curve over frequency with
+    its +-1 std band. Draws ``curves``, from :meth:`labriform.identify.Identification.curves`
+    (``Identification.plot()`` passes it); runs nothing."""
+    ds = curves
+    sidx = ds["series_index"].values
+    series_panel = list(zip(ds["experiment"].values.tolist(), ds["quantity"].values.tolist()))
+    panels = list(dict.fromkeys(series_panel))
     ncols = min(3, len(panels))
     nrows = math.ceil(len(panels) / ncols)
     fig, axes = new_figure(nrows, ncols, size=(4.2 * ncols, 3.4 * nrows), fig=fig)
-    scale = {"speed_m_s": (100.0, "speed (cm/s)"), "turning_radius_m": (100.0, "radius (cm)"),
-             "turning_period_s": (1.0, "period (s)"),
-             "max_feathering_deg": (1.0, "max feathering (deg)"),
-             "mean_thrust_n": (1000.0, "mean thrust (mN)")}
     for k, (exp, qty) in enumerate(panels):
         ax = axes[k // ncols, k % ncols]
-        sc, ylabel = scale[qty]
-        idx = [i for i, m in enumerate(data) if (m.experiment, m.quantity) == (exp, qty)]
-        series = list(dict.fromkeys((data[i].joint, data[i].amplitude_deg, data[i].pr)
-                                    for i in idx))
-        for s, (joint, amp, pr) in enumerate(series):
+        sc, ylabel = _IDENTIFY_SCALE[qty]
+        members = [n for n, pq in enumerate(series_panel) if pq == (exp, qty)]
+        for s, n in enumerate(members):
             color = f"C{s % 10}"
-            ii = [i for i in idx if (data[i].joint, data[i].amplitude_deg, data[i].pr) ==
-                  (joint, amp, pr)]
-            f = np.array([data[i].freq_hz for i in ii])
-            lab = f"{joint}, {amp:g} deg, P/R {pr:g}"
-            ax.errorbar(f, sc * fit.y[ii], yerr=sc * fit.sigma[ii], fmt="o", color=color,
-                        capsize=3, label=f"data: {lab}")
-            ax.plot(f, sc * fit.prediction[ii], "x", color="k", ms=7,
+            ii = np.flatnonzero(sidx == n)
+            f = ds["freq_hz"].values[ii]
+            lab = (f"{ds['joint'].values[n]}, {float(ds['amplitude_deg'].values[n]):g} deg, "
+                   f"P/R {float(ds['pr'].values[n]):g}")
+            ax.errorbar(f, sc * ds["value"].values[ii], yerr=sc * ds["sigma"].values[ii],
+                        fmt="o", color=color, capsize=3, label=f"data: {lab}")
+            ax.plot(f, sc * ds["model"].values[ii], "x", color="k", ms=7,
                     label="fitted model" if s == 0 else None)
-            gfish = next(g.fish for g in model.groups if g.joint == joint)
-            sweep_exp = data[ii[0]].sweep_experiment
-            if len(set(f)) > 1 and n_curve and fast.supports(gfish, model.options, sweep_exp):
-                grid = np.linspace(f.min(), f.max(), n_curve)
-                rows = [Measurement(exp, joint, float(g), amp, pr, qty, 0.0) for g in grid]
-                val, std = predict(fit, lambda X, r=rows: model.predict_conditions(X, r),
-                                   vectorized=True)
+            grid = ds["curve_freq_hz"].values[n]
+            if grid.size and np.all(np.isfinite(grid)):
+                val, std = ds["curve_model"].values[n], ds["curve_std"].values[n]
                 ax.plot(grid, sc * val, "-", color=color, lw=1)
                 ax.fill_between(grid, sc * (val - std), sc * (val + std), color=color,
                                 alpha=0.2, lw=0)
@@ -128,11 +126,19 @@ def plot_identification(result, n_curve: int = 25, fig=None):
         ax.legend(fontsize=7)
     for k in range(len(panels), nrows * ncols):
         axes[k // ncols, k % ncols].set_visible(False)
-    fitted = ", ".join(f"{n} = {fit.values[j]:.3g} ± {_num(fit.std[j], 2)}"
-                       for j, n in enumerate(fit.names))
-    fig.suptitle(f"identify: {fitted}; $\\chi^2_\\nu$ = {_num(fit.chi2_reduced, 3)}",
+    fitted = ", ".join(f"{n} = {v:.3g} ± {_num(e, 2)}" for n, v, e in
+                       zip(ds["parameter"].values.tolist(), ds["fitted_value"].values,
+                           ds["fitted_std"].values))
+    fig.suptitle(f"identify: {fitted}; $\\chi^2_\\nu$ = {_num(ds.attrs['chi2_reduced'], 3)}",
                  fontsize=9)
     return fig
+
+
+#: (factor, axis label) of each measured quantity in :func:`plot_identification`
+_IDENTIFY_SCALE = {"speed_m_s": (100.0, "speed (cm/s)"), "turning_radius_m": (100.0, "radius (cm)"),
+                   "turning_period_s": (1.0, "period (s)"),
+                   "max_feathering_deg": (1.0, "max feathering (deg)"),
+                   "mean_thrust_n": (1000.0, "mean thrust (mN)")}
 
 
 def _title(ds, what: str) -> str:

@@ -222,7 +222,7 @@ def _start(model: Model, t_end: float, samples_per_second: float, sample_times, 
     sched = sorted({round(tb, 12) for g in model.gaits
                     for tb, _ in stroke_boundaries(g, 0.0, t_end)} | {t_end})
     run = ReferenceRun(model, np.empty(0), np.empty((0, N_STATE)), np.empty((0, NA)))
-    solver = dict(method=method, rtol=rtol, atol=atol_v, max_step=max_step)
+    solver = {"method": method, "rtol": rtol, "atol": atol_v, "max_step": max_step}
     return _March(model, t_end, grid, sched, ya, modes, lim, solver, run)
 
 
