@@ -116,9 +116,7 @@ def _option_matrix(run) -> str:
         for lb in labels:
             f = next(x for x in run.option_findings[lb] if x.key == k)
             cls = {True: "ok", False: "no", None: "na"}[f.reproduced]
-            word = {True: "reproduced", False: "not reproduced", None: "not evaluated"}[
-                f.reproduced]
-            cells.append(f'<td class="{cls}" title="{_e(f.model)}">{word}'
+            cells.append(f'<td class="{cls}" title="{_e(f.model)}">{f.status}'
                          f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
         rows.append(f"<tr><td>{_e(k)}</td><td>{_e(papers[k])}</td>{''.join(cells)}</tr>")
     return ('<div class="scroll"><table class="matrix"><thead><tr><th>#</th>'
