@@ -106,4 +106,5 @@ def test_signed_aoa_reference_run_finishes():
     import labriform as lf
     r = lf.forward(lf.paper_fish("JF1"), lf.Gait.from_deg(1.5, 25.0), lf.ModelOptions(aoa="signed"),
                    settle=2.0, n_cycles=1, keep_series=False)
-    assert r.speed_m_s == r.speed_m_s  # finite, not NaN
+    # the integration reached the end of its window: a stalled or failed run gives NaN (or inf)
+    assert np.isfinite(r.speed_m_s)

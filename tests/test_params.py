@@ -72,3 +72,29 @@ def test_servo_rate_limit_rejects_infeasible_gait():
         Model(paper_fish(), (g, g), ModelOptions(servo_rate_limit=math.radians(200.0)))
     g = Gait.from_deg(1.0, 25.0)  # 157 deg/s: feasible
     Model(paper_fish(), (g, g), ModelOptions(servo_rate_limit=math.radians(200.0)))
+
+
+def test_helpers_give_the_properties_numbers_on_floats_and_arrays():
+    """The rules the fast engine's design table applies to whole columns are the dataclasses'
+    own (one source): effective inertias, stroke durations, peak rate, keep-kappa, rate limit."""
+    import numpy as np
+    from labriform.params import Fish
+    b = Body(mass=0.3, added_mass_x=0.1, added_mass_y=0.2, I_z=4e-4, added_inertia_z=3e-5)
+    assert Body.effective_inertias(b.mass, b.added_mass_x, b.added_mass_y, b.I_z,
+                                   b.added_inertia_z) == (b.m_x, b.m_y, b.J_z)
+    f, pr, amp = np.array([0.5, 1.0, 2.5]), np.array([1.0, 2.0, 0.5]), np.radians([10, 25, 40])
+    T0, Tp, TR = Gait.durations(f, pr)
+    peak = Gait.peak_rate_of(amp, Tp, TR)
+    for k in range(3):
+        g = Gait(frequency=f[k], amplitude=amp[k], pr=pr[k])
+        assert (T0[k], Tp[k], TR[k], peak[k]) == (g.period, g.T_p, g.T_R, g.peak_rate)
+        assert g.T_p + g.T_R == pytest.approx(g.period, rel=1e-15)
+    j = FeatheringJoint(K_S=2e-4, K_D=6e-5)
+    K_S = np.array([1e-5, 1e-3])
+    np.testing.assert_array_equal(FeatheringJoint.damping_keeping_kappa(K_S, j.K_S, j.K_D),
+                                  [Fish(joint=j).replace(K_S=k).joint.K_D for k in K_S])
+    assert FeatheringJoint.damping_keeping_kappa(K_S, 0.0, 6e-5) == 6e-5   # no kappa to keep
+    lim = 3.0
+    np.testing.assert_array_equal(ModelOptions.exceeds_rate_limit(np.array([2.9, 3.0, 3.1]), lim),
+                                  [False, False, True])
+    assert not ModelOptions.exceeds_rate_limit(1e9, None)

@@ -2,6 +2,10 @@
 
 Body-frame velocities ``(V_x, V_y)`` [m/s] and yaw rate ``omega`` [rad/s]; world pose
 ``(X, Y, psi)`` [m, m, rad].
+
+:func:`drag_loads`, :func:`inertial_rates` and :func:`world_velocity` take plain floats; the
+fast engine compiles them from this source (:mod:`labriform.engine.fast.jit`) and assembles
+its momentum-form body equations (eqs 23–31) from them.
 """
 
 from __future__ import annotations
@@ -10,7 +14,8 @@ import math
 
 from .params import Body, Fluid
 
-__all__ = ["body_loads", "body_acceleration", "world_velocity", "kinetic_energy"]
+__all__ = ["body_loads", "drag_loads", "inertial_rates", "body_acceleration", "world_velocity",
+           "kinetic_energy"]
 
 
 def body_loads(Vx: float, Vy: float, omega: float, body: Body, fluid: Fluid
@@ -28,20 +33,44 @@ def body_loads(Vx: float, Vy: float, omega: float, body: Body, fluid: Fluid
     body; we multiply both body terms by ``sgn(V_x)``, which keeps the drag along ``-V`` and
     the lift opposing ``V_y`` — identical to the printed equations whenever ``V_x >= 0``.
     """
+    return drag_loads(Vx, Vy, omega, fluid.rho, body.S_A, body.C_D, body.C_L, body.C_M)
+
+
+def drag_loads(Vx: float, Vy: float, omega: float, rho: float, S_A: float, C_D: float,
+               C_L: float, C_M: float) -> tuple[float, float, float]:
+    """:func:`body_loads` on plain floats: ``(f_x, f_y, M_D)`` [N, N, N m] (eqs 20–22, 26–28).
+
+    ``rho`` [kg/m^3], ``S_A`` [m^2], ``C_D`` [1], ``C_L`` [1/rad], ``C_M`` [kg m^2]. With
+    ``V_y = 0`` (every straight swim) ``beta = 0`` and the lift vanishes: ``f_x = -sgn(V_x)
+    F_D``, ``f_y = 0`` (the trigonometry is skipped; the same numbers up to the sign of zero).
+    """
     V2 = Vx * Vx + Vy * Vy
-    q = 0.5 * fluid.rho * V2 * body.S_A
+    q = 0.5 * rho * V2 * S_A
+    MD = -C_M * omega * abs(omega)
+    sgn = -1.0 if Vx < 0.0 else 1.0
+    if Vy == 0.0:
+        return sgn * (-q * C_D), 0.0, MD
     if Vx == 0.0:
-        beta = 0.0 if Vy == 0.0 else math.copysign(0.5 * math.pi, Vy)
+        beta = math.copysign(0.5 * math.pi, Vy)
     else:
         beta = math.atan(Vy / Vx)
-    sgn = -1.0 if Vx < 0.0 else 1.0
-    FD = q * body.C_D
-    FL = q * body.C_L * beta
-    cb, sb = math.cos(beta), math.sin(beta)
-    fx = sgn * (-FD * cb + FL * sb)
-    fy = sgn * (-FD * sb - FL * cb)
-    MD = -body.C_M * omega * abs(omega)
-    return fx, fy, MD
+    FD = q * C_D
+    FL = q * C_L * beta
+    cb = math.cos(beta)
+    sb = math.sin(beta)
+    return sgn * (-FD * cb + FL * sb), sgn * (-FD * sb - FL * cb), MD
+
+
+def inertial_rates(Vx: float, Vy: float, omega: float, fx: float, fy: float, tau: float,
+                   m_x: float, m_y: float) -> tuple[float, float, float]:
+    """Right-hand sides of eqs 23–25 before division by the inertias [N, N, N m]:
+    ``(m_y V_y omega + f_x, -m_x V_x omega + f_y, tau)``.
+
+    These are the rates of the body's momenta ``(m_x V_x, m_y V_y, J_z omega)``; ``m_x, m_y``
+    [kg] include the added masses (DESIGN §3 item 9). The fast engine adds the fins' momenta
+    to them (its momentum form) and passes the fins' hydrodynamic loads alone as ``f``.
+    """
+    return m_y * Vy * omega + fx, -m_x * Vx * omega + fy, tau
 
 
 def body_acceleration(Vx: float, Vy: float, omega: float, fx: float, fy: float, tau: float,
@@ -52,14 +81,17 @@ def body_acceleration(Vx: float, Vy: float, omega: float, fx: float, fy: float, 
     the effective inertias include Table 1's added masses (DESIGN §3 item 9).
     """
     mx, my = body.m_x, body.m_y
-    return ((my * Vy * omega + fx) / mx,
-            (-mx * Vx * omega + fy) / my,
-            tau / body.J_z)
+    dPx, dPy, dH = inertial_rates(Vx, Vy, omega, fx, fy, tau, mx, my)
+    return dPx / mx, dPy / my, dH / body.J_z
 
 
 def world_velocity(Vx: float, Vy: float, omega: float, psi: float) -> tuple[float, float, float]:
-    """``(dX/dt, dY/dt, dpsi/dt)``, eqs 29–31."""
-    c, s = math.cos(psi), math.sin(psi)
+    """``(dX/dt, dY/dt, dpsi/dt)`` [m/s, m/s, rad/s], eqs 29–31 (plain floats)."""
+    if psi == 0.0:
+        c, s = 1.0, 0.0          # cos(0), sin(0) exactly, without the calls
+    else:
+        c = math.cos(psi)
+        s = math.sin(psi)
     return Vx * c - Vy * s, Vy * c + Vx * s, omega
 
 

@@ -17,6 +17,10 @@ Readings of the paper (DESIGN §3):
 * item 5 — the feathering moment is ``m . int c p x dF``.
 
 Units: SI. Vectors are in the body frame (x forward, y left, z up).
+
+:func:`gauss_node`, :func:`gauss_weight`, :func:`span_moments_of` and :func:`locked_terms` take
+plain floats (the first two broadcast over arrays); the fast engine compiles them from this
+source (:mod:`labriform.engine.fast.jit`).
 """
 
 from __future__ import annotations
@@ -27,10 +31,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from .kinematics import frames
+from .kinematics import fin_frame, point_position, velocity_coefficients
 from .params import Fin, Fluid
 
-__all__ = ["Quadrature", "quadrature", "FinLoads", "fin_loads", "locked_loads", "span_moments"]
+__all__ = ["Quadrature", "quadrature", "gauss_node", "gauss_weight", "FinLoads", "fin_loads",
+           "locked_loads", "locked_terms", "span_moments", "span_moments_of"]
 
 
 @dataclass(frozen=True)
@@ -45,14 +50,24 @@ class Quadrature:
     w: np.ndarray
 
 
+def gauss_node(x, L: float):
+    """A Gauss–Legendre node ``x`` on ``[-1, 1]`` mapped onto ``[0, L]`` [m]: ``L (x + 1) / 2``."""
+    return 0.5 * L * (x + 1.0)
+
+
+def gauss_weight(w, L: float):
+    """A Gauss–Legendre weight on ``[-1, 1]`` scaled to ``[0, L]`` [m]: ``L w / 2``."""
+    return 0.5 * L * w
+
+
 @lru_cache(maxsize=64)
 def quadrature(S: float, C: float, n_span: int, n_chord: int) -> Quadrature:
     """Tensor Gauss–Legendre rule with ``n_span x n_chord`` points on ``[0, S] x [0, C]``."""
     xs, ws = np.polynomial.legendre.leggauss(n_span)
     xc, wc = np.polynomial.legendre.leggauss(n_chord)
-    s = 0.5 * S * (xs + 1.0)
-    c = 0.5 * C * (xc + 1.0)
-    w = np.outer(0.5 * S * ws, 0.5 * C * wc)
+    s = gauss_node(xs, S)
+    c = gauss_node(xc, C)
+    w = np.outer(gauss_weight(ws, S), gauss_weight(wc, C))
     ss, cc = np.meshgrid(s, c, indexing="ij")
     for a in (ss, cc, w):
         a.setflags(write=False)
@@ -141,19 +156,20 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
     R = fin.l1 + s
     # element position relative to the servo base, r = (l1 + s) m + c p (fig 5, eqs 8-10);
     # only its x, y components enter the z moments and the relative flow
-    rx = R * cg - c * sg * sL
-    ry = R * sg + c * cg * sL
-    # eq 12, with v_z = + c Ldot sin(Lambda) (DESIGN §3 item 4)
-    vx = -R * gdot * sg - c * gdot * cg * sL - c * Ldot * sg * cL
-    vy = R * gdot * cg - c * gdot * sg * sL + c * Ldot * cg * cL
-    vz = c * Ldot * sL
+    rx, ry, _ = point_position(R, c, cg, sg, cL, sL)
+    # eq 12, with v_z = + c Ldot sin(Lambda) (DESIGN §3 item 4): v = R A + c B
+    Ax, Ay, Bx, By, Bz = velocity_coefficients(cg, sg, cL, sL, gdot, Ldot)
+    vx = R * Ax + c * Bx
+    vy = R * Ay + c * By
+    vz = c * Bz
     if base_velocity[0] != 0.0 or base_velocity[1] != 0.0 or yaw_rate != 0.0:
         # flow="relative": add the velocity of the body point, V + omega k x (c_p j + r)
         vx = vx + base_velocity[0] - yaw_rate * (c_p + ry)
         vy = vy + base_velocity[1] + yaw_rate * rx
-    m, n, _ = frames(gamma, Lam)  # eqs 8-10
-    vn = vx * n[0] + vy * n[1] + vz * n[2]
-    vm = vx * m[0] + vy * m[1]
+    mx, my, nx, ny, nz, _, _, _ = fin_frame(cg, sg, cL, sL)  # eqs 8-10
+    n = (nx, ny, nz)
+    vn = vx * nx + vy * ny + vz * nz
+    vm = vx * mx + vy * my
     vabs = np.sqrt(vx * vx + vy * vy + vz * vz)
     Cn = fin.C_n_max * _sin_alpha(vn, vm, vabs, aoa, stroke_sign)
     # eq 11: dF = -1/2 C_n rho |v|^2 e_v dc ds = -1/2 C_n rho |v| v dA
@@ -169,10 +185,34 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
     return FinLoads(F, feather, water, servo, moment_cm)
 
 
+def span_moments_of(l1: float, S: float) -> tuple[float, float, float]:
+    """``(Q2, Q3, Q4)``: ``int_0^S (l1 + s)^k ds`` for k = 2, 3, 4 [m^3, m^4, m^5]; ``l1``
+    (servo arm) and ``S`` (span) in m."""
+    a = l1
+    b = a + S
+    return ((b * b * b - a * a * a) / 3.0, (b * b * b * b - a * a * a * a) / 4.0,
+            (b * b * b * b * b - a * a * a * a * a) / 5.0)
+
+
 def span_moments(fin: Fin) -> tuple[float, float, float]:
     """``(Q2, Q3, Q4)``: ``int_0^S (l1 + s)^k ds`` for k = 2, 3, 4 [m^3, m^4, m^5]."""
-    a, b = fin.l1, fin.l1 + fin.S
-    return (b**3 - a**3) / 3.0, (b**4 - a**4) / 4.0, (b**5 - a**5) / 5.0
+    return span_moments_of(fin.l1, fin.S)
+
+
+def locked_terms(cg: float, sg: float, gdot: float, rho: float, C_n_max: float, C: float,
+                 l1: float, S: float, c_p: float) -> tuple[float, float, float, float, float]:
+    """Closed-form loads of a fin held on its stopper in the anchored flow (eqs 4–7), as floats.
+
+    ``(F_x, F_y, m.M_hp, P_water, moment_cm)`` [N, N, N m, W, N m] for servo angle cosine and
+    sine ``cg, sg``, rate ``gdot`` [rad/s], water density ``rho`` [kg/m^3], ``C_n_max`` [1],
+    chord ``C``, arm ``l1``, span ``S`` and lever arm ``c_p`` [m]; see :func:`locked_loads`
+    for the formulas. (``F_z = 0``; the servo power equals the water power here.)
+    """
+    Q2, Q3, _ = span_moments_of(l1, S)
+    k = 0.5 * rho * C_n_max * C * gdot * abs(gdot)
+    Fx = k * Q2 * sg
+    torque_z = -k * Q3
+    return Fx, -k * Q2 * cg, -0.5 * C * k * Q2, -gdot * torque_z, torque_z - c_p * Fx
 
 
 def locked_loads(gamma: float, gdot: float, fin: Fin, fluid: Fluid, c_p: float = 0.0) -> FinLoads:
@@ -187,10 +227,6 @@ def locked_loads(gamma: float, gdot: float, fin: Fin, fluid: Fluid, c_p: float =
         m.M_hp = -1/4 rho C_n_max C^2 gdot |gdot| Q_2                            (eq 15)
         tau_z  = -1/2 rho C_n_max C gdot |gdot| Q_3   (moment about the servo axis)
     """
-    Q2, Q3, _ = span_moments(fin)
-    k = 0.5 * fluid.rho * fin.C_n_max * fin.C * gdot * abs(gdot)
-    sg, cg = math.sin(gamma), math.cos(gamma)
-    F = np.array([k * Q2 * sg, -k * Q2 * cg, 0.0])
-    torque_z = -k * Q3
-    return FinLoads(F, -0.5 * fin.C * k * Q2, -gdot * torque_z, -gdot * torque_z,
-                    torque_z - c_p * float(F[0]))
+    Fx, Fy, feather, water, moment_cm = locked_terms(
+        math.cos(gamma), math.sin(gamma), gdot, fluid.rho, fin.C_n_max, fin.C, fin.l1, fin.S, c_p)
+    return FinLoads(np.array([Fx, Fy, 0.0]), feather, water, water, moment_cm)

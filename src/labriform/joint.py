@@ -16,13 +16,17 @@ Lambda = Lambda_dot = 0 at the start of every power stroke and held until the re
 The optional upper stop ``max_feathering`` (fabrication limit, section 4.4) works the same way.
 
 Units: rad, rad/s, N m, kg m^2.
+
+:func:`held` and :func:`feathering_moment` take plain numbers; the fast engine compiles them
+from this source (:mod:`labriform.engine.fast.jit`).
 """
 
 from __future__ import annotations
 
 from .params import FeatheringJoint, Fin
 
-__all__ = ["FREE", "AT_STOP", "AT_LIMIT", "feathering_acceleration", "net_moment", "held",
+__all__ = ["FREE", "AT_STOP", "AT_LIMIT", "feathering_acceleration", "net_moment",
+           "feathering_moment", "held",
            "impact_energy", "joint_energy", "HOLD_TOL"]
 
 # discrete contact modes of one fin
@@ -38,7 +42,13 @@ HOLD_TOL = 1e-13
 
 def net_moment(feather_moment: float, Lam: float, Ldot: float, joint: FeatheringJoint) -> float:
     """``m . M_hp - K_S Lambda - K_D Lambda_dot`` [N m]: the moment accelerating Lambda (eq 17)."""
-    return feather_moment - joint.K_S * Lam - joint.K_D * Ldot
+    return feathering_moment(feather_moment, Lam, Ldot, joint.K_S, joint.K_D)
+
+
+def feathering_moment(feather_moment: float, Lam: float, Ldot: float, K_S: float,
+                      K_D: float) -> float:
+    """:func:`net_moment` on plain floats: ``K_S`` [N m/rad], ``K_D`` [N m s/rad] (eqs 16–17)."""
+    return feather_moment - K_S * Lam - K_D * Ldot
 
 
 def feathering_acceleration(feather_moment: float, Lam: float, Ldot: float,

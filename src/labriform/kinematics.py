@@ -9,6 +9,12 @@ Servo trajectory (DESIGN §3 item 14): each stroke is a half-cosine sweep betwee
 ``T_R = (P/R) T_p``. With ``P/R = 1`` this is exactly eq 32, ``gamma = gamma_A sin(w t) + 90 deg``.
 Time 0 is the middle of a power stroke (gamma = 90 deg, rising), so power strokes start at
 ``t = k T0 - T_p / 2`` and recovery strokes at ``t = k T0 + T_p / 2``.
+
+The scalar functions here (:func:`stroke_servo`, :func:`fin_frame`, :func:`frame_derivatives`,
+:func:`velocity_coefficients`, :func:`point_position`, :func:`fin_centre`) take and return plain
+floats (:func:`velocity_coefficients` and :func:`point_position`
+broadcast over numpy arrays too); the fast engine compiles them from this source
+(:mod:`labriform.engine.fast.jit`), so the physics is written once.
 """
 
 from __future__ import annotations
@@ -20,6 +26,15 @@ import numpy as np
 from .params import Gait
 
 __all__ = [
+    "POWER",
+    "RECOVERY",
+    "IDLE",
+    "stroke_servo",
+    "fin_frame",
+    "frame_derivatives",
+    "velocity_coefficients",
+    "point_position",
+    "fin_centre",
     "servo_angle",
     "phase",
     "in_power_stroke",
@@ -29,6 +44,88 @@ __all__ = [
 ]
 
 HALF_PI = 0.5 * math.pi
+
+# stroke codes of :func:`stroke_servo` (integers, so compiled kernels can use them)
+POWER = 0  #: power stroke: gamma rises from 90 deg - gamma_A to 90 deg + gamma_A
+RECOVERY = 1  #: recovery stroke: gamma falls back
+IDLE = 2  #: a fin resting at 90 deg (the idle fin of the turning experiment)
+
+
+def stroke_servo(stroke: int, tau: float, A: float, T_p: float, T_R: float
+                 ) -> tuple[float, float, float]:
+    """``(gamma, gamma_dot, gamma_ddot)`` at time ``tau`` [s] into a stroke (DESIGN §3 item 14).
+
+    Half-cosine sweeps: the power stroke (``stroke = POWER``, duration ``T_p`` [s]) takes gamma
+    from ``90 deg - A`` to ``90 deg + A``, the recovery (``RECOVERY``, ``T_R`` [s]) back;
+    ``IDLE`` rests at 90 deg. With ``T_p = T_R`` this is eq 32. Amplitude ``A`` [rad]; returns
+    rad, rad/s, rad/s^2.
+    """
+    if stroke == POWER:
+        w = math.pi / T_p
+        c = math.cos(w * tau)
+        s = math.sin(w * tau)
+        return HALF_PI - A * c, A * w * s, A * w * w * c
+    if stroke == RECOVERY:
+        w = math.pi / T_R
+        c = math.cos(w * tau)
+        s = math.sin(w * tau)
+        return HALF_PI + A * c, -A * w * s, -A * w * w * c
+    return HALF_PI, 0.0, 0.0
+
+
+def fin_frame(cg: float, sg: float, cL: float, sL: float):
+    """Components of the fin unit vectors, eqs 8–10 (left fin), from the cosines and sines of
+    gamma and Lambda: ``(m_x, m_y, n_x, n_y, n_z, p_x, p_y, p_z)`` (``m_z = 0``).
+
+    See :func:`frames` for the conventions (DESIGN §3 item 5).
+    """
+    return cg, sg, sg * cL, -cg * cL, -sL, -sg * sL, cg * sL, -cL
+
+
+def frame_derivatives(cg: float, sg: float, cL: float, sL: float):
+    """``(dm/dgamma)_{x,y}, (dp/dgamma)_{x,y}, (dp/dLambda)_{x,y,z}`` of eqs 8–10 (left fin).
+
+    ``dm/dgamma = (-sin g, cos g, 0)``, ``dp/dgamma = (-cos g sin L, -sin g sin L, 0)`` and
+    ``dp/dLambda = -n = (-sin g cos L, cos g cos L, sin L)`` (DESIGN §3 items 4, 5).
+    """
+    return -sg, cg, -cg * sL, -sg * sL, -sg * cL, cg * cL, sL
+
+
+def velocity_coefficients(cg: float, sg: float, cL: float, sL: float, gdot: float, Ldot: float):
+    """Eq 12 (with DESIGN §3 item 4) as ``v(s, c) = (l1 + s) A + c B`` [m/s]: ``(A_x, A_y,
+    B_x, B_y, B_z)``.
+
+    The point ``r = (l1 + s) m + c p`` moves with ``v = (l1 + s) gdot dm/dgamma + c (gdot
+    dp/dgamma + Ldot dp/dLambda)``: ``A = gdot dm/dgamma`` [rad/s], ``B = gdot dp/dgamma + Ldot
+    dp/dLambda`` [rad/s]; ``v_z = + c Ldot sin(Lambda)`` (item 4: the paper prints minus). In
+    the relative flow the kernels pass ``gdot + omega`` for ``gdot`` (the yaw rate turns the
+    fin with the body) and add the body point's velocity. ``gdot, Ldot`` [rad/s].
+    """
+    mgx, mgy, pgx, pgy, plx, ply, plz = frame_derivatives(cg, sg, cL, sL)
+    return gdot * mgx, gdot * mgy, gdot * pgx + Ldot * plx, gdot * pgy + Ldot * ply, Ldot * plz
+
+
+def point_position(R, c, cg: float, sg: float, cL: float, sL: float):
+    """``r = R m + c p`` [m] of the fin point at ``R = l1 + s`` and chord ``c`` [m] (fig 5,
+    eqs 8–10): ``(r_x, r_y, r_z)`` relative to the servo base, body frame."""
+    return R * cg - c * sg * sL, R * sg + c * cg * sL, -c * cL
+
+
+def fin_centre(cg: float, sg: float, gdot: float, cL: float, sL: float, Ldot: float, l1: float,
+               S: float, C: float) -> tuple[float, float, float, float]:
+    """Planar velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` [m/s, m] of the fin centre.
+
+    The centre ``s = S/2, c = C/2`` (arm ``l1``, span ``S``, chord ``C`` [m]) carries the fin's
+    momentum ``m_p v_c`` (DESIGN §3 item 7). Eq 12 written out at that point, term by term
+    (the form the fast engine has always used); :func:`velocity_coefficients` is the same
+    velocity in its affine form, and ``tests/test_physics_twins.py`` holds the two equal.
+    ``gdot, Ldot`` [rad/s].
+    """
+    Rc = l1 + 0.5 * S
+    cc = 0.5 * C
+    vcx = -Rc * gdot * sg + cc * (-gdot * cg * sL - Ldot * sg * cL)
+    vcy = Rc * gdot * cg + cc * (-gdot * sg * sL + Ldot * cg * cL)
+    return vcx, vcy, Rc * cg - cc * sg * sL, Rc * sg + cc * cg * sL
 
 
 def phase(t: float, gait: Gait) -> float:
@@ -54,17 +151,11 @@ def servo_angle(t: float, gait: Gait | None) -> tuple[float, float, float]:
     """
     if gait is None:
         return HALF_PI, 0.0, 0.0
-    A = gait.amplitude
     T_p, T_R = gait.T_p, gait.T_R
     tau = phase(t, gait)
     if tau < T_p:
-        w = math.pi / T_p
-        c, s = math.cos(w * tau), math.sin(w * tau)
-        return HALF_PI - A * c, A * w * s, A * w * w * c
-    w = math.pi / T_R
-    tau -= T_p
-    c, s = math.cos(w * tau), math.sin(w * tau)
-    return HALF_PI + A * c, -A * w * s, -A * w * w * c
+        return stroke_servo(POWER, tau, gait.amplitude, T_p, T_R)
+    return stroke_servo(RECOVERY, tau - T_p, gait.amplitude, T_p, T_R)
 
 
 def stroke_boundaries(gait: Gait | None, t0: float, t1: float) -> list[tuple[float, str]]:
@@ -98,12 +189,9 @@ def frames(gamma: float, Lam: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     At Lambda = 0 these are eqs 1–3 up to a rotation by pi about ``m`` (``n, p -> -n, -p``),
     which changes no force.
     """
-    cg, sg = math.cos(gamma), math.sin(gamma)
-    cL, sL = math.cos(Lam), math.sin(Lam)
-    m = np.array([cg, sg, 0.0])
-    n = np.array([sg * cL, -cg * cL, -sL])
-    p = np.array([-sg * sL, cg * sL, -cL])
-    return m, n, p
+    mx, my, nx, ny, nz, px, py, pz = fin_frame(math.cos(gamma), math.sin(gamma), math.cos(Lam),
+                                               math.sin(Lam))
+    return np.array([mx, my, 0.0]), np.array([nx, ny, nz]), np.array([px, py, pz])
 
 
 def fin_point_kinematics(s, c, gamma: float, gdot: float, Lam: float, Ldot: float,
@@ -138,15 +226,17 @@ def fin_point_kinematics(s, c, gamma: float, gdot: float, Lam: float, Ldot: floa
     cg, sg = math.cos(gamma), math.sin(gamma)
     cL, sL = math.cos(Lam), math.sin(Lam)
     m = np.array([cg, sg, 0.0])
-    m_g = np.array([-sg, cg, 0.0])                 # dm/dgamma
-    p = np.array([-sg * sL, cg * sL, -cL])
-    p_g = np.array([-cg * sL, -sg * sL, 0.0])      # dp/dgamma
-    p_L = np.array([-sg * cL, cg * cL, sL])        # dp/dLambda = -n
+    mgx, mgy, pgx, pgy, plx, ply, plz = frame_derivatives(cg, sg, cL, sL)
+    m_g = np.array([mgx, mgy, 0.0])                # dm/dgamma
+    p_g = np.array([pgx, pgy, 0.0])                # dp/dgamma
+    p_L = np.array([plx, ply, plz])                # dp/dLambda = -n
     p_gg = np.array([sg * sL, -cg * sL, 0.0])
     p_gL = np.array([-cg * cL, -sg * cL, 0.0])
     p_LL = np.array([sg * sL, -cg * sL, cL])
-    r = R * m + c * p
-    v = R * (gdot * m_g) + c * (gdot * p_g + Ldot * p_L)
+    r = np.stack(np.broadcast_arrays(*point_position(R[..., 0], c[..., 0], cg, sg, cL, sL)),
+                 axis=-1)
+    Ax, Ay, Bx, By, Bz = velocity_coefficients(cg, sg, cL, sL, gdot, Ldot)   # eq 12
+    v = R * np.array([Ax, Ay, 0.0]) + c * np.array([Bx, By, Bz])
     a = (R * (gddot * m_g - gdot * gdot * m)
          + c * (gddot * p_g + gdot * gdot * p_gg + 2.0 * gdot * Ldot * p_gL
                 + Lddot * p_L + Ldot * Ldot * p_LL))

@@ -63,7 +63,7 @@ class Model:
         lim = self.options.servo_rate_limit
         if lim is not None:
             for side, g in zip(("left", "right"), self.gaits):
-                if g is not None and g.peak_rate > lim * (1 + 1e-12):
+                if g is not None and ModelOptions.exceeds_rate_limit(g.peak_rate, lim):
                     raise ParameterError(
                         f"{side} gait is infeasible: peak servo rate "
                         f"{math.degrees(g.peak_rate):.1f} deg/s exceeds servo_rate_limit "

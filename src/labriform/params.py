@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal, Union
 
+import numpy as np
+
 from . import flexure
 
 __all__ = [
@@ -104,20 +106,32 @@ class Body:
                            ("C_M", "kg m^2")):
             _check("Body", name, getattr(self, name), lo=0.0, lo_open=False, unit=unit)
 
+    @staticmethod
+    def effective_inertias(mass, added_mass_x, added_mass_y, I_z, added_inertia_z):
+        """``(m_x, m_y, J_z)`` of eqs 23–25 [kg, kg, kg m^2] from the fields' values (floats or
+        numpy arrays): ``mass + added_mass_x``, ``mass + added_mass_y``, ``I_z +
+        added_inertia_z`` (added masses stored positive, DESIGN §3 item 9)."""
+        return mass + added_mass_x, mass + added_mass_y, I_z + added_inertia_z
+
     @property
     def m_x(self) -> float:
         """Effective surge inertia ``m_b - m_ax`` [kg], eq 23."""
-        return self.mass + self.added_mass_x
+        return self._inertias[0]
 
     @property
     def m_y(self) -> float:
         """Effective sway inertia ``m_b - m_ay`` [kg], eq 24."""
-        return self.mass + self.added_mass_y
+        return self._inertias[1]
 
     @property
     def J_z(self) -> float:
         """Effective yaw inertia ``I_z - I_az`` [kg m^2], eq 25."""
-        return self.I_z + self.added_inertia_z
+        return self._inertias[2]
+
+    @property
+    def _inertias(self) -> tuple[float, float, float]:
+        return Body.effective_inertias(self.mass, self.added_mass_x, self.added_mass_y, self.I_z,
+                                       self.added_inertia_z)
 
 
 @dataclass(frozen=True)
@@ -177,6 +191,15 @@ class FeatheringJoint:
         """Damping-to-stiffness ratio ``K_D / K_S`` [s] (section 5)."""
         return self.K_D / self.K_S if self.K_S > 0 else math.inf
 
+    @staticmethod
+    def damping_keeping_kappa(K_S_new, K_S: float, K_D: float):
+        """``K_D`` [N m s/rad] that keeps ``kappa = K_D / K_S`` when the stiffness becomes
+        ``K_S_new`` (float or array; paper section 5); a joint with ``K_S = 0`` (no kappa) keeps
+        its ``K_D``. The rule of :meth:`Fish.replace` when ``K_S`` is set without ``K_D``."""
+        if K_S > 0:
+            return (K_D / K_S) * K_S_new
+        return K_D
+
 
 Joint = Union[RigidJoint, FeatheringJoint]
 
@@ -212,25 +235,39 @@ class Gait:
                                  "finite number > 0 and < 90 (deg)")
         return cls(frequency=frequency, amplitude=a, pr=pr)
 
+    @staticmethod
+    def durations(frequency, pr):
+        """``(T0, T_p, T_R)`` [s] for a frequency [Hz] and P/R ratio (floats or numpy arrays):
+        ``T0 = 1 / f``, ``T_p = T0 / (1 + P/R)``, ``T_R = (P/R) T_p`` (DESIGN §3 item 14)."""
+        T0 = 1.0 / frequency
+        T_p = T0 / (1.0 + pr)
+        return T0, T_p, pr * T_p
+
+    @staticmethod
+    def peak_rate_of(amplitude, T_p, T_R):
+        """Largest servo rate ``pi gamma_A / min(T_p, T_R)`` [rad/s] of half-cosine strokes
+        (floats or numpy arrays; amplitude in rad, durations in s)."""
+        return math.pi * amplitude / np.minimum(T_p, T_R)
+
     @property
     def period(self) -> float:
         """Fin-beat period ``T0 = T_p + T_R`` [s]."""
-        return 1.0 / self.frequency
+        return Gait.durations(self.frequency, self.pr)[0]
 
     @property
     def T_p(self) -> float:
         """Power-stroke duration [s]."""
-        return self.period / (1.0 + self.pr)
+        return Gait.durations(self.frequency, self.pr)[1]
 
     @property
     def T_R(self) -> float:
         """Recovery-stroke duration ``(P/R) T_p`` [s]."""
-        return self.pr * self.T_p
+        return Gait.durations(self.frequency, self.pr)[2]
 
     @property
     def peak_rate(self) -> float:
         """Largest servo rate |gamma_dot| of the gait [rad/s] (half-cosine strokes)."""
-        return math.pi * self.amplitude / min(self.T_p, self.T_R)
+        return float(Gait.peak_rate_of(self.amplitude, self.T_p, self.T_R))
 
 
 StopperMode = Literal["reset", "contact"]
@@ -281,6 +318,15 @@ class ModelOptions:
     n_span: int = 8
     n_chord: int = 8
 
+    @staticmethod
+    def exceeds_rate_limit(peak_rate, limit: float | None):
+        """Whether a gait of this peak servo rate [rad/s] (float or array) is infeasible under
+        ``servo_rate_limit = limit`` [rad/s] (``None``: never); a relative 1e-12 allowance
+        keeps a gait exactly at the limit feasible."""
+        if limit is None:
+            return np.zeros(np.shape(peak_rate), dtype=bool) if np.ndim(peak_rate) else False
+        return peak_rate > limit * (1 + 1e-12)
+
     def __post_init__(self) -> None:
         for name, choices in OPTION_CHOICES.items():
             value = getattr(self, name)
@@ -330,7 +376,8 @@ class Fish:
                 if not isinstance(current, FeatheringJoint):
                     current = FeatheringJoint(name="custom")
                 if "K_S" in vals and "K_D" not in vals and current.K_S > 0:
-                    vals = dict(vals, K_D=current.kappa * float(vals["K_S"]))
+                    vals = dict(vals, K_D=FeatheringJoint.damping_keeping_kappa(
+                        float(vals["K_S"]), current.K_S, current.K_D))
                 vals = dict(vals, name="custom")
             new[group] = replace(current, **vals)
         return replace(self, **new)

@@ -1,35 +1,12 @@
-"""Fast batched engine: many designs at once, with the reference path's numbers (DESIGN §4).
+"""The fast engine's Python side: designs -> parameter table -> kernels -> metrics.
 
-:func:`labriform.sweep.evaluate` / :func:`labriform.sweep.evaluate_points` call this module
-when ``engine="fast"`` (the default): :func:`supports` says whether it covers a case and
-:func:`evaluate_points` returns the experiment's metrics for a column-wise list of designs.
-The compiled kernels live in :mod:`labriform.engine._kernels` (numba, ``cache=True``).
-
-What it computes, and how (see :mod:`labriform.engine._kernels` for the numerics):
-
-* **anchored flow, reset stopper** (the paper's model, the default): the fin loads are an
-  exactly periodic function of time; one fin cycle is integrated per design and the body is
-  advanced over that forcing table — its periodic orbit found by Newton's method on the cycle
-  map when the 30-s transient from rest has provably died by the metric window, and the
-  reference protocol integrated cycle by cycle over the table when it has not;
-* **relative flow** or **contact stopper**: fins and body are marched together through the
-  whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
-  fixed-step exponential integrator and event handling.
-
-Every design is evaluated independently and deterministically, so results are bitwise the same
-whatever the batch size, the chunking or the number of threads.
-
-Agreement with the reference path (``tests/test_fast_engine.py``): speed and Strouhal number
-within ~1e-5 relative on typical designs (2e-4 at worst, on designs with almost no net
-thrust), efficiencies within ~1e-4, max feathering within 1e-4 deg, turning radius and period
-within ~1e-4; the stated tolerances are 0.2 %, 0.5 %, 0.2 deg and 0.5 %. The ``aoa="signed"``
-reading cannot be checked against the reference at present: the reference integration stalls
-on a roundoff-level sign of ``v.m`` on the stopper (see :mod:`labriform.engine._kernels`).
-
-Cost (``benchmarks/bench_engine.py``, 2 cores): ~0.3 ms for one design after warm-up, ~70 us
-per design in a 10^4-design map, ~3 ms per design marched (relative flow, contact stopper).
-The first call compiles the kernels (~25 s) into numba's on-disk cache; later processes load
-them in ~0.2 s.
+:func:`design_table` applies design columns to a base fish and gait with the parameter classes'
+own rules (:meth:`labriform.params.Fish.replace`'s keep-kappa rule, the effective inertias of
+:class:`~labriform.params.Body`, the stroke durations and peak rate of
+:class:`~labriform.params.Gait`, the servo-rate check of
+:class:`~labriform.params.ModelOptions`); :func:`run_table` runs the compiled kernels
+(:mod:`.drivers`) chunk by chunk; :func:`metrics_from_raw` turns their raw outputs into the
+experiment's metrics by :mod:`labriform.metrics`.
 """
 
 from __future__ import annotations
@@ -41,14 +18,14 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from .. import metrics as mt
-from ..params import (FeatheringJoint, Fish, Gait, ModelOptions,
-                      ParameterError)
-from ..designspace import EXPERIMENTS, canonical_name
-from . import _kernels as K
+from ... import metrics as mt
+from ...designspace import EXPERIMENTS, canonical_name
+from ...params import Body, FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
+from . import layout as K
+from .drivers import run_batch, run_serial
 
-__all__ = ["supports", "evaluate_points", "design_table", "run_table", "warmup",
-           "STEP_SETTINGS", "CHUNK"]
+__all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
+           "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -135,8 +112,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
 
     body, fin, fl = fish.body, fish.fin, fish.fluid
     P = np.zeros((n, K.N_PARAM))
-    for name in ("rho",):
-        P[:, K.P_RHO] = col(name, np.full(n, fl.rho))
+    P[:, K.P_RHO] = col("rho", np.full(n, fl.rho))
     P[:, K.P_CN] = col("C_n_max", np.full(n, fin.C_n_max))
     P[:, K.P_S] = col("S", np.full(n, fin.S))
     P[:, K.P_C] = col("C", np.full(n, fin.C))
@@ -152,8 +128,9 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
         K_S = col("K_S", np.full(n, joint.K_S))
         if "K_D" in named:
             K_D = named["K_D"]
-        elif "K_S" in named and joint.K_S > 0:
-            K_D = joint.kappa * K_S
+        elif "K_S" in named:
+            K_D = np.broadcast_to(FeatheringJoint.damping_keeping_kappa(K_S, joint.K_S, joint.K_D),
+                                  (n,))
         else:
             K_D = np.full(n, joint.K_D)
         lmax = col("max_feathering", np.full(n, math.inf if joint.max_feathering is None
@@ -166,10 +143,10 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
         P[:, K.P_LMAX] = math.inf
         P[:, K.P_FLEX] = 0.0
     mass = col("mass", np.full(n, body.mass))
-    P[:, K.P_MX] = mass + col("added_mass_x", np.full(n, body.added_mass_x))
-    P[:, K.P_MY] = mass + col("added_mass_y", np.full(n, body.added_mass_y))
-    P[:, K.P_JZ] = col("I_z", np.full(n, body.I_z)) + col("added_inertia_z",
-                                                          np.full(n, body.added_inertia_z))
+    P[:, K.P_MX], P[:, K.P_MY], P[:, K.P_JZ] = Body.effective_inertias(
+        mass, col("added_mass_x", np.full(n, body.added_mass_x)),
+        col("added_mass_y", np.full(n, body.added_mass_y)), col("I_z", np.full(n, body.I_z)),
+        col("added_inertia_z", np.full(n, body.added_inertia_z)))
     P[:, K.P_SA] = col("S_A", np.full(n, body.S_A))
     P[:, K.P_CD] = col("C_D", np.full(n, body.C_D))
     P[:, K.P_CL] = col("C_L", np.full(n, body.C_L))
@@ -180,19 +157,15 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     amp = np.radians(named["amplitude"]) if "amplitude" in named else np.full(n, gait.amplitude)
     pr = col("pr", np.full(n, gait.pr))
     with np.errstate(all="ignore"):
-        T0 = 1.0 / freq
-        Tp = T0 / (1.0 + pr)
-        TR = pr * Tp
+        T0, Tp, TR = Gait.durations(freq, pr)
         P[:, K.P_FREQ] = freq
         P[:, K.P_AMP] = amp
         P[:, K.P_PR] = pr
         P[:, K.P_T0] = T0
         P[:, K.P_TP] = Tp
         P[:, K.P_TR] = TR
-        lim = options.servo_rate_limit
-        if lim is not None:
-            peak = math.pi * amp / np.minimum(Tp, TR)
-            valid &= ~(peak > lim * (1 + 1e-12))
+        valid &= ~ModelOptions.exceeds_rate_limit(Gait.peak_rate_of(amp, Tp, TR),
+                                                  options.servo_rate_limit)
         finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
         valid &= finite
         kset = mt.settle_cycles(T0, float(settle))   # t1 = ceil(settle / T0) T0
@@ -236,7 +209,7 @@ def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
     chunk = max(1, int(chunk))
     for a in range(0, n, chunk):
         b = min(n, a + chunk)
-        run = K.run_serial if b - a <= SERIAL_MAX else K.run_batch
+        run = run_serial if b - a <= SERIAL_MAX else run_batch
         run(np.ascontiguousarray(P[a:b]), opts, xs, ws, xc, wc, out[a:b])
         if progress is not None:
             progress(b, n)

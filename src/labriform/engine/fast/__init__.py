@@ -1,0 +1,75 @@
+"""Fast batched engine: many designs at once, with the reference path's numbers (DESIGN §4).
+
+:func:`labriform.sweep.evaluate` / :func:`labriform.sweep.evaluate_points` call this module
+when ``engine="fast"`` (the default): :func:`supports` says whether it covers a case and
+:func:`evaluate_points` returns the experiment's metrics for a column-wise list of designs.
+The compiled kernels live in the package's small modules (numba, ``cache=True``), below.
+
+What it computes, and how:
+
+* **anchored flow, reset stopper** (the paper's model, the default): the fin loads are an
+  exactly periodic function of time; one fin cycle is integrated per design and the body is
+  advanced over that forcing table — its periodic orbit found by Newton's method on the cycle
+  map when the 30-s transient from rest has provably died by the metric window, and the
+  reference protocol integrated cycle by cycle over the table when it has not;
+* **relative flow** or **contact stopper**: fins and body are marched together through the
+  whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
+  fixed-step exponential integrator and event handling.
+
+Every design is evaluated independently and deterministically, so results are bitwise the same
+whatever the batch size, the chunking or the number of threads.
+
+Agreement with the reference path (``tests/test_fast_engine.py``): speed and Strouhal number
+within ~1e-5 relative on typical designs (2e-4 at worst, on designs with almost no net
+thrust), efficiencies within ~1e-4, max feathering within 1e-4 deg, turning radius and period
+within ~1e-4; the stated tolerances are 0.2 %, 0.5 %, 0.2 deg and 0.5 %. The ``aoa="signed"``
+reading cannot be checked against the reference at present: the reference integration stalls
+on a roundoff-level sign of ``v.m`` on the stopper (see :mod:`.loads`).
+
+Cost (``benchmarks/bench_engine.py``, 2 cores): ~0.3 ms for one design after warm-up, ~70 us
+per design in a 10^4-design map, ~3 ms per design marched (relative flow, contact stopper).
+The first call compiles the kernels (~25 s) into numba's on-disk cache; later processes load
+them in ~0.2 s.
+
+Modules (each one concern)
+--------------------------
+:mod:`.table`
+    the Python API: designs -> parameter table -> kernels -> metrics.
+:mod:`.layout`
+    indices of the parameter row, option vector, output row, forcing channels, body state and
+    the named offsets of the per-design scratch.
+:mod:`.jit`
+    compiled twins of the physics layer's scalar functions (servo, fin frame, eq 12, the power
+    stroke's closed form, quadrature mapping, hold test, body loads and eqs 23-31).
+:mod:`.etd`
+    the exponential integrator's coefficients (ETDRK4 for the feathering joint).
+:mod:`.loads`
+    one stage: blade-element sums, the fins' momenta, stop moments.
+:mod:`.events`
+    Hermite event location, the largest feathering angle, lift-off.
+:mod:`.step`
+    one ETDRK4/RK4 step with events; the momentum-form body rhs; the stroke schedule.
+:mod:`.periodic`
+    the forcing table and the Newton periodic shortcut.
+:mod:`.march`
+    fins and body marched together through the protocol.
+:mod:`.drivers`
+    ``run_design``, ``run_batch`` (parallel), ``run_serial``.
+"""
+
+from __future__ import annotations
+
+from .table import (
+                    CHUNK,
+                    SERIAL_MAX,
+                    STEP_SETTINGS,
+                    design_table,
+                    evaluate_points,
+                    metrics_from_raw,
+                    run_table,
+                    supports,
+                    warmup,
+)
+
+__all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
+           "warmup", "STEP_SETTINGS", "CHUNK", "SERIAL_MAX"]

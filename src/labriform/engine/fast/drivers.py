@@ -1,0 +1,89 @@
+"""Entry points of the compiled engine: one design, a parallel batch, a serial batch.
+
+One design is one row of a parameter table (:data:`.layout.PARAM_NAMES`); a batch is evaluated
+by :func:`run_batch`, a ``prange`` loop over designs with no work shared between designs, so
+a design's result is bitwise the same whatever batch or chunk it is part of.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
+from .jit import kernel
+from .layout import (
+    EXP_ANCHORED,
+    EXP_FORWARD,
+    EXP_TURN,
+    FLOW_ANCHORED,
+    METHOD_AUTO,
+    N_OUT,
+    O_EXPERIMENT,
+    O_FLOW,
+    O_METHOD,
+    O_STOPPER,
+    P_IP,
+    P_KD,
+    P_KS,
+    P_NP,
+    P_NR,
+    P_OK,
+    P_TP,
+    P_TR,
+    PATH_INVALID,
+    R_PATH,
+    STOPPER_RESET,
+)
+from .loads import quad_nodes
+from .march import march
+from .periodic import anchored_periodic, forward_periodic, turn_periodic
+
+__all__ = ["run_design", "run_batch", "run_serial"]
+
+
+@kernel
+def run_design(prm, opts, xs, ws, xc, wc, out):
+    """Evaluate one design (a parameter row) into ``out`` (:data:`OUT_NAMES`)."""
+    for k in range(N_OUT):
+        out[k] = np.nan
+    if prm[P_OK] == 0.0:
+        out[R_PATH] = PATH_INVALID
+        return
+    Q = quad_nodes(prm, xs, ws, xc, wc)
+    a21 = -prm[P_KS] / prm[P_IP]
+    a22 = -prm[P_KD] / prm[P_IP]
+    coef_p = np.zeros(N_COEF)
+    coef_r = np.zeros(N_COEF)
+    scratch = np.zeros(EXPM_SCRATCH)
+    etd_coefficients(a21, a22, 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2), coef_p, scratch)
+    etd_coefficients(a21, a22, prm[P_TR] / int(prm[P_NR]), coef_r, scratch)
+    exp = opts[O_EXPERIMENT]
+    periodic = (opts[O_METHOD] == METHOD_AUTO and opts[O_STOPPER] == STOPPER_RESET
+                and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))
+    if not periodic:
+        march(prm, opts, Q, coef_p, coef_r, out)
+    elif exp == EXP_FORWARD:
+        forward_periodic(prm, opts, Q, coef_p, coef_r, out)
+    elif exp == EXP_TURN:
+        turn_periodic(prm, opts, Q, coef_p, coef_r, out)
+    else:
+        anchored_periodic(prm, opts, Q, coef_p, coef_r, out)
+
+
+@kernel(parallel=True)
+def run_batch(params, opts, xs, ws, xc, wc, out):
+    """Evaluate every design (row of ``params``) into the rows of ``out``, in parallel.
+
+    Each design's work is independent and deterministic: the result of a design does not
+    depend on the batch, the chunking or the number of threads.
+    """
+    for d in prange(params.shape[0]):
+        run_design(params[d], opts, xs, ws, xc, wc, out[d])
+
+
+@kernel
+def run_serial(params, opts, xs, ws, xc, wc, out):
+    """:func:`run_batch` on the calling thread (small batches: no thread start-up cost)."""
+    for d in range(params.shape[0]):
+        run_design(params[d], opts, xs, ws, xc, wc, out[d])

@@ -1,0 +1,97 @@
+"""Layouts shared by the fast engine's kernels: table columns, option codes, outputs, scratch.
+
+Everything a kernel indexes by number is named here: the per-design parameter row
+(:data:`PARAM_NAMES`), the integer option vector, the output row (:data:`OUT_NAMES`), the
+forcing channels of one integration stage, the momentum-form body state, and the offsets into
+the per-design scratch vector ``tmp`` (:data:`N_TMP` floats, see :func:`scratch_layout`).
+Numba reads module-level integers as compile-time constants, so naming them costs nothing.
+"""
+
+from __future__ import annotations
+
+from ...kinematics import IDLE, POWER, RECOVERY
+
+__all__ = ["PARAM_NAMES", "N_PARAM", "N_OPT", "OUT_NAMES", "N_OUT", "POWER", "RECOVERY", "IDLE",
+           "scratch_layout"]
+
+# ----------------------------------------------------------------------------------------------
+# the per-design parameter row
+PARAM_NAMES = ("rho", "C_n_max", "S", "C", "l1", "m_p", "I_p", "K_S", "K_D", "lam_max",
+               "flexible", "m_x", "m_y", "J_z", "S_A", "C_D", "C_L", "C_M", "c_p", "mass",
+               "freq", "amplitude", "pr", "T0", "T_p", "T_R", "valid", "k_settle", "n_p", "n_r")
+(P_RHO, P_CN, P_S, P_C, P_L1, P_MP, P_IP, P_KS, P_KD, P_LMAX, P_FLEX, P_MX, P_MY, P_JZ, P_SA,
+ P_CD, P_CL, P_CM, P_CP, P_MASS, P_FREQ, P_AMP, P_PR, P_T0, P_TP, P_TR, P_OK, P_K, P_NP,
+ P_NR) = range(len(PARAM_NAMES))
+N_PARAM = len(PARAM_NAMES)
+
+# the integer option vector
+(O_STOPPER, O_AOA, O_FLOW, O_MOMENT, O_EXPERIMENT, O_NCYCLES, O_NSPAN, O_NCHORD,
+ O_METHOD) = range(9)
+N_OPT = 9
+STOPPER_RESET, STOPPER_CONTACT = 0, 1
+AOA_PAPER, AOA_SIGNED, AOA_3D = 0, 1, 2
+FLOW_ANCHORED, FLOW_RELATIVE = 0, 1
+MOMENT_PAPER, MOMENT_FULL = 0, 1
+EXP_FORWARD, EXP_TURN, EXP_ANCHORED = 0, 1, 2
+METHOD_AUTO, METHOD_INTEGRATE = 0, 1  # auto: periodic shortcut where exact; integrate: always march
+
+# the output row
+OUT_NAMES = ("speed", "fin_work", "thrust", "max_lambda", "dpsi", "arc", "duration", "path",
+             "lambda_cycle", "newton_iters")
+(R_SPEED, R_WORK, R_THRUST, R_LMAX, R_DPSI, R_ARC, R_DUR, R_PATH, R_LAMC, R_NEWTON) = range(
+    len(OUT_NAMES))
+N_OUT = len(OUT_NAMES)
+#: how a design was computed (output ``path``)
+PATH_STEADY, PATH_TRANSIENT, PATH_MARCH, PATH_INVALID = 0.0, 1.0, 2.0, 3.0
+
+# forcing channels of one stage (summed over fins, body frame): fin hydro force and moment,
+# the fins' momenta (w = m_p v_c and its moment), water power, thrust
+F_FX, F_FY, F_M, F_WX, F_WY, F_WH, F_PW, F_TH = range(8)
+N_CH = 8
+#: channels stored per stage in a forcing table (the body needs no power or thrust)
+N_TAB_CH = 6
+#: columns of a forcing-table row: ``[h, F(stage 0..3, channels 0..5)]``
+N_TAB = 1 + 4 * N_TAB_CH
+# body state (momentum form) and running integrals
+B_PX, B_PY, B_H, B_X, B_Y, B_PSI, B_WORK, B_THRUST, B_ARC, B_PSIINT = range(10)
+N_BODY = 10
+
+# ----------------------------------------------------------------------------------------------
+# the scratch vector ``tmp`` of one design (fins i = 0, 1)
+#: cos/sin of gamma and Lambda of fin i at the current stage: ``tmp[T_TRIG + 4 i + K_*]``
+T_TRIG = 0
+K_CG, K_SG, K_CL, K_SL = range(4)
+#: (gamma, gamma_dot, Lambda, Lambda_dot) of fin i for a stop-moment evaluation:
+#: ``tmp[T_KIN + 4 i + J_*]`` (written by ``store_fin_kin``)
+T_KIN = 16
+J_G, J_GD, J_L, J_LD = range(4)
+#: servo rate gamma_dot of fin i at the current stage: ``tmp[T_GD + i]``
+T_GD = 24
+#: stage state of the fins (Lambda, Lambda_dot) and of the body, inside a step
+T_LAM = 40
+T_LD = 42
+T_YS = 44                      # N_BODY floats
+#: the ETDRK4 stage-2 state ``a`` of fin i: ``tmp[T_A + 2 i + (0, 1)]``
+T_A = 54
+#: the body state interpolated inside a step (lift-off bisection), N_BODY floats
+T_YI = 64
+#: one fin's loads: ``tmp[T_LOADS + L_*]``, then the eight quadrature sums ``tmp[T_SUMS + S_*]``
+T_LOADS = 80
+L_FX, L_FY, L_FEATHER, L_POWER, L_MCM = range(5)
+N_LOADS = 5
+T_SUMS = T_LOADS + N_LOADS
+S_1, S_R, S_C, S_RR, S_RC, S_CC, S_CN, S_V2 = range(8)
+N_SUMS = 8
+#: length of ``tmp``
+N_TMP = 112
+
+#: the parts of one design's scratch tuple (``step.new_work``)
+W_FY, W_Y, W_F, W_N, W_TMP, W_G, W_COEF, W_EXPM = range(8)
+
+
+def scratch_layout() -> dict[str, tuple[int, int]]:
+    """``{region: (start, stop)}`` of ``tmp``; used by the tests to prove no two regions overlap."""
+    return {"trig": (T_TRIG, T_TRIG + 8), "kin": (T_KIN, T_KIN + 8), "gd": (T_GD, T_GD + 2),
+            "lam": (T_LAM, T_LAM + 2), "ld": (T_LD, T_LD + 2), "ys": (T_YS, T_YS + N_BODY),
+            "a": (T_A, T_A + 4), "yi": (T_YI, T_YI + N_BODY),
+            "loads": (T_LOADS, T_LOADS + N_LOADS), "sums": (T_SUMS, T_SUMS + N_SUMS)}

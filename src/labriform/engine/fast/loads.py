@@ -1,0 +1,410 @@
+"""Fin loads at one integration stage: blade-element sums, the fins' momenta, stop moments.
+
+The physics is the physics layer's, compiled (:mod:`.jit`): servo kinematics
+(:func:`labriform.kinematics.stroke_servo`), the fin frame and eq 12
+(:func:`~labriform.kinematics.frame_derivatives`,
+:func:`~labriform.kinematics.velocity_coefficients`,
+:func:`~labriform.kinematics.point_position`), the power stroke's closed form
+(:func:`labriform.hydro.locked_terms`), the Gauss-Legendre mapping
+(:func:`~labriform.hydro.gauss_node`) and the net feathering moment
+(:func:`labriform.joint.feathering_moment`). What is the kernel's own is the blade-element sum
+of eq 11 in its affine form (:func:`fin_loads`, :func:`quad_sums`), held equal to
+:func:`labriform.hydro.fin_loads` by ``tests/test_physics_twins.py``.
+
+*Blade elements.* The element velocity is affine in the span and chord coordinates, so the
+eq-11 sums reduce to eight scalar quadrature sums (:func:`quad_sums`, vectorised with
+``fastmath`` reassociation: deterministic for a given build, independent of the batch).
+The ``aoa="signed"`` reading takes ``sin(alpha) = v.n' / |v_mn|`` (``alpha = atan2``, the
+branch continuous in the velocity), as :mod:`labriform.hydro` does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...joint import AT_LIMIT, FREE
+from .jit import (
+    FASTMATH,
+    feathering_moment,
+    fin_frame,
+    gauss_node,
+    gauss_weight,
+    kernel,
+    locked_terms,
+    stroke_servo,
+    velocity_coefficients,
+)
+from .jit import fin_centre as fin_centre_
+from .layout import (
+    AOA_3D,
+    AOA_PAPER,
+    B_H,
+    B_PX,
+    B_PY,
+    F_FX,
+    F_FY,
+    F_M,
+    F_PW,
+    F_TH,
+    F_WH,
+    F_WX,
+    F_WY,
+    J_G,
+    J_GD,
+    J_L,
+    J_LD,
+    K_CG,
+    K_CL,
+    K_SG,
+    K_SL,
+    L_FEATHER,
+    L_FX,
+    L_FY,
+    L_MCM,
+    L_POWER,
+    MOMENT_FULL,
+    N_CH,
+    N_LOADS,
+    O_AOA,
+    O_MOMENT,
+    P_AMP,
+    P_C,
+    P_CN,
+    P_CP,
+    P_IP,
+    P_JZ,
+    P_KD,
+    P_KS,
+    P_L1,
+    P_LMAX,
+    P_MP,
+    P_MX,
+    P_MY,
+    P_RHO,
+    P_S,
+    P_TP,
+    P_TR,
+    POWER,
+    S_1,
+    S_C,
+    S_CC,
+    S_CN,
+    S_R,
+    S_RC,
+    S_RR,
+    S_V2,
+    T_GD,
+    T_KIN,
+    T_LOADS,
+    T_TRIG,
+)
+
+__all__ = ["quad_nodes", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
+           "store_fin_kin", "stop_moment"]
+
+
+@kernel
+def quad_nodes(prm, xs, ws, xc, wc):
+    """Per-design Gauss-Legendre table ``Q`` (6, n): ``R = l1 + s, c, R^2, R c, c^2, w``.
+
+    The nodes and weights of :func:`labriform.hydro.quadrature` on ``[0, S] x [0, C]``.
+    """
+    ns = xs.size
+    nc = xc.size
+    Q = np.empty((6, ns * nc))
+    S = prm[P_S]
+    C = prm[P_C]
+    for a in range(ns):
+        for b in range(nc):
+            k = a * nc + b
+            R = prm[P_L1] + gauss_node(xs[a], S)
+            c = gauss_node(xc[b], C)
+            Q[0, k] = R
+            Q[1, k] = c
+            Q[2, k] = R * R
+            Q[3, k] = R * c
+            Q[4, k] = c * c
+            Q[5, k] = gauss_weight(ws[a], S) * gauss_weight(wc[b], C)
+    return Q
+
+
+@kernel(fastmath=FASTMATH, _nrt=False)
+def quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, S, o):
+    """Blade-element sums over the quadrature points for an element velocity ``R A + c B + U``.
+
+    With ``kk = sin(alpha) |v| w`` (the eq-11 weight without ``-rho C_n_max / 2``), writes
+    ``[sum kk, sum kk R, sum kk c, sum kk R^2, sum kk R c, sum kk c^2, sum kk c v.n,
+    sum kk |v|^2]`` at ``S[o + S_1] .. S[o + S_V2]`` (:mod:`.layout`). ``Q`` rows: ``R = l1 + s``, ``c``, ``R^2``, ``R c``,
+    ``c^2``, ``w``.
+    """
+    S1 = 0.0
+    SR = 0.0
+    Sc = 0.0
+    SRR = 0.0
+    SRc = 0.0
+    Scc = 0.0
+    Scn = 0.0
+    Sv2 = 0.0
+    n = Q.shape[1]
+    for k in range(n):
+        R = Q[0, k]
+        c = Q[1, k]
+        vn = R * An + c * Bn + Un
+        vm = R * Am + c * Bm + Um
+        v2 = max(0.0, Q[2, k] * AA + Q[4, k] * BB + UU + Q[3, k] * AB2 + R * AU2 + c * BU2)
+        h2 = vn * vn + vm * vm
+        if aoa == AOA_3D:
+            kk = Q[5, k] * abs(vn)                       # sin(alpha) = |v.n| / |v|
+        elif aoa == AOA_PAPER:
+            kk = Q[5, k] * abs(vn) * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        else:
+            # signed: sin(atan2(v.n', v.m)) = ssign v.n / |v_mn| (labriform.hydro._sin_alpha)
+            kk = Q[5, k] * ssign * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        S1 += kk
+        SR += kk * R
+        Sc += kk * c
+        SRR += kk * Q[2, k]
+        SRc += kk * Q[3, k]
+        Scc += kk * Q[4, k]
+        Scn += kk * c * vn
+        Sv2 += kk * v2
+    S[o + S_1] = S1
+    S[o + S_R] = SR
+    S[o + S_C] = Sc
+    S[o + S_RR] = SRR
+    S[o + S_RC] = SRc
+    S[o + S_CC] = Scc
+    S[o + S_CN] = Scn
+    S[o + S_V2] = Sv2
+
+
+@kernel(_nrt=False)
+def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, Q, aoa, buf,
+              o):
+    """Loads on a left fin, as :func:`labriform.hydro.fin_loads` (eqs 11-15, DESIGN §3 1-5).
+
+    ``buf[o + L_FX .. o + L_MCM]`` receives ``(F_x, F_y, m.M_hp, P_water, moment_cm)``;
+    ``buf[o + N_LOADS:o + N_LOADS + N_SUMS]`` is scratch for the quadrature sums (the kernels
+    pass ``o = T_LOADS``, so the sums land at ``T_SUMS``). ``(cg, sg)``: cos, sin of
+    gamma; ``(cL, sL)`` of Lambda; ``locked``: Lambda = Lambda_dot = 0. ``(vbx, vby, om)`` is
+    the body motion seen in the left fin's frame (flow="relative"; ``moving`` False is the
+    anchored flow). A fin at rest on its stopper in the anchored flow takes the closed form of
+    :func:`labriform.hydro.locked_loads` (any ``aoa`` reading: alpha = 90 deg there).
+
+    Notes
+    -----
+    The element velocity of eq 12 (with DESIGN §3 item 4), plus the body's in the relative
+    flow, is affine in the element's span and chord coordinates: with ``R = l1 + s``,
+    ``v = R A + c B + U``, ``A = (gd + om) dm/dgamma``, ``B = (gd + om) dp/dgamma +
+    Lambda_dot dp/dLambda``, ``U = (V_x - om c_p, V_y, 0)``. So the total force, the
+    feathering moment (eq 15), the power and the moment about the servo axis are fixed
+    combinations of eight scalar quadrature sums (:func:`quad_sums`) -- the same integrals as
+    the reference, summed in another order.
+    """
+    rho = prm[P_RHO]
+    cn = prm[P_CN]
+    cp = prm[P_CP]
+    if locked and not moving:
+        # eqs 4-7 in closed form (labriform.hydro.locked_terms)
+        Fx, Fy, fm, pw, mcm = locked_terms(cg, sg, gd, rho, cn, prm[P_C], prm[P_L1], prm[P_S], cp)
+        buf[o + L_FX] = Fx
+        buf[o + L_FY] = Fy
+        buf[o + L_FEATHER] = fm
+        buf[o + L_POWER] = pw
+        buf[o + L_MCM] = mcm
+        return
+    ge = gd + om if moving else gd
+    # frame (eqs 8-10) and eq 12's v = R A + c B (labriform.kinematics)
+    _, _, nx, ny, nz, px, py, _ = fin_frame(cg, sg, cL, sL)
+    Ax, Ay, Bx, By, Bz = velocity_coefficients(cg, sg, cL, sL, ge, ld)
+    if moving:
+        Ux, Uy = vbx - om * cp, vby
+    else:
+        Ux, Uy = 0.0, 0.0
+    An = Ax * nx + Ay * ny
+    Bn = Bx * nx + By * ny + Bz * nz
+    Un = Ux * nx + Uy * ny
+    Am = Ax * cg + Ay * sg
+    Bm = Bx * cg + By * sg
+    Um = Ux * cg + Uy * sg
+    AA = Ax * Ax + Ay * Ay
+    BB = Bx * Bx + By * By + Bz * Bz
+    UU = Ux * Ux + Uy * Uy
+    AB2 = 2.0 * (Ax * Bx + Ay * By)
+    AU2 = 2.0 * (Ax * Ux + Ay * Uy)
+    BU2 = 2.0 * (Bx * Ux + By * Uy)
+    t = o + N_LOADS
+    quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, buf, t)
+    K0 = -0.5 * rho * cn
+    Fx = K0 * (Ax * buf[t + S_R] + Bx * buf[t + S_C] + Ux * buf[t + S_1])
+    Fy = K0 * (Ay * buf[t + S_R] + By * buf[t + S_C] + Uy * buf[t + S_1])
+    # r = R m + c p: z moment of r x v about the servo axis, term by term
+    mA = cg * Ay - sg * Ax
+    mB = cg * By - sg * Bx
+    pA = px * Ay - py * Ax
+    pB = px * By - py * Bx
+    mU = cg * Uy - sg * Ux
+    pU = px * Uy - py * Ux
+    tz = K0 * (mA * buf[t + S_RR] + (mB + pA) * buf[t + S_RC] + pB * buf[t + S_CC]
+               + mU * buf[t + S_R] + pU * buf[t + S_C])
+    buf[o + L_FX] = Fx
+    buf[o + L_FY] = Fy
+    buf[o + L_FEATHER] = -K0 * buf[t + S_CN]
+    buf[o + L_POWER] = -K0 * buf[t + S_V2]
+    buf[o + L_MCM] = tz - cp * Fx
+
+
+@kernel(_nrt=False)
+def fin_centre(cg, sg, gd, cL, sL, ld, prm):
+    """Velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` of the fin centre (s=S/2, c=C/2),
+    by :func:`labriform.kinematics.fin_centre` (eq 12, DESIGN §3 item 7)."""
+    return fin_centre_(cg, sg, gd, cL, sL, ld, prm[P_L1], prm[P_S], prm[P_C])
+
+
+@kernel(_nrt=False)
+def trig(lam):
+    """``(cos, sin)`` of a feathering angle; exactly ``(1, 0)`` at rest on the stopper."""
+    if lam == 0.0:
+        return 1.0, 0.0
+    return math.cos(lam), math.sin(lam)
+
+
+@kernel(_nrt=False)
+def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
+    """Evaluate all fins at one stage: forcing channels ``F[r]``, hydro terms ``Nn[r] = M/I_p``.
+
+    ``ctx``: ``[nf, mult, relative]``; fin ``i`` has stroke ``strokes[i]`` at time ``tau`` into
+    it and stage state ``(lam[i], ld[i])``; ``Y`` the body's stage state (used only when
+    ``coupled``). Fin 0 is the left fin, fin 1 the right (mirror image). ``mult = 2`` stands
+    for a mirror-symmetric pair (one fin computed, counted twice): the lateral force, the yaw
+    moment and their momenta cancel exactly and are left at 0.
+    """
+    nf = int(ctx[0])
+    mult = ctx[1]
+    sym = mult == 2.0
+    relative = ctx[2] != 0.0
+    mp = prm[P_MP]
+    cp = prm[P_CP]
+    full = opts[O_MOMENT] == MOMENT_FULL
+    A = prm[P_AMP]
+    for j in range(N_CH):
+        F[r, j] = 0.0
+    # fin-centre kinematics first: the body velocity needs them
+    for i in range(nf):
+        g, gd, _ = stroke_servo(strokes[i], tau, A, prm[P_TP], prm[P_TR])
+        cg = math.cos(g)
+        sg = math.sin(g)
+        cL, sL = trig(lam[i])
+        vcx, vcy, rcx, rcy = fin_centre(cg, sg, gd, cL, sL, ld[i], prm)
+        tmp[T_TRIG + 4 * i + K_CG] = cg
+        tmp[T_TRIG + 4 * i + K_SG] = sg
+        tmp[T_TRIG + 4 * i + K_CL] = cL
+        tmp[T_TRIG + 4 * i + K_SL] = sL
+        tmp[T_GD + i] = gd
+        F[r, F_WX] += mult * mp * vcx
+        if sym:
+            continue
+        sgn = 1.0 if i == 0 else -1.0
+        F[r, F_WY] += sgn * mp * vcy
+        if full:
+            F[r, F_WH] += sgn * mp * (rcx * vcy - (cp + rcy) * vcx)
+        else:
+            F[r, F_WH] += -sgn * cp * mp * vcx
+    Vx = 0.0
+    Vy = 0.0
+    om = 0.0
+    moving = False
+    if relative and coupled:
+        Vx = (Y[B_PX] - F[r, F_WX]) / prm[P_MX]
+        Vy = (Y[B_PY] - F[r, F_WY]) / prm[P_MY]
+        om = (Y[B_H] - F[r, F_WH]) / prm[P_JZ]
+        moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    for i in range(nf):
+        sgn = 1.0 if i == 0 else -1.0
+        ssign = -1.0 if strokes[i] == POWER else 1.0
+        f = T_TRIG + 4 * i
+        fin_loads(tmp[f + K_CG], tmp[f + K_SG], tmp[T_GD + i], tmp[f + K_CL], tmp[f + K_SL],
+                  ld[i], lam[i] == 0.0 and ld[i] == 0.0, Vx, sgn * Vy, sgn * om, moving, ssign,
+                  prm, Q, opts[O_AOA], tmp, T_LOADS)
+        Fx = tmp[T_LOADS + L_FX]
+        Nn[r, i] = tmp[T_LOADS + L_FEATHER] / prm[P_IP]
+        F[r, F_FX] += mult * Fx
+        F[r, F_PW] += mult * max(0.0, tmp[T_LOADS + L_POWER])
+        F[r, F_TH] += mult * Fx
+        if sym:
+            continue
+        F[r, F_FY] += sgn * tmp[T_LOADS + L_FY]
+        if full:
+            F[r, F_M] += sgn * tmp[T_LOADS + L_MCM]
+        else:
+            F[r, F_M] += -sgn * cp * Fx
+
+
+@kernel(_nrt=False)
+def store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp):
+    """Store each fin's (gamma, gamma_dot, Lambda, Lambda_dot) at ``tau`` in ``tmp[T_KIN:]``."""
+    for k in range(nf):
+        g, gd, _ = stroke_servo(strokes[k], tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+        f = T_KIN + 4 * k
+        tmp[f + J_G] = g
+        tmp[f + J_GD] = gd
+        if modes[k] == FREE:
+            tmp[f + J_L] = fy[k, 0]
+            tmp[f + J_LD] = fy[k, 1]
+        else:
+            tmp[f + J_L] = prm[P_LMAX] if modes[k] == AT_LIMIT else 0.0
+            tmp[f + J_LD] = 0.0
+
+
+@kernel(_nrt=False)
+def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
+    """Net feathering moment on fin ``i`` at rest on the stop of ``mode`` (N m).
+
+    In the relative flow the body velocity is formed with this fin at rest on the stop and the
+    other fins as stored by :func:`store_fin_kin`.
+    """
+    lam_s = prm[P_LMAX] if mode == AT_LIMIT else 0.0
+    g, gd, _ = stroke_servo(stroke, tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+    cg = math.cos(g)
+    sg = math.sin(g)
+    cL, sL = trig(lam_s)
+    relative = ctx[2] != 0.0
+    Vx = 0.0
+    Vy = 0.0
+    om = 0.0
+    moving = False
+    if relative and coupled:
+        wx = 0.0
+        wy = 0.0
+        wh = 0.0
+        mult = ctx[1]
+        for k in range(int(ctx[0])):
+            if k == i:
+                gk, gdk, lk, ldk = g, gd, lam_s, 0.0
+            else:
+                f = T_KIN + 4 * k
+                gk, gdk, lk, ldk = tmp[f + J_G], tmp[f + J_GD], tmp[f + J_L], tmp[f + J_LD]
+            cgk = math.cos(gk)
+            sgk = math.sin(gk)
+            cLk, sLk = trig(lk)
+            vcx, vcy, rcx, rcy = fin_centre(cgk, sgk, gdk, cLk, sLk, ldk, prm)
+            sgn = 1.0 if k == 0 else -1.0
+            wx += mult * prm[P_MP] * vcx
+            if mult == 2.0:
+                continue
+            wy += sgn * prm[P_MP] * vcy
+            if opts[O_MOMENT] == MOMENT_FULL:
+                wh += sgn * prm[P_MP] * (rcx * vcy - (prm[P_CP] + rcy) * vcx)
+            else:
+                wh += -sgn * prm[P_CP] * prm[P_MP] * vcx
+        Vx = (Y[B_PX] - wx) / prm[P_MX]
+        Vy = (Y[B_PY] - wy) / prm[P_MY]
+        om = (Y[B_H] - wh) / prm[P_JZ]
+        moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    sgn = 1.0 if i == 0 else -1.0
+    fin_loads(cg, sg, gd, cL, sL, 0.0, lam_s == 0.0, Vx, sgn * Vy, sgn * om, moving,
+              -1.0 if stroke == POWER else 1.0, prm, Q, opts[O_AOA], tmp, T_LOADS)
+    # eq 17's net moment at rest (labriform.joint.feathering_moment)
+    return feathering_moment(tmp[T_LOADS + L_FEATHER], lam_s, 0.0, prm[P_KS], prm[P_KD])

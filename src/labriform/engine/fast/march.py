@@ -1,0 +1,161 @@
+"""The general path: fins and body marched together through the whole protocol.
+
+Used where the periodic shortcut (:mod:`.periodic`) is not exact: the ``relative`` flow (fin
+loads depend on the body's motion) and the ``contact`` stopper (no reset), or on request.
+The protocol is the reference path's: rest at t = 0, window ``[ceil(30 s / T0) T0, + N T0]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...joint import AT_LIMIT, AT_STOP, FREE
+from .jit import kernel
+from .layout import (
+    B_ARC,
+    B_H,
+    B_PSI,
+    B_PSIINT,
+    B_PX,
+    B_PY,
+    B_THRUST,
+    B_WORK,
+    B_X,
+    B_Y,
+    EXP_ANCHORED,
+    EXP_TURN,
+    F_WH,
+    F_WX,
+    F_WY,
+    FLOW_RELATIVE,
+    IDLE,
+    N_BODY,
+    N_TAB,
+    O_EXPERIMENT,
+    O_FLOW,
+    O_NCYCLES,
+    O_STOPPER,
+    P_FLEX,
+    P_K,
+    P_LMAX,
+    P_T0,
+    P_TP,
+    PATH_MARCH,
+    POWER,
+    R_ARC,
+    R_DPSI,
+    R_DUR,
+    R_LMAX,
+    R_PATH,
+    R_SPEED,
+    R_THRUST,
+    R_WORK,
+    STOPPER_RESET,
+    W_F,
+    W_N,
+    W_TMP,
+)
+from .loads import stage
+from .step import advance, new_work, segment
+
+__all__ = ["march"]
+
+
+@kernel
+def march(prm, opts, Q, coef_p, coef_r, out):
+    """Integrate fins and body together from rest over the experiment's whole protocol.
+
+    Used where the periodic shortcut is not exact: the ``relative`` flow (fin loads depend on
+    the body's motion) and the ``contact`` stopper (no reset, the fin's cycle is not
+    restarted), or on request (``O_METHOD``).
+    """
+    exp = opts[O_EXPERIMENT]
+    relative = opts[O_FLOW] == FLOW_RELATIVE and exp != EXP_ANCHORED
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    K = int(prm[P_K])
+    flex = prm[P_FLEX] != 0.0
+    reset = opts[O_STOPPER] == STOPPER_RESET
+    if exp == EXP_TURN:
+        nf = 2 if relative else 1     # anchored: the resting fin feels nothing, stays held
+        mult = 1.0
+    else:
+        nf = 1                        # mirror symmetry: one fin, counted twice
+        mult = 2.0
+    ctx = np.array([float(nf), mult, 1.0 if relative else 0.0])
+    coupled = exp != EXP_ANCHORED
+    w = new_work(2)
+    fy = np.zeros((2, 2))
+    modes = np.full(2, AT_STOP, dtype=np.int64)
+    Y = np.zeros(N_BODY)
+    strokes = np.zeros(2, dtype=np.int64)
+    forced = np.zeros(2, dtype=np.bool_)
+    track = np.array([0.0, 0.0])
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    # window: forward/turn [K T0, (K+N) T0]; anchored: the last of N cycles from recovery starts
+    if exp == EXP_ANCHORED:
+        kw0, sw0 = N - 1, 1
+        kw1, sw1 = N, 1
+    else:
+        kw0, sw0 = K, 0
+        kw1, sw1 = K + N, 0
+    Yw0 = np.zeros(N_BODY)
+    # initial momenta: body at rest with the fins moving (V = 0)
+    F0 = w[W_F]
+    strokes[0] = POWER
+    strokes[1] = POWER if exp != EXP_TURN else IDLE
+    lam0 = np.zeros(2)
+    stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[W_N], 0,
+          w[W_TMP][0])
+    Y[B_PX] = F0[0, F_WX]
+    Y[B_PY] = F0[0, F_WY]
+    Y[B_H] = F0[0, F_WH]
+    k = 0
+    seg = 0
+    while True:
+        if k == kw0 and seg == sw0:
+            for q in range(N_BODY):
+                Yw0[q] = Y[q]
+            track[1] = 1.0
+            track[0] = 0.0
+            for i in range(nf):
+                v = fy[i, 0] if modes[i] == FREE else (prm[P_LMAX] if modes[i] == AT_LIMIT else 0.0)
+                track[0] = max(track[0], v)
+        if k == kw1 and seg == sw1:
+            break
+        stroke, tau0, dur, nst, _ = segment(prm, seg)
+        for i in range(nf):
+            if exp == EXP_TURN and i == 1:
+                strokes[i] = IDLE
+                forced[i] = not flex
+            else:
+                strokes[i] = stroke
+                forced[i] = (reset and stroke == POWER) or not flex
+            if seg == 2 and reset and strokes[i] == POWER and modes[i] != AT_STOP:
+                fy[i, 0] = 0.0      # reset (DESIGN §3 item 6); P is continuous across it
+                fy[i, 1] = 0.0
+                modes[i] = AT_STOP
+        H = dur / nst
+        cf = coef_p if stroke == POWER else coef_r
+        for j in range(nst):
+            advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+                     Y, coupled, track, w, notab, ntab)
+        seg += 1
+        if seg == 3:
+            seg = 0
+            k += 1
+    dur = (N * T0) if exp != EXP_ANCHORED else T0
+    out[R_LMAX] = track[0]
+    out[R_WORK] = (Y[B_WORK] - Yw0[B_WORK]) / N if exp != EXP_ANCHORED else Y[B_WORK] - Yw0[B_WORK]
+    out[R_THRUST] = (Y[B_THRUST] - Yw0[B_THRUST]) / dur
+    out[R_DPSI] = Y[B_PSI] - Yw0[B_PSI]
+    out[R_ARC] = Y[B_ARC] - Yw0[B_ARC]
+    out[R_DUR] = dur
+    psi_mean = (Y[B_PSIINT] - Yw0[B_PSIINT]) / dur
+    dX = Y[B_X] - Yw0[B_X]
+    dY = Y[B_Y] - Yw0[B_Y]
+    out[R_SPEED] = (dX * math.cos(psi_mean) + dY * math.sin(psi_mean)) / dur
+    out[R_PATH] = PATH_MARCH

@@ -1,0 +1,383 @@
+"""The periodic shortcut: one fin cycle as a forcing table, then the body over the table.
+
+In the anchored flow with the reset stopper the fin restarts from rest at every power stroke,
+so its loads are an exactly periodic function of time (DESIGN §4): one cycle is integrated per
+design (:func:`fin_cycle_table`), storing the four stage values of the body forcing per step,
+and the body's RK4 is then replayed over that table for as many cycles as needed, or its
+periodic orbit is found by Newton's method on the cycle map. Replaying the table is the same
+discrete scheme as marching fins and body together (tested to roundoff).
+
+*Transient.* The reference protocol starts from rest and measures after ``ceil(30 s / T0)``
+cycles; a slow design has not settled by then. The steady state is used only when the
+contraction of the cycle map at its fixed point, ``lambda``, makes the remainder of the
+transient, ``~2 |V*| lambda^K`` for quadratic drag, smaller than :data:`TRANSIENT_TOL`;
+otherwise the protocol is integrated cycle by cycle over the table.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...joint import AT_STOP
+from .etd import matmul
+from .jit import kernel
+from .layout import (
+    B_ARC,
+    B_H,
+    B_PSI,
+    B_PX,
+    B_PY,
+    B_THRUST,
+    B_WORK,
+    F_FX,
+    F_PW,
+    F_TH,
+    F_WH,
+    F_WX,
+    F_WY,
+    N_BODY,
+    N_TAB,
+    N_TAB_CH,
+    O_NCYCLES,
+    P_CD,
+    P_FLEX,
+    P_JZ,
+    P_K,
+    P_MX,
+    P_MY,
+    P_NP,
+    P_NR,
+    P_RHO,
+    P_SA,
+    P_T0,
+    PATH_INVALID,
+    PATH_STEADY,
+    PATH_TRANSIENT,
+    POWER,
+    R_ARC,
+    R_DPSI,
+    R_DUR,
+    R_LAMC,
+    R_LMAX,
+    R_NEWTON,
+    R_PATH,
+    R_SPEED,
+    R_THRUST,
+    R_WORK,
+    W_F,
+    W_G,
+    W_Y,
+)
+from .step import MAX_EVENTS_PER_STEP, advance, body_rhs, new_work, segment
+
+__all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "forward_periodic",
+           "turn_periodic", "anchored_periodic"]
+
+#: a transient counts as decayed when its estimated remainder at the window start is below this
+#: fraction of the steady state (the metrics' tolerances are 1e-3 and coarser)
+TRANSIENT_TOL = 1e-8
+NEWTON_MAXIT = 30
+
+
+@kernel
+def fin_cycle_table(prm, opts, Q, nf_active, mult, coef_p, coef_r):
+    """One cycle of the (anchored, reset) fin from rest at t = 0, as a forcing table.
+
+    Returns ``(tab, ns, work, thrust, lmax)``: rows ``[h, F(stage 0..3, channels 0..5)]``, the
+    cycle's positive fin work [J] and thrust impulse [N s] (all fins), the largest Lambda [rad].
+    """
+    ctx = np.array([float(nf_active), mult, 0.0])
+    n_p = int(prm[P_NP])
+    n_r = int(prm[P_NR])
+    cap = n_p + n_r + 16 * MAX_EVENTS_PER_STEP   # room for event sub-steps
+    tab = np.zeros((cap, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    w = new_work(2)
+    fy = np.zeros((2, 2))
+    modes = np.full(2, AT_STOP, dtype=np.int64)
+    Y = np.zeros(N_BODY)
+    strokes = np.zeros(2, dtype=np.int64)
+    forced = np.zeros(2, dtype=np.bool_)
+    track = np.array([0.0, 1.0])
+    flex = prm[P_FLEX] != 0.0
+    for seg in range(3):
+        stroke, tau0, dur, nst, _ = segment(prm, seg)
+        for i in range(2):
+            strokes[i] = stroke
+            forced[i] = (stroke == POWER) or not flex
+        if seg == 2:
+            for i in range(2):
+                if modes[i] != AT_STOP:      # reset at the power stroke's start (item 6)
+                    fy[i, 0] = 0.0
+                    fy[i, 1] = 0.0
+                    modes[i] = AT_STOP
+        H = dur / nst
+        cf = coef_p if stroke == POWER else coef_r
+        for j in range(nst):
+            advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+                     Y, False, track, w, tab, ntab)
+    ns = ntab[0]
+    if ns > cap:
+        ns = -1
+    return tab, ns, Y[B_WORK], Y[B_THRUST], track[0]
+
+
+@kernel
+def surge_table(tab, ns, prm):
+    """Compact forcing table of the surge equation in velocity units: rows
+    ``[h, F_1/m_x .. F_4/m_x, w_1/m_x .. w_4/m_x]`` (stages 1-4)."""
+    mx = prm[P_MX]
+    out = np.empty((ns, 9))
+    for r in range(ns):
+        out[r, 0] = tab[r, 0]
+        for st in range(4):
+            out[r, 1 + st] = tab[r, 1 + N_TAB_CH * st + F_FX] / mx
+            out[r, 5 + st] = tab[r, 1 + N_TAB_CH * st + F_WX] / mx
+    return out
+
+
+@kernel(_nrt=False)
+def replay_1d(u, st, prm, want_deriv):
+    """One cycle of the surge equation over a compact table: ``(u_end, int V dt, du_end/du)``.
+
+    ``u = P_x / m_x`` (momentum form, see the module notes): ``du/dt = F_x(t)/m_x -
+    (1/2 rho S_A C_D / m_x) V |V|`` with ``V = u - w_x(t)/m_x`` (body drag eqs 20, 26 with
+    ``V_y = omega = 0`` and the ``sgn(V_x)`` resolution of :func:`labriform.body.body_loads`).
+    Classical RK4 on the table's stages, exactly as the coupled march advances the body.
+    """
+    kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
+    X = 0.0
+    du = 1.0
+    for r in range(st.shape[0]):
+        h = st[r, 0]
+        hh = 0.5 * h
+        V1 = u - st[r, 5]
+        k1 = st[r, 1] - kap * V1 * abs(V1)
+        V2 = (u + hh * k1) - st[r, 6]
+        k2 = st[r, 2] - kap * V2 * abs(V2)
+        V3 = (u + hh * k2) - st[r, 7]
+        k3 = st[r, 3] - kap * V3 * abs(V3)
+        V4 = (u + h * k3) - st[r, 8]
+        k4 = st[r, 4] - kap * V4 * abs(V4)
+        if want_deriv:
+            # exact derivative of this discrete step
+            d1 = -2.0 * kap * abs(V1)
+            d2 = -2.0 * kap * abs(V2) * (1.0 + hh * d1)
+            d3 = -2.0 * kap * abs(V3) * (1.0 + hh * d2)
+            d4 = -2.0 * kap * abs(V4) * (1.0 + h * d3)
+            du = du * (1.0 + h / 6.0 * (d1 + 2.0 * d2 + 2.0 * d3 + d4))
+        X += h / 6.0 * (V1 + 2.0 * V2 + 2.0 * V3 + V4)
+        u = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return u, X, du
+
+
+@kernel(_nrt=False)
+def replay_3d(Y, tab, ns, prm, w):
+    """One cycle of the planar body (eqs 23-31, momentum form) over a forcing table; in place."""
+    Gst = w[W_G]
+    Ys = w[W_Y][0]
+    F = w[W_F]
+    for r in range(ns):
+        h = tab[r, 0]
+        for st in range(4):
+            if st == 0:
+                for k in range(N_BODY):
+                    Ys[k] = Y[k]
+            else:
+                fac = h if st == 3 else 0.5 * h
+                for k in range(N_BODY):
+                    Ys[k] = Y[k] + fac * Gst[st - 1, k]
+            for c in range(N_TAB_CH):
+                F[0, c] = tab[r, 1 + N_TAB_CH * st + c]
+            F[0, F_PW] = 0.0
+            F[0, F_TH] = 0.0
+            body_rhs(Ys, F, 0, prm, Gst, st)
+        for k in range(N_BODY):
+            Y[k] = Y[k] + h / 6.0 * (Gst[0, k] + 2.0 * Gst[1, k] + 2.0 * Gst[2, k] + Gst[3, k])
+
+
+@kernel
+def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    K = int(prm[P_K])
+    out[R_WORK] = work
+    out[R_THRUST] = thrust / T0
+    out[R_LMAX] = lmax
+    if ns < 0:
+        out[R_PATH] = PATH_INVALID
+        out[R_SPEED] = np.nan
+        return
+    st = surge_table(tab, ns, prm)
+    kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
+    u0 = st[0, 5]           # w_x / m_x at t = 0: the body starts at rest, V = 0
+    # Newton on the cycle map u -> u(T0), from the mean-force estimate of the steady speed
+    Fm = 0.0
+    for r in range(ns):
+        Fm += st[r, 0] / 6.0 * (st[r, 1] + 2.0 * st[r, 2] + 2.0 * st[r, 3] + st[r, 4])
+    Fm /= T0
+    V0 = math.copysign(math.sqrt(abs(Fm) / kap), Fm) if kap > 0.0 else 0.0
+    u = V0 + u0
+    ok = False
+    lam = 1.0
+    it = 0
+    X = 0.0
+    for it in range(1, NEWTON_MAXIT + 1):
+        u1, X, du = replay_1d(u, st, prm, True)
+        lam = du
+        if not (du < 1.0) or not math.isfinite(u1):
+            break
+        step = (u1 - u) / (1.0 - du)
+        u = u + step
+        if abs(step) <= 1e-13 * (abs(u - u0) + 1e-9):
+            u1, X, du = replay_1d(u, st, prm, True)
+            lam = du
+            ok = abs(u1 - u) <= 1e-11 * (abs(u - u0) + 1e-9)
+            break
+    out[R_NEWTON] = it
+    out[R_LAMC] = lam
+    # has the 30-s transient from rest died? remainder ~ 2 |V*| lam^K for quadratic drag
+    if ok and 0.0 <= lam < 1.0 and K * math.log(max(lam, 1e-300)) < math.log(TRANSIENT_TOL / 2.0):
+        out[R_SPEED] = X / T0
+        out[R_PATH] = PATH_STEADY
+        return
+    # plain integration of the reference protocol over the periodic forcing
+    u = u0
+    for _ in range(K):
+        u, X, du = replay_1d(u, st, prm, False)
+    Xs = 0.0
+    for _ in range(N):
+        u, X, du = replay_1d(u, st, prm, False)
+        Xs += X
+    out[R_SPEED] = Xs / (N * T0)
+    out[R_PATH] = PATH_TRANSIENT
+
+
+@kernel
+def solve3(M, b):
+    """Solve the 3x3 system ``M x = b`` by Cramer's rule (NaN if singular)."""
+    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+    x = np.empty(3)
+    for c in range(3):
+        A = M.copy()
+        for r in range(3):
+            A[r, c] = b[r]
+        x[c] = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+                - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+                + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])) / det
+    return x
+
+
+@kernel
+def turn_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 1.0, coef_p, coef_r)
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    K = int(prm[P_K])
+    out[R_LMAX] = lmax
+    out[R_WORK] = work
+    out[R_THRUST] = thrust / T0
+    if ns < 0:
+        out[R_PATH] = PATH_INVALID
+        out[R_DPSI] = np.nan
+        return
+    w = new_work(2)
+    Y0 = np.zeros(N_BODY)
+    Y0[B_PX] = tab[0, 1 + F_WX]      # stage 0 of the first step: the fins' momenta at t = 0
+    Y0[B_PY] = tab[0, 1 + F_WY]
+    Y0[B_H] = tab[0, 1 + F_WH]
+    # Newton on the cycle map of (P_x, P_y, H), with a finite-difference Jacobian
+    x = Y0[:3].copy()
+    Y = Y0.copy()
+    for _ in range(3):           # a few cycles from rest for the initial guess
+        Y[3:] = 0.0
+        replay_3d(Y, tab, ns, prm, w)
+    x[:] = Y[:3]
+    scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
+    J = np.zeros((3, 3))
+    ok = False
+    it = 0
+    fx = np.zeros(3)
+    for it in range(1, NEWTON_MAXIT + 1):
+        Y[:3] = x
+        Y[3:] = 0.0
+        replay_3d(Y, tab, ns, prm, w)
+        for k in range(3):
+            fx[k] = Y[k] - x[k]
+        for c in range(3):
+            eps = 1e-7 * (abs(x[c]) + scale[c])
+            Y[:3] = x
+            Y[c] += eps
+            Y[3:] = 0.0
+            replay_3d(Y, tab, ns, prm, w)
+            for k in range(3):
+                J[k, c] = (Y[k] - x[k] - fx[k]) / eps
+        # solve (J - I) dx = -f, i.e. (I - J) dx = f
+        M = np.eye(3) - J
+        dx = solve3(M, fx)
+        if not (math.isfinite(dx[0]) and math.isfinite(dx[1]) and math.isfinite(dx[2])):
+            break
+        small = True
+        for k in range(3):
+            x[k] += dx[k]
+            if abs(dx[k]) > 1e-12 * (abs(x[k]) + scale[k]):
+                small = False
+        if small:
+            ok = True
+            break
+    out[R_NEWTON] = it
+    # contraction over the settling cycles: ||J^K|| (J at the fixed point)
+    decayed = False
+    if ok:
+        res = np.eye(3)
+        base = J.copy()
+        tmp3 = np.empty((3, 3))
+        e = K
+        while e > 0:               # J^K by repeated squaring
+            if e & 1:
+                matmul(res, base, 3, tmp3)
+                res[:, :] = tmp3
+            matmul(base, base, 3, tmp3)
+            base[:, :] = tmp3
+            e >>= 1
+        Jk = res
+        nrm = 0.0
+        for a in range(3):
+            for b in range(3):
+                nrm = max(nrm, abs(Jk[a, b]) * scale[b] / scale[a])
+        out[R_LAMC] = nrm
+        decayed = nrm < TRANSIENT_TOL / 10.0
+    if decayed:
+        Y[:3] = x
+        Y[3:] = 0.0
+        replay_3d(Y, tab, ns, prm, w)
+        out[R_DPSI] = N * Y[B_PSI]
+        out[R_ARC] = N * Y[B_ARC]
+        out[R_DUR] = N * T0
+        out[R_PATH] = PATH_STEADY
+        return
+    Y[:] = Y0
+    for _ in range(K):
+        replay_3d(Y, tab, ns, prm, w)
+    psi1 = Y[B_PSI]
+    arc1 = Y[B_ARC]
+    for _ in range(N):
+        replay_3d(Y, tab, ns, prm, w)
+    out[R_DPSI] = Y[B_PSI] - psi1
+    out[R_ARC] = Y[B_ARC] - arc1
+    out[R_DUR] = N * T0
+    out[R_PATH] = PATH_TRANSIENT
+
+
+@kernel
+def anchored_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
+    out[R_LMAX] = lmax
+    out[R_THRUST] = thrust / prm[P_T0]
+    out[R_WORK] = work
+    out[R_PATH] = PATH_STEADY if ns >= 0 else PATH_INVALID
