@@ -23,6 +23,7 @@ from labriform import designspace, sweep
 from labriform import experiments as ex
 from labriform.engine import fast
 from labriform.engine.fast import drivers, etd
+from labriform.engine.fast import jit as fast_jit
 from labriform.engine.fast import layout as K
 from labriform.params import Gait, ModelOptions, ParameterError, paper_fish
 
@@ -363,12 +364,18 @@ def test_kernels_are_kept_in_numba_s_on_disk_cache():
     """After a run, the entry points' compiled code is on disk (``cache=True``), so a new
     process loads it instead of compiling again."""
     import numba
-    fast.warmup()
+    fast.warmup()                                     # batches of one: run_serial
+    n = fast.SERIAL_MAX + 1                           # and a parallel batch: run_batch
+    fast.evaluate_points({"freq": np.linspace(1, 2, n)}, n, fish=paper_fish(), gait=Gait(),
+                         options=ANCH, experiment="forward")
     if numba.config.CACHE_DIR:
         pytest.skip("NUMBA_CACHE_DIR relocates the cache")
     here = Path(drivers.__file__).parent / "__pycache__"
     for name in ("run_batch", "run_serial", "run_design"):
         assert list(here.glob(f"drivers.{name}-*.nbi")), name
+    # the sources are what the cache was made from: nothing is dropped
+    assert not fast_jit.drop_stale_cache()
+    assert (here / "kernel-sources.sha256").read_text() != ""
 
 
 def test_signed_aoa_reading_on_the_stopper_is_alpha_90():

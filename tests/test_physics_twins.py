@@ -54,7 +54,8 @@ def _angles():
     ("gauss_weight", lambda: (RNG.uniform(0, 1), RNG.uniform(0.01, 0.1))),
     ("span_moments_of", lambda: (RNG.uniform(0, 0.02), RNG.uniform(0.01, 0.05))),
     ("locked_terms", lambda: (math.cos(g := RNG.uniform(1, 2)), math.sin(g), RNG.uniform(-5, 5),
-                              1000.0, 3.4, 0.02, 0.01, 0.035, 0.025)),
+                              1000.0, 3.4, 0.02, RNG.uniform(1e-5, 1e-4),
+                              RNG.uniform(1e-7, 1e-6), 0.025)),
     ("held", lambda: (int(RNG.integers(0, 3)), RNG.normal() * 10.0 ** RNG.integers(-15, -11))),
     ("feathering_moment", lambda: tuple(RNG.normal(size=5))),
     ("drag_loads", lambda: (RNG.normal(), RNG.normal() if RNG.random() < 0.7 else 0.0,
@@ -93,8 +94,9 @@ def test_reference_path_uses_the_same_functions():
     for _ in range(N):
         g, gd = RNG.uniform(1, 2), RNG.uniform(-5, 5)
         ll = hydro.locked_loads(g, gd, fin, fl, b.c_p)
-        t = hydro.locked_terms(math.cos(g), math.sin(g), gd, fl.rho, fin.C_n_max, fin.C, fin.l1,
-                               fin.S, b.c_p)
+        Q2, Q3, _ = hydro.span_moments(fin)
+        t = hydro.locked_terms(math.cos(g), math.sin(g), gd, fl.rho, fin.C_n_max, fin.C, Q2, Q3,
+                               b.c_p)
         assert (ll.force[0], ll.force[1], ll.feather_moment, ll.water_power, ll.moment_cm) == t
         V = RNG.normal(size=3)
         assert body.body_loads(*V, b, fl) == body.drag_loads(*V, fl.rho, b.S_A, b.C_D, b.C_L,
@@ -103,6 +105,32 @@ def test_reference_path_uses_the_same_functions():
 
 # ----------------------------------------------------------------------------------------------
 # written twice, held equal
+
+def test_eq_12_in_its_three_orders_of_summation():
+    """point_velocity (the reference's blade elements), velocity_coefficients (the kernels'
+    affine form, and fin_point_kinematics) and fin_centre (the kernels' fin centre)."""
+    for _ in range(N):
+        g, gd, lam, ld = _angles()
+        cg, sg, cL, sL = math.cos(g), math.sin(g), math.cos(lam), math.sin(lam)
+        R, c = RNG.uniform(0.0, 0.06), RNG.uniform(0.0, 0.03)
+        v = kinematics.point_velocity(R, c, cg, sg, cL, sL, gd, ld)
+        Ax, Ay, Bx, By, Bz = kinematics.velocity_coefficients(cg, sg, cL, sL, gd, ld)
+        scale = abs(gd) * R + c * (abs(gd) + abs(ld))
+        _close(v, [R * Ax + c * Bx, R * Ay + c * By, c * Bz], scale)
+        # fin_centre at (R, c) = (l1 + S/2, C/2): choose l1, S, C to put the centre there
+        vc = kinematics.fin_centre(cg, sg, gd, cL, sL, ld, R / 2, R, 2 * c)
+        _close(vc[:2], v[:2], scale)
+
+
+def test_span_moments_in_products_and_powers():
+    """hydro.span_moments (``**``, the reference) and span_moments_of (products, the kernels)."""
+    fin = paper_fish().fin
+    for _ in range(N):
+        l1, S = RNG.uniform(0.0, 0.03), RNG.uniform(0.005, 0.08)
+        Q = hydro.span_moments(type(fin)(S=S, l1=l1))
+        b = l1 + S
+        _close(hydro.span_moments_of(l1, S), Q[:2], np.array([b ** 3 / 3, b ** 4 / 4]), rel=1e-14)
+
 
 def test_fin_centre_is_eq_12_at_the_centre():
     """kinematics.fin_centre (eq 12 written out, the kernels' form) against the affine form

@@ -31,7 +31,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .kinematics import fin_frame, point_position, velocity_coefficients
+from .kinematics import fin_frame, point_position, point_velocity
 from .params import Fin, Fluid
 
 __all__ = ["Quadrature", "quadrature", "gauss_node", "gauss_weight", "FinLoads", "fin_loads",
@@ -157,11 +157,8 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
     # element position relative to the servo base, r = (l1 + s) m + c p (fig 5, eqs 8-10);
     # only its x, y components enter the z moments and the relative flow
     rx, ry, _ = point_position(R, c, cg, sg, cL, sL)
-    # eq 12, with v_z = + c Ldot sin(Lambda) (DESIGN §3 item 4): v = R A + c B
-    Ax, Ay, Bx, By, Bz = velocity_coefficients(cg, sg, cL, sL, gdot, Ldot)
-    vx = R * Ax + c * Bx
-    vy = R * Ay + c * By
-    vz = c * Bz
+    # eq 12, with v_z = + c Ldot sin(Lambda) (DESIGN §3 item 4)
+    vx, vy, vz = point_velocity(R, c, cg, sg, cL, sL, gdot, Ldot)
     if base_velocity[0] != 0.0 or base_velocity[1] != 0.0 or yaw_rate != 0.0:
         # flow="relative": add the velocity of the body point, V + omega k x (c_p j + r)
         vx = vx + base_velocity[0] - yaw_rate * (c_p + ry)
@@ -185,30 +182,31 @@ def fin_loads(gamma: float, gdot: float, Lam: float, Ldot: float, fin: Fin, flui
     return FinLoads(F, feather, water, servo, moment_cm)
 
 
-def span_moments_of(l1: float, S: float) -> tuple[float, float, float]:
-    """``(Q2, Q3, Q4)``: ``int_0^S (l1 + s)^k ds`` for k = 2, 3, 4 [m^3, m^4, m^5]; ``l1``
-    (servo arm) and ``S`` (span) in m."""
-    a = l1
-    b = a + S
-    return ((b * b * b - a * a * a) / 3.0, (b * b * b * b - a * a * a * a) / 4.0,
-            (b * b * b * b * b - a * a * a * a * a) / 5.0)
-
-
 def span_moments(fin: Fin) -> tuple[float, float, float]:
     """``(Q2, Q3, Q4)``: ``int_0^S (l1 + s)^k ds`` for k = 2, 3, 4 [m^3, m^4, m^5]."""
-    return span_moments_of(fin.l1, fin.S)
+    a, b = fin.l1, fin.l1 + fin.S
+    return (b**3 - a**3) / 3.0, (b**4 - a**4) / 4.0, (b**5 - a**5) / 5.0
+
+
+def span_moments_of(l1: float, S: float) -> tuple[float, float]:
+    """``(Q2, Q3)`` of :func:`span_moments` from plain floats (arm ``l1``, span ``S`` [m]),
+    with products for the powers (the fast engine's form; ``**`` is the reference's, and the
+    two differ in round-off only -- ``tests/test_physics_twins.py``)."""
+    a = l1
+    b = a + S
+    return (b * b * b - a * a * a) / 3.0, (b * b * b * b - a * a * a * a) / 4.0
 
 
 def locked_terms(cg: float, sg: float, gdot: float, rho: float, C_n_max: float, C: float,
-                 l1: float, S: float, c_p: float) -> tuple[float, float, float, float, float]:
+                 Q2: float, Q3: float, c_p: float) -> tuple[float, float, float, float, float]:
     """Closed-form loads of a fin held on its stopper in the anchored flow (eqs 4–7), as floats.
 
     ``(F_x, F_y, m.M_hp, P_water, moment_cm)`` [N, N, N m, W, N m] for servo angle cosine and
     sine ``cg, sg``, rate ``gdot`` [rad/s], water density ``rho`` [kg/m^3], ``C_n_max`` [1],
-    chord ``C``, arm ``l1``, span ``S`` and lever arm ``c_p`` [m]; see :func:`locked_loads`
-    for the formulas. (``F_z = 0``; the servo power equals the water power here.)
+    chord ``C`` [m], span moments ``Q2, Q3`` [m^3, m^4] (:func:`span_moments`) and lever arm
+    ``c_p`` [m]; see :func:`locked_loads` for the formulas. (``F_z = 0``; the servo power
+    equals the water power here.)
     """
-    Q2, Q3, _ = span_moments_of(l1, S)
     k = 0.5 * rho * C_n_max * C * gdot * abs(gdot)
     Fx = k * Q2 * sg
     torque_z = -k * Q3
@@ -227,6 +225,7 @@ def locked_loads(gamma: float, gdot: float, fin: Fin, fluid: Fluid, c_p: float =
         m.M_hp = -1/4 rho C_n_max C^2 gdot |gdot| Q_2                            (eq 15)
         tau_z  = -1/2 rho C_n_max C gdot |gdot| Q_3   (moment about the servo axis)
     """
+    Q2, Q3, _ = span_moments(fin)
     Fx, Fy, feather, water, moment_cm = locked_terms(
-        math.cos(gamma), math.sin(gamma), gdot, fluid.rho, fin.C_n_max, fin.C, fin.l1, fin.S, c_p)
+        math.cos(gamma), math.sin(gamma), gdot, fluid.rho, fin.C_n_max, fin.C, Q2, Q3, c_p)
     return FinLoads(np.array([Fx, Fy, 0.0]), feather, water, water, moment_cm)

@@ -11,10 +11,13 @@ Time 0 is the middle of a power stroke (gamma = 90 deg, rising), so power stroke
 ``t = k T0 - T_p / 2`` and recovery strokes at ``t = k T0 + T_p / 2``.
 
 The scalar functions here (:func:`stroke_servo`, :func:`fin_frame`, :func:`frame_derivatives`,
-:func:`velocity_coefficients`, :func:`point_position`, :func:`fin_centre`) take and return plain
-floats (:func:`velocity_coefficients` and :func:`point_position`
-broadcast over numpy arrays too); the fast engine compiles them from this source
-(:mod:`labriform.engine.fast.jit`), so the physics is written once.
+:func:`velocity_coefficients`, :func:`point_position`, :func:`point_velocity`,
+:func:`fin_centre`) take and return plain floats (:func:`point_position` and
+:func:`point_velocity` broadcast over numpy arrays too); the fast engine compiles them from
+this source (:mod:`labriform.engine.fast.jit`), so the physics is written once. Eq 12 keeps
+three orders of summation (:func:`point_velocity`, :func:`velocity_coefficients`,
+:func:`fin_centre`), because each path's numbers are pinned bitwise; a twin test holds them
+equal.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ __all__ = [
     "frame_derivatives",
     "velocity_coefficients",
     "point_position",
+    "point_velocity",
     "fin_centre",
     "servo_angle",
     "phase",
@@ -111,21 +115,36 @@ def point_position(R, c, cg: float, sg: float, cL: float, sL: float):
     return R * cg - c * sg * sL, R * sg + c * cg * sL, -c * cL
 
 
+def point_velocity(R, c, cg: float, sg: float, cL: float, sL: float, gdot: float, Ldot: float):
+    """Eq 12 (with DESIGN §3 item 4) written out: ``(v_x, v_y, v_z)`` [m/s] of the fin point at
+    ``R = l1 + s``, chord ``c`` [m] (floats or arrays), body held fixed; ``gdot, Ldot`` [rad/s].
+
+    The blade-element form of :func:`labriform.hydro.fin_loads`. The same velocity as
+    ``R A + c B`` of :func:`velocity_coefficients` and as :func:`fin_centre` at the fin centre,
+    each summed in its own order (each path's numbers are pinned by the regression corpus, and
+    the reference path's adaptive steps amplify a change of round-off):
+    ``tests/test_physics_twins.py`` holds the three equal.
+    """
+    vx = -R * gdot * sg - c * gdot * cg * sL - c * Ldot * sg * cL
+    vy = R * gdot * cg - c * gdot * sg * sL + c * Ldot * cg * cL
+    return vx, vy, c * Ldot * sL
+
+
 def fin_centre(cg: float, sg: float, gdot: float, cL: float, sL: float, Ldot: float, l1: float,
                S: float, C: float) -> tuple[float, float, float, float]:
     """Planar velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` [m/s, m] of the fin centre.
 
     The centre ``s = S/2, c = C/2`` (arm ``l1``, span ``S``, chord ``C`` [m]) carries the fin's
-    momentum ``m_p v_c`` (DESIGN §3 item 7). Eq 12 written out at that point, term by term
-    (the form the fast engine has always used); :func:`velocity_coefficients` is the same
-    velocity in its affine form, and ``tests/test_physics_twins.py`` holds the two equal.
+    momentum ``m_p v_c`` (DESIGN §3 item 7). Eq 12 at that point in the fast engine's order of
+    terms; see :func:`point_velocity` for its twins.
     ``gdot, Ldot`` [rad/s].
     """
     Rc = l1 + 0.5 * S
     cc = 0.5 * C
     vcx = -Rc * gdot * sg + cc * (-gdot * cg * sL - Ldot * sg * cL)
     vcy = Rc * gdot * cg + cc * (-gdot * sg * sL + Ldot * cg * cL)
-    return vcx, vcy, Rc * cg - cc * sg * sL, Rc * sg + cc * cg * sL
+    rcx, rcy, _ = point_position(Rc, cc, cg, sg, cL, sL)
+    return vcx, vcy, rcx, rcy
 
 
 def phase(t: float, gait: Gait) -> float:
@@ -233,8 +252,9 @@ def fin_point_kinematics(s, c, gamma: float, gdot: float, Lam: float, Ldot: floa
     p_gg = np.array([sg * sL, -cg * sL, 0.0])
     p_gL = np.array([-cg * cL, -sg * cL, 0.0])
     p_LL = np.array([sg * sL, -cg * sL, cL])
-    r = np.stack(np.broadcast_arrays(*point_position(R[..., 0], c[..., 0], cg, sg, cL, sL)),
-                 axis=-1)
+    _, _, _, _, _, px, py, pz = fin_frame(cg, sg, cL, sL)
+    p = np.array([px, py, pz])
+    r = R * m + c * p
     Ax, Ay, Bx, By, Bz = velocity_coefficients(cg, sg, cL, sL, gdot, Ldot)   # eq 12
     v = R * np.array([Ax, Ay, 0.0]) + c * np.array([Bx, By, Bz])
     a = (R * (gddot * m_g - gdot * gdot * m)

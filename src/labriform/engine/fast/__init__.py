@@ -59,17 +59,8 @@ Modules (each one concern)
 
 from __future__ import annotations
 
-from .table import (
-                    CHUNK,
-                    SERIAL_MAX,
-                    STEP_SETTINGS,
-                    design_table,
-                    evaluate_points,
-                    metrics_from_raw,
-                    run_table,
-                    supports,
-                    warmup,
-)
+from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, design_table, evaluate_points,
+                    metrics_from_raw, run_table, supports, warmup)
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
            "warmup", "STEP_SETTINGS", "CHUNK", "SERIAL_MAX"]

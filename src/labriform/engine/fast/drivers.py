@@ -12,29 +12,9 @@ from numba import prange
 
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
-from .layout import (
-    EXP_ANCHORED,
-    EXP_FORWARD,
-    EXP_TURN,
-    FLOW_ANCHORED,
-    METHOD_AUTO,
-    N_OUT,
-    O_EXPERIMENT,
-    O_FLOW,
-    O_METHOD,
-    O_STOPPER,
-    P_IP,
-    P_KD,
-    P_KS,
-    P_NP,
-    P_NR,
-    P_OK,
-    P_TP,
-    P_TR,
-    PATH_INVALID,
-    R_PATH,
-    STOPPER_RESET,
-)
+from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_AUTO, N_OUT,
+                     O_EXPERIMENT, O_FLOW, O_METHOD, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
+                     P_OK, P_TP, P_TR, PATH_INVALID, R_PATH, STOPPER_RESET)
 from .loads import quad_nodes
 from .march import march
 from .periodic import anchored_periodic, forward_periodic, turn_periodic

@@ -6,9 +6,11 @@ Python function and never import numba; this module compiles those same function
 kernels (hapsira's ``core/jit.py`` pattern). The reference path calls the Python originals.
 
 Every kernel is compiled with ``cache=True`` into numba's on-disk cache. Numba keys a cached
-function on its own source file only: after editing a physics module or a kernel module, clear
-the cache (``find src -name '*.nbi' -delete; find src -name '*.nbc' -delete``) so that callers
-in other files are recompiled too.
+function on its own source file only, so a kernel would keep the compiled code of a physics
+function (or kernel) of another file after that file changed. :func:`drop_stale_cache` guards
+against that: on import it compares a digest of every source the kernels are compiled from
+with the one stored beside the cache and, when they differ, deletes those cached kernels, so
+that an edit anywhere recompiles all of them (what one kernel file gave before the split).
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from __future__ import annotations
 import functools
 import types
 
+import hashlib
+from pathlib import Path
+
+import numba
 from numba import njit
 
 from ... import body as _body
@@ -23,7 +29,8 @@ from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
 
-__all__ = ["CACHE", "FASTMATH", "jit", "kernel", "stroke_servo", "fin_frame", "frame_derivatives",
+__all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "drop_stale_cache", "jit", "kernel",
+           "stroke_servo", "fin_frame", "frame_derivatives",
            "velocity_coefficients", "point_position", "fin_centre", "gauss_node", "gauss_weight",
            "span_moments_of", "locked_terms", "held", "feathering_moment", "drag_loads", "inertial_rates",
            "world_velocity"]
@@ -32,6 +39,46 @@ __all__ = ["CACHE", "FASTMATH", "jit", "kernel", "stroke_servo", "fin_frame", "f
 CACHE = True
 #: lets LLVM vectorise the blade-element quadrature sums (deterministic for a given build)
 FASTMATH = {"reassoc", "contract", "nsz"}
+
+
+#: the physics modules compiled into the kernels (their cache lives in labriform/__pycache__)
+PHYSICS_MODULES = ("kinematics", "hydro", "joint", "body")
+
+
+def drop_stale_cache() -> bool:
+    """Delete the cached kernels if any source they are compiled from changed; True if it did.
+
+    Sources: this package's modules and :data:`PHYSICS_MODULES`. The digest is kept in
+    ``engine/fast/__pycache__/kernel-sources.sha256``. A relocated cache (``NUMBA_CACHE_DIR``)
+    or an unwritable tree is left alone.
+    """
+    if numba.config.CACHE_DIR:
+        return False
+    here = Path(__file__).resolve().parent
+    core = here.parents[1]
+    sources = sorted(here.glob("*.py")) + [core / f"{m}.py" for m in PHYSICS_MODULES]
+    h = hashlib.sha256()
+    for path in sources:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    digest = h.hexdigest()
+    stamp = here / "__pycache__" / "kernel-sources.sha256"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return False
+        for f in (here / "__pycache__").glob("*.nb[ic]"):
+            f.unlink(missing_ok=True)
+        for f in (core / "__pycache__").glob("*.nb[ic]"):
+            if f.name.split(".", 1)[0] in PHYSICS_MODULES:
+                f.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return True
+
+
+drop_stale_cache()
 
 
 def jit(f, *calls):
@@ -66,12 +113,12 @@ fin_frame = jit(_kin.fin_frame)
 frame_derivatives = jit(_kin.frame_derivatives)
 velocity_coefficients = jit(_kin.velocity_coefficients, frame_derivatives)
 point_position = jit(_kin.point_position)
-fin_centre = jit(_kin.fin_centre)
+fin_centre = jit(_kin.fin_centre, point_position)
 # hydro (quadrature, eqs 4-7)
 gauss_node = jit(_hydro.gauss_node)
 gauss_weight = jit(_hydro.gauss_weight)
 span_moments_of = jit(_hydro.span_moments_of)
-locked_terms = jit(_hydro.locked_terms, span_moments_of)
+locked_terms = jit(_hydro.locked_terms)
 # joint (eq 17, stopper)
 held = jit(_joint.held)
 feathering_moment = jit(_joint.feathering_moment)

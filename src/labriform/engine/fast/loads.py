@@ -25,81 +25,15 @@ import math
 import numpy as np
 
 from ...joint import AT_LIMIT, FREE
-from .jit import (
-    FASTMATH,
-    feathering_moment,
-    fin_frame,
-    gauss_node,
-    gauss_weight,
-    kernel,
-    locked_terms,
-    stroke_servo,
-    velocity_coefficients,
-)
+from .jit import (FASTMATH, feathering_moment, fin_frame, gauss_node, gauss_weight, kernel,
+                  locked_terms, span_moments_of, stroke_servo, velocity_coefficients)
 from .jit import fin_centre as fin_centre_
-from .layout import (
-    AOA_3D,
-    AOA_PAPER,
-    B_H,
-    B_PX,
-    B_PY,
-    F_FX,
-    F_FY,
-    F_M,
-    F_PW,
-    F_TH,
-    F_WH,
-    F_WX,
-    F_WY,
-    J_G,
-    J_GD,
-    J_L,
-    J_LD,
-    K_CG,
-    K_CL,
-    K_SG,
-    K_SL,
-    L_FEATHER,
-    L_FX,
-    L_FY,
-    L_MCM,
-    L_POWER,
-    MOMENT_FULL,
-    N_CH,
-    N_LOADS,
-    O_AOA,
-    O_MOMENT,
-    P_AMP,
-    P_C,
-    P_CN,
-    P_CP,
-    P_IP,
-    P_JZ,
-    P_KD,
-    P_KS,
-    P_L1,
-    P_LMAX,
-    P_MP,
-    P_MX,
-    P_MY,
-    P_RHO,
-    P_S,
-    P_TP,
-    P_TR,
-    POWER,
-    S_1,
-    S_C,
-    S_CC,
-    S_CN,
-    S_R,
-    S_RC,
-    S_RR,
-    S_V2,
-    T_GD,
-    T_KIN,
-    T_LOADS,
-    T_TRIG,
-)
+from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX,
+                     F_WY, J_G, J_GD, J_L, J_LD, K_CG, K_CL, K_SG, K_SL, L_FEATHER, L_FX, L_FY,
+                     L_MCM, L_POWER, MOMENT_FULL, N_CH, N_LOADS, O_AOA, O_MOMENT, P_AMP, P_C,
+                     P_CN, P_CP, P_IP, P_JZ, P_KD, P_KS, P_L1, P_LMAX, P_MP, P_MX, P_MY, P_RHO,
+                     P_S, P_TP, P_TR, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC, S_RR, S_V2, T_GD,
+                     T_KIN, T_LOADS, T_TRIG)
 
 __all__ = ["quad_nodes", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
            "store_fin_kin", "stop_moment"]
@@ -208,7 +142,8 @@ def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, 
     cp = prm[P_CP]
     if locked and not moving:
         # eqs 4-7 in closed form (labriform.hydro.locked_terms)
-        Fx, Fy, fm, pw, mcm = locked_terms(cg, sg, gd, rho, cn, prm[P_C], prm[P_L1], prm[P_S], cp)
+        Q2, Q3 = span_moments_of(prm[P_L1], prm[P_S])
+        Fx, Fy, fm, pw, mcm = locked_terms(cg, sg, gd, rho, cn, prm[P_C], Q2, Q3, cp)
         buf[o + L_FX] = Fx
         buf[o + L_FY] = Fy
         buf[o + L_FEATHER] = fm
