@@ -204,7 +204,7 @@ def test_etd_coefficients_are_the_phi_functions():
     for K_S, K_D, h in ((1.31e-4, 4.64e-5, 0.01), (0.0018, 0.0064, 0.02), (0.0, 0.0, 0.05),
                         (1e-2, 0.05, 0.01)):
         A = np.array([[0.0, 1.0], [-K_S / fin.I_p, -K_D / fin.I_p]])
-        out = np.zeros(16)
+        out = np.zeros(etd.N_COEF)
         etd.etd_coefficients(A[1, 0], A[1, 1], h, out, np.zeros(etd.EXPM_SCRATCH))
 
         def phis(Z):
@@ -216,12 +216,16 @@ def test_etd_coefficients_are_the_phi_functions():
 
         E, p1, p2, p3 = phis(A * h)
         Eh, q1, _, _ = phis(A * h / 2)
-        np.testing.assert_allclose(out[0:4], E.ravel(), rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(out[4:8], Eh.ravel(), rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(out[8:10], q1, rtol=1e-12, atol=1e-16)
-        np.testing.assert_allclose(out[10:12], p1 - 3 * p2 + 4 * p3, rtol=1e-9, atol=1e-15)
-        np.testing.assert_allclose(out[12:14], p2 - 2 * p3, rtol=1e-9, atol=1e-15)
-        np.testing.assert_allclose(out[14:16], -p2 + 4 * p3, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(out[etd.C_E:etd.C_E + 4], E.ravel(), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(out[etd.C_EH:etd.C_EH + 4], Eh.ravel(), rtol=1e-12,
+                                   atol=1e-14)
+        np.testing.assert_allclose(out[etd.C_PHI1H:etd.C_PHI1H + 2], q1, rtol=1e-12, atol=1e-16)
+        np.testing.assert_allclose(out[etd.C_B1:etd.C_B1 + 2], p1 - 3 * p2 + 4 * p3, rtol=1e-9,
+                                   atol=1e-15)
+        np.testing.assert_allclose(out[etd.C_B23:etd.C_B23 + 2], p2 - 2 * p3, rtol=1e-9,
+                                   atol=1e-15)
+        np.testing.assert_allclose(out[etd.C_B4:etd.C_B4 + 2], -p2 + 4 * p3, rtol=1e-9,
+                                   atol=1e-15)
 
 
 def test_periodic_shortcut_equals_marching_the_protocol():

@@ -20,12 +20,17 @@ from __future__ import annotations
 
 from .jit import kernel
 
-__all__ = ["matmul", "expm", "etd_coefficients", "N_COEF", "EXPM_SCRATCH"]
+__all__ = ["matmul", "expm", "etd_coefficients", "N_COEF", "EXPM_SCRATCH", "C_E", "C_EH",
+           "C_PHI1H", "C_B1", "C_B23", "C_B4"]
 
-#: length of a coefficient vector (see :func:`etd_coefficients`)
+#: layout of a coefficient vector (see :func:`etd_coefficients`): exp(A h) row-major, exp(A h/2)
+#: row-major, phi1(A h/2) e2, and the three combinations of phi-functions of the final stage
+C_E, C_EH, C_PHI1H, C_B1, C_B23, C_B4 = 0, 4, 8, 10, 12, 14
 N_COEF = 16
-#: shape of the matrix-exponential scratch of :func:`etd_coefficients`
+#: shape of the matrix-exponential scratch of :func:`etd_coefficients`: five 5x5 blocks, at rows
+#: X_ (scaled argument), E_ (the result), T_ (Taylor term), U_ (product), W_ (the argument)
 EXPM_SCRATCH = (25, 5)
+X_, E_, T_, U_, W_ = 0, 5, 10, 15, 20
 
 
 @kernel(_nrt=False)
@@ -44,7 +49,8 @@ def matmul(A, B, n, C):
 @kernel(_nrt=False)
 def expm(W, n, work):
     """exp(W) of an n x n matrix (n <= 5) by scaling and squaring with a degree-14 Taylor
-    polynomial; ``work`` is a (20, 5) scratch array; the result is left in ``work[5:5 + n, :n]``.
+    polynomial; ``work`` is a (20, 5) scratch array; the result is left in
+    ``work[E_:E_ + n, :n]``.
     """
     nrm = 0.0
     for j in range(n):
@@ -57,10 +63,10 @@ def expm(W, n, work):
         nrm *= 0.5
         sq += 1
     scale = 0.5 ** sq
-    X = work[0:n, :n]
-    E = work[5:5 + n, :n]
-    T = work[10:10 + n, :n]
-    U = work[15:15 + n, :n]
+    X = work[X_:X_ + n, :n]
+    E = work[E_:E_ + n, :n]
+    T = work[T_:T_ + n, :n]
+    U = work[U_:U_ + n, :n]
     for i in range(n):
         for j in range(n):
             X[i, j] = W[i, j] * scale
@@ -92,7 +98,7 @@ def etd_coefficients(a21, a22, h, out, work):
     ``[[A h, e2, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, 0, 0]]`` (Al-Mohy & Higham 2011).
     ``work`` is a (25, 5) scratch array.
     """
-    W = work[20:25, :]
+    W = work[W_:W_ + 5, :]
     for i in range(5):
         for j in range(5):
             W[i, j] = 0.0
@@ -102,17 +108,17 @@ def etd_coefficients(a21, a22, h, out, work):
     W[1, 2] = 1.0
     W[2, 3] = 1.0
     W[3, 4] = 1.0
-    expm(W, 5, work[0:20, :])
-    E = work[5:10, :]
-    out[0] = E[0, 0]
-    out[1] = E[0, 1]
-    out[2] = E[1, 0]
-    out[3] = E[1, 1]
+    expm(W, 5, work[0:W_, :])
+    E = work[E_:E_ + 5, :]
+    out[C_E + 0] = E[0, 0]
+    out[C_E + 1] = E[0, 1]
+    out[C_E + 2] = E[1, 0]
+    out[C_E + 3] = E[1, 1]
     for r in range(2):
         p1, p2, p3 = E[r, 2], E[r, 3], E[r, 4]
-        out[10 + r] = p1 - 3.0 * p2 + 4.0 * p3
-        out[12 + r] = p2 - 2.0 * p3
-        out[14 + r] = -p2 + 4.0 * p3
+        out[C_B1 + r] = p1 - 3.0 * p2 + 4.0 * p3
+        out[C_B23 + r] = p2 - 2.0 * p3
+        out[C_B4 + r] = -p2 + 4.0 * p3
     for i in range(5):
         for j in range(5):
             W[i, j] = 0.0
@@ -120,11 +126,11 @@ def etd_coefficients(a21, a22, h, out, work):
     W[1, 0] = a21 * 0.5 * h
     W[1, 1] = a22 * 0.5 * h
     W[1, 2] = 1.0
-    expm(W, 3, work[0:20, :])
-    E2 = work[5:8, 0:3]
-    out[4] = E2[0, 0]
-    out[5] = E2[0, 1]
-    out[6] = E2[1, 0]
-    out[7] = E2[1, 1]
-    out[8] = E2[0, 2]
-    out[9] = E2[1, 2]
+    expm(W, 3, work[0:W_, :])
+    E2 = work[E_:E_ + 3, 0:3]
+    out[C_EH + 0] = E2[0, 0]
+    out[C_EH + 1] = E2[0, 1]
+    out[C_EH + 2] = E2[1, 0]
+    out[C_EH + 3] = E2[1, 1]
+    out[C_PHI1H + 0] = E2[0, 2]
+    out[C_PHI1H + 1] = E2[1, 2]

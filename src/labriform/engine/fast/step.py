@@ -26,7 +26,8 @@ import math
 import numpy as np
 
 from ...joint import AT_LIMIT, AT_STOP, FREE
-from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
+from .etd import (C_B1, C_B4, C_B23, C_E, C_EH, C_PHI1H, EXPM_SCRATCH, N_COEF,
+                  etd_coefficients)
 from .events import hermite_cross, hermite_max, liftoff_time
 from .jit import drag_loads, held, inertial_rates, kernel, world_velocity
 from .layout import (B_ARC, B_H, B_PSI, B_PSIINT, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, F_FX,
@@ -104,21 +105,21 @@ def step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
             y1 = fy[i, 1]
             if st == 1:
                 nn = Nst[0, i]
-                b0 = coef[4] * y0 + coef[5] * y1
-                b1 = coef[6] * y0 + coef[7] * y1
+                b0 = coef[C_EH + 0] * y0 + coef[C_EH + 1] * y1
+                b1 = coef[C_EH + 2] * y0 + coef[C_EH + 3] * y1
             elif st == 2:
                 nn = Nst[1, i]
-                b0 = coef[4] * y0 + coef[5] * y1
-                b1 = coef[6] * y0 + coef[7] * y1
+                b0 = coef[C_EH + 0] * y0 + coef[C_EH + 1] * y1
+                b1 = coef[C_EH + 2] * y0 + coef[C_EH + 3] * y1
             else:
                 nn = 2.0 * Nst[2, i] - Nst[0, i]
                 # a = the stage-2 state, kept in tmp[T_A + 2 i : T_A + 2 i + 2]
                 a0 = tmp[T_A + 2 * i]
                 a1 = tmp[T_A + 2 * i + 1]
-                b0 = coef[4] * a0 + coef[5] * a1
-                b1 = coef[6] * a0 + coef[7] * a1
-            lam[i] = b0 + 0.5 * h * coef[8] * nn
-            ld[i] = b1 + 0.5 * h * coef[9] * nn
+                b0 = coef[C_EH + 0] * a0 + coef[C_EH + 1] * a1
+                b1 = coef[C_EH + 2] * a0 + coef[C_EH + 3] * a1
+            lam[i] = b0 + 0.5 * h * coef[C_PHI1H + 0] * nn
+            ld[i] = b1 + 0.5 * h * coef[C_PHI1H + 1] * nn
             if st == 1:
                 tmp[T_A + 2 * i] = lam[i]
                 tmp[T_A + 2 * i + 1] = ld[i]
@@ -140,10 +141,12 @@ def step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
         n1 = Nst[0, i]
         n23 = Nst[1, i] + Nst[2, i]
         n4 = Nst[3, i]
-        fy_new[i, 0] = coef[0] * y0 + coef[1] * y1 + h * (coef[10] * n1 + 2.0 * coef[12] * n23
-                                                          + coef[14] * n4)
-        fy_new[i, 1] = coef[2] * y0 + coef[3] * y1 + h * (coef[11] * n1 + 2.0 * coef[13] * n23
-                                                          + coef[15] * n4)
+        fy_new[i, 0] = (coef[C_E + 0] * y0 + coef[C_E + 1] * y1
+                        + h * (coef[C_B1 + 0] * n1 + 2.0 * coef[C_B23 + 0] * n23
+                               + coef[C_B4 + 0] * n4))
+        fy_new[i, 1] = (coef[C_E + 2] * y0 + coef[C_E + 3] * y1
+                        + h * (coef[C_B1 + 1] * n1 + 2.0 * coef[C_B23 + 1] * n23
+                               + coef[C_B4 + 1] * n4))
     h6 = h / 6.0
     if coupled:
         for k in range(N_BODY):
