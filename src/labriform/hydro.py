@@ -191,7 +191,7 @@ def span_moments(fin: Fin) -> tuple[float, float, float]:
 def span_moments_of(l1: float, S: float) -> tuple[float, float]:
     """``(Q2, Q3)`` of :func:`span_moments` from plain floats (arm ``l1``, span ``S`` [m]),
     with products for the powers (the fast engine's form; ``**`` is the reference's, and the
-    two differ in round-off only -- ``tests/test_physics_twins.py``)."""
+    two differ in round-off only -- ``tests/core/test_physics_twins.py``)."""
     a = l1
     b = a + S
     return (b * b * b - a * a * a) / 3.0, (b * b * b * b - a * a * a * a) / 4.0

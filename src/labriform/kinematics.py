@@ -123,7 +123,7 @@ def point_velocity(R, c, cg: float, sg: float, cL: float, sL: float, gdot: float
     ``R A + c B`` of :func:`velocity_coefficients` and as :func:`fin_centre` at the fin centre,
     each summed in its own order (each path's numbers are pinned by the regression corpus, and
     the reference path's adaptive steps amplify a change of round-off):
-    ``tests/test_physics_twins.py`` holds the three equal.
+    ``tests/core/test_physics_twins.py`` holds the three equal.
     """
     vx = -R * gdot * sg - c * gdot * cg * sL - c * Ldot * sg * cL
     vy = R * gdot * cg - c * gdot * sg * sL + c * Ldot * cg * cL

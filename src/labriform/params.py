@@ -307,7 +307,7 @@ class ModelOptions:
         limit of 200 deg/s", section 4.3).
     n_span, n_chord
         Gauss–Legendre points along span and chord for the blade-element integrals (eqs 7, 13,
-        15); defaults chosen by the convergence study in ``tests/test_convergence.py``.
+        15); defaults chosen by the convergence study in ``tests/engine/test_convergence.py``.
     """
 
     stopper: StopperMode = "reset"

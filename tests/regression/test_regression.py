@@ -2,11 +2,22 @@
 
 The corpus (``corpus.json``, made by ``make_corpus.py`` before the architecture refactor of
 issue 8) holds 729 designs on the fast engine (every experiment x every model option x rigid and
-JF1-JF4, with gait and parameter variations) and 25 on the reference path. The fast engine must
-reproduce it to 1e-13 relative (bitwise where the arithmetic is unchanged: the same source
-compiled afresh or loaded from numba's cache can differ by ~1e-15, since ``fastmath`` contraction
-and reassociation in the blade-element sums depend on how LLVM inlines them); the reference path
-to 1e-9 relative (its adaptive step control amplifies round-off in the order of arithmetic). A change that moves a default on purpose regenerates the
+JF1-JF4, with gait and parameter variations) and 25 on the reference path. The refactor of issue 8
+reproduced it bitwise on both paths (measured with kernels freshly compiled and loaded from
+numba's cache). The test holds the fast engine to :data:`FAST_RTOL` and the reference path to
+1e-9 relative (its adaptive step control amplifies round-off in the order of arithmetic).
+
+Measured when the corpus was made: the refactor reproduces it bitwise, both paths. But the same
+kernel source compiled afresh in a process, or loaded from numba's on-disk cache, differs in the
+last bits: the blade-element sums are compiled with ``fastmath`` (reassociation lets LLVM
+vectorise them, 1.6x the map speed, 2.6x on the contact stopper) and the JIT and the cached
+object code vectorise differently (the same holds between CPUs with different vector units).
+Most designs turn that into < 1e-15 (1.2e-13 at worst, on the stiff JF4 joint's small
+thrust); the marches with the ``contact`` stopper (an impact oscillator, marched through the
+whole 30-s protocol) amplify it to up to 2.6e-4 relative between a fresh compile and a cached
+one. Those cases are held to :data:`CONTACT_RTOL`, the others to :data:`FAST_RTOL`, so the
+test holds on a fresh install, whatever the state of numba's cache.
+ A change that moves a default on purpose regenerates the
 file in the same commit and says what moved and why.
 """
 from __future__ import annotations
@@ -18,6 +29,12 @@ import numpy as np
 import pytest
 
 from make_corpus import run_fast, run_reference
+
+#: tolerance of the fast engine (a fresh compile differs from the cached code by <= 1.2e-13)
+FAST_RTOL = 1e-12
+#: tolerance of the ill-conditioned contact-stopper marches (measured 2.6e-4 between a fresh
+#: compile and a cached one; the engines' stated agreement with the reference is 2e-3)
+CONTACT_RTOL = 1e-3
 
 CORPUS = json.loads((Path(__file__).with_name("corpus.json")).read_text())
 
@@ -60,8 +77,9 @@ def test_corpus_is_large_enough():
 
 
 @pytest.mark.parametrize("case", CORPUS["fast"], ids=_ids(CORPUS["fast"]))
-def test_fast_engine_unchanged_bitwise(case):
-    assert _compare(run_fast(case), case["metrics"], rtol=1e-13) <= 1e-13
+def test_fast_engine_unchanged(case):
+    rtol = CONTACT_RTOL if case["options"].get("stopper") == "contact" else FAST_RTOL
+    assert _compare(run_fast(case), case["metrics"], rtol=rtol) <= rtol
 
 
 @pytest.mark.slow

@@ -8,7 +8,7 @@ warnings and, optionally, bootstrap intervals (:class:`BootstrapResult`). :func:
 propagates the fit's covariance to other predictions of the same parameters. Nothing here
 knows about fish (the labriform model as such a function is
 :class:`labriform.identify.MeasurementModel`), so the statistics are tested against cheap
-analytic models (``tests/test_fitting.py``).
+analytic models (``tests/analysis/test_fitting.py``).
 
 Statistics (notation: ``r_i = (f_i(x) - y_i) / sigma_i``, ``z`` the internal coordinates,
 ``z = log x`` for a log-space parameter, ``z = x / scale`` otherwise):

@@ -19,7 +19,7 @@ What it computes, and how:
 Every design is evaluated independently and deterministically, so results are bitwise the same
 whatever the batch size, the chunking or the number of threads.
 
-Agreement with the reference path (``tests/test_fast_engine.py``): speed and Strouhal number
+Agreement with the reference path (``tests/engine/test_fast_engine.py``): speed and Strouhal number
 within ~1e-5 relative on typical designs (2e-4 at worst, on designs with almost no net
 thrust), efficiencies within ~1e-4, max feathering within 1e-4 deg, turning radius and period
 within ~1e-4; the stated tolerances are 0.2 %, 0.5 %, 0.2 deg and 0.5 %. The ``aoa="signed"``

@@ -11,7 +11,7 @@ Matthews (2002, J. Comput. Phys. 176, 430), with ``phi``-functions of ``A h`` fr
 matrix exponential (Al-Mohy & Higham's augmented matrix). The damper of a stiff joint (JF4 as
 printed: ``I_p / K_D`` ~ 0.5 ms) then costs nothing in step size: the step is set by the
 stroke, not by the joint. With ``A = 0`` ETDRK4 is the classical RK4. Order (measured by
-``tests/test_fast_order.py``): 4 on a smooth problem with a soft joint (JF1); with a stiff one
+``tests/engine/test_fast_order.py``): 4 on a smooth problem with a soft joint (JF1); with a stiff one
 (JF4, ``h |lambda|`` of 5 to 40) the stiff order reduction of the Cox-Matthews scheme
 (Hochbruck & Ostermann 2005) leaves slopes of 1.4 to 3.4.
 """

@@ -9,7 +9,7 @@ The physics is the physics layer's, compiled (:mod:`.jit`): servo kinematics
 (:func:`~labriform.hydro.gauss_node`) and the net feathering moment
 (:func:`labriform.joint.feathering_moment`). What is the kernel's own is the blade-element sum
 of eq 11 in its affine form (:func:`fin_loads`, :func:`quad_sums`), held equal to
-:func:`labriform.hydro.fin_loads` by ``tests/test_physics_twins.py``.
+:func:`labriform.hydro.fin_loads` by ``tests/core/test_physics_twins.py``.
 
 *Blade elements.* The element velocity is affine in the span and chord coordinates, so the
 eq-11 sums reduce to eight scalar quadrature sums (:func:`quad_sums`, vectorised with

@@ -29,7 +29,7 @@ __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
-#: the step-refinement study in ``tests/test_fast_engine.py`` (errors ~1e-5 of the metrics).
+#: the step-refinement study in ``tests/engine/test_fast_engine.py`` (errors ~1e-5 of the metrics).
 STEP_SETTINGS = {"n_power": 24, "n_recovery": 48, "max_step": 0.01}
 #: designs per kernel call (progress is reported between calls; results do not depend on it)
 CHUNK = 1024

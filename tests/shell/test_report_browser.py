@@ -24,7 +24,7 @@ import pytest
 CHROMIUM = next((p for p in (shutil.which("chromium"), shutil.which("chromium-browser"),
                              "/usr/bin/chromium") if p and os.path.exists(p)), None)
 ARTIFACTS = Path(os.environ.get("LABRIFORM_TEST_ARTIFACTS",
-                                Path(__file__).resolve().parents[1] / "test-artifacts"))
+                                Path(__file__).resolve().parents[2] / "test-artifacts"))
 
 pytestmark = [pytest.mark.browser,
               pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "

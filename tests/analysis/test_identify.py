@@ -329,7 +329,7 @@ def test_paper_example_runs(capsys):
     import runpy
     from pathlib import Path
     _fast_or_skip(paper_fish("rigid"), "turn")
-    path = Path(__file__).resolve().parents[1] / "examples" / "paper_identification.py"
+    path = Path(__file__).resolve().parents[2] / "examples" / "paper_identification.py"
     if not path.is_file():
         pytest.skip("examples/ not shipped")
     assert runpy.run_path(str(path))["main"]([]) == 0
