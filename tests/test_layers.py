@@ -78,7 +78,7 @@ def test_core_modules_do_not_import_matplotlib():
 
 def test_one_experiment_registry():
     from labriform import designspace, experiments
-    from labriform.cli import common
+    from labriform.cli import simulation
     from labriform.params import ParameterError
     assert set(experiments.RUNNERS) == set(designspace.EXPERIMENTS)
     for name, e in designspace.EXPERIMENTS.items():
@@ -91,7 +91,7 @@ def test_one_experiment_registry():
         assert getattr(experiments, res_type).METRICS == e.metrics
         assert all(k in designspace.UNITS for k in e.metrics)
     assert len({e.code for e in designspace.EXPERIMENTS.values()}) == len(designspace.EXPERIMENTS)
-    assert common.experiment_spec("swim").name == "forward"
+    assert simulation.experiment_spec("swim").name == "forward"
     # what a tank trial can measure is a metric of its experiment
     from labriform import measurements
     for name, qs in measurements.QUANTITIES.items():

@@ -30,8 +30,9 @@ import xarray as xr
 from ._version import __version__
 from .params import PARAMETER_NAMES, Fish, Gait, ModelOptions, ParameterError
 
-__all__ = ["Experiment", "EXPERIMENTS", "METRICS", "GAIT_NAMES", "UNITS", "experiment",
-           "canonical_name", "design_fish_gait", "parse_grid", "grid_columns", "grid_dataset",
+__all__ = ["Experiment", "EXPERIMENTS", "METRICS", "GAIT_NAMES", "UNITS", "STATUS",
+           "STATUS_CODES", "status_attrs", "experiment", "canonical_name", "unit",
+           "design_fish_gait", "parse_grid", "grid_columns", "grid_dataset", "points_dataset",
            "provenance"]
 
 
@@ -89,6 +90,32 @@ UNITS = {"speed_m_s": "m/s", "speed_bl_s": "BL/s", "strouhal": "1", "efficiency"
          "froude_efficiency": "1", "cost_of_transport": "J/(kg m)", "max_feathering_deg": "deg",
          "turning_radius_m": "m", "turning_period_s": "s", "mean_thrust_n": "N",
          "freq": "Hz", "amplitude": "deg", "pr": "1"}
+
+
+#: per-design status of a sweep: code -> (name, meaning). A metric is NaN exactly where it is
+#: undefined, and the status says why. The names are stable (they are written into files).
+STATUS: dict[int, tuple[str, str]] = {
+    0: ("ok", "every metric of the experiment is defined"),
+    1: ("pending", "not computed yet (a chunk of a store that is still running)"),
+    2: ("invalid_parameter", "a parameter or gait value outside its valid range"),
+    3: ("infeasible_servo", "the gait's peak servo rate exceeds the servo rate limit"),
+    4: ("backward", "the fish does not move forward: Strouhal number and cost of transport "
+                    "are undefined"),
+    5: ("no_turn", "no net heading change over the window: turning radius and period are "
+                   "undefined"),
+    6: ("integration_failure", "the integrator failed on this design"),
+}
+#: status name -> code
+STATUS_CODES: dict[str, int] = {name: code for code, (name, _) in STATUS.items()}
+
+
+def status_attrs() -> dict:
+    """Attributes of a ``status`` variable (CF ``flag_values`` / ``flag_meanings``), with each
+    status's meaning spelled out."""
+    codes = sorted(STATUS)
+    return {"long_name": "design status", "flag_values": codes,
+            "flag_meanings": " ".join(STATUS[c][0] for c in codes),
+            **{f"status_{STATUS[c][0]}": STATUS[c][1] for c in codes}}
 
 
 def experiment(name: str) -> Experiment:

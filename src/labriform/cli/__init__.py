@@ -1,7 +1,7 @@
 """``labriform`` command line: parses, loads, calls, prints. No physics here.
 
 One module per command, each with ``register(subparsers)``: ``swim``, ``turn``, ``anchored``
-(:mod:`.swim`, :mod:`.turn`, :mod:`.anchored`, sharing :func:`.common.add_simulation_command`),
+(:mod:`.swim`, :mod:`.turn`, :mod:`.anchored`, sharing :func:`.simulation.add_simulation_command`),
 ``sweep``, ``reproduce``, ``design`` and ``identify``. Any user error prints one line on stderr
 and exits with status 2, without a traceback.
 """

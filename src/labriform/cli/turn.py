@@ -1,6 +1,6 @@
 """``labriform turn``: turning with one fin of one design (:mod:`labriform.experiments`)."""
 
-from .common import add_simulation_command
+from .simulation import add_simulation_command
 
 
 def register(subparsers) -> None:
