@@ -78,10 +78,10 @@ def strouhal(frequency: float, amplitude: float, span: float, speed: float) -> f
     """Strouhal number, eq 38: ``St = f A / V`` with ``A = 2 S sin(gamma_A)``.
 
     frequency [Hz] (the effective fin-beat frequency), amplitude gamma_A [rad], span S [m],
-    speed V_mean [m/s]. Infinite when the fish does not move forward.
+    speed V_mean [m/s]. Undefined (NaN) when the fish does not move forward.
     """
     return _where(np.asarray(speed) > 0.0,
-                  frequency * 2.0 * span * np.sin(amplitude) / np.asarray(speed, dtype=float), np.inf)
+                  frequency * 2.0 * span * np.sin(amplitude) / np.asarray(speed, dtype=float), np.nan)
 
 
 @_quiet
@@ -116,20 +116,23 @@ def froude_efficiency(mean_thrust: float, speed: float, mean_power: float) -> fl
 
 @_quiet
 def cost_of_transport(mean_power: float, mass: float, speed: float) -> float:
-    """Mechanical cost of transport ``P_mean / (m_b V_mean)`` [J kg^-1 m^-1] (inf if not moving)."""
+    """Mechanical cost of transport ``P_mean / (m_b V_mean)`` [J kg^-1 m^-1] (NaN if not moving
+    forward: undefined, never inf)."""
     V = np.asarray(speed, dtype=float)
-    return _where(V > 0.0, mean_power / (mass * V), np.inf)
+    return _where(V > 0.0, mean_power / (mass * V), np.nan)
 
 
 @_quiet
 def turning_radius(arc_length: float, heading_change: float) -> float:
-    """Turning radius [m] = arc length / |heading change| (DESIGN §3 item 15)."""
+    """Turning radius [m] = arc length / |heading change| (DESIGN §3 item 15); NaN (undefined)
+    without a heading change."""
     d = np.abs(np.asarray(heading_change, dtype=float))
-    return _where(d > 0.0, arc_length / d, np.inf)
+    return _where(d > 0.0, arc_length / d, np.nan)
 
 
 @_quiet
 def turning_period(heading_change: float, duration: float) -> float:
-    """Turning period [s] = 2 pi / |mean yaw rate| (DESIGN §3 item 15)."""
+    """Turning period [s] = 2 pi / |mean yaw rate| (DESIGN §3 item 15); NaN (undefined) without
+    a heading change."""
     d = np.abs(np.asarray(heading_change, dtype=float))
-    return _where(d > 0.0, 2.0 * math.pi * duration / d, np.inf)
+    return _where(d > 0.0, 2.0 * math.pi * duration / d, np.nan)

@@ -54,12 +54,12 @@ def test_strouhal_eq38():
     # inversely proportional to the speed, proportional to frequency and span
     assert mt.strouhal(4.0, math.radians(30.0), 0.05, 0.1) == pytest.approx(2.0, rel=1e-14)
     assert mt.strouhal(2.0, math.radians(30.0), 0.05, 0.2) == pytest.approx(0.5, rel=1e-14)
-    # undefined when the fish does not move forward
-    assert mt.strouhal(2.0, 0.5, 0.05, 0.0) == math.inf
-    assert mt.strouhal(2.0, 0.5, 0.05, -0.01) == math.inf
+    # undefined (NaN, never inf) when the fish does not move forward
+    assert math.isnan(mt.strouhal(2.0, 0.5, 0.05, 0.0))
+    assert math.isnan(mt.strouhal(2.0, 0.5, 0.05, -0.01))
     out = mt.strouhal(np.array([2.0, 2.0]), math.radians(30.0), 0.05, np.array([0.1, 0.0]))
     assert isinstance(out, np.ndarray)
-    np.testing.assert_allclose(out, [1.0, np.inf])
+    np.testing.assert_allclose(out, [1.0, np.nan])
 
 
 def test_useful_work_eqs35_36():
@@ -93,7 +93,7 @@ def test_froude_efficiency():
 def test_cost_of_transport():
     # P / (m V) = 0.01 W / (0.5 kg * 0.02 m/s) = 1 J/(kg m)
     assert mt.cost_of_transport(0.01, 0.5, 0.02) == pytest.approx(1.0, rel=1e-14)
-    assert mt.cost_of_transport(0.01, 0.5, 0.0) == math.inf
+    assert math.isnan(mt.cost_of_transport(0.01, 0.5, 0.0))
     np.testing.assert_allclose(mt.cost_of_transport(0.01, 0.5, np.array([0.02, 0.04])), [1.0, 0.5])
 
 
@@ -106,8 +106,8 @@ def test_turning_radius_and_period():
         assert mt.turning_period(dpsi, T) == pytest.approx(T, rel=1e-14)
     # half a turn in 10 s: a 20 s period
     assert mt.turning_period(math.pi, 10.0) == pytest.approx(20.0, rel=1e-14)
-    # no heading change: straight line, infinite radius and period
-    assert mt.turning_radius(1.0, 0.0) == math.inf
-    assert mt.turning_period(0.0, 10.0) == math.inf
+    # no heading change: a straight line, radius and period undefined (NaN, never inf)
+    assert math.isnan(mt.turning_radius(1.0, 0.0))
+    assert math.isnan(mt.turning_period(0.0, 10.0))
     out = mt.turning_radius(np.array([1.0, 2.0]), np.array([2.0, -4.0]))
     np.testing.assert_allclose(out, [0.5, 0.5])
