@@ -31,7 +31,7 @@ from ._version import __version__
 from .params import PARAMETER_NAMES, Fish, Gait, ModelOptions, ParameterError
 
 __all__ = ["Experiment", "EXPERIMENTS", "METRICS", "GAIT_NAMES", "UNITS", "STATUS",
-           "STATUS_CODES", "status_attrs", "experiment", "canonical_name", "unit",
+           "STATUS_CODES", "metric_status", "status_attrs", "experiment", "canonical_name", "unit",
            "design_fish_gait", "parse_grid", "grid_columns", "grid_dataset", "points_dataset",
            "provenance"]
 
@@ -107,6 +107,27 @@ STATUS: dict[int, tuple[str, str]] = {
 }
 #: status name -> code
 STATUS_CODES: dict[str, int] = {name: code for code, (name, _) in STATUS.items()}
+
+
+def metric_status(experiment_name: str, metrics: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Status codes (int8, one per design) that follow from an experiment's metrics alone.
+
+    ``backward`` where a forward run's speed is finite and <= 0 (the fish does not move
+    forward), ``no_turn`` where a turning run's radius is NaN although the run itself succeeded
+    (its max feathering is finite); ``ok`` elsewhere. A caller combines it with what only the engine knows
+    (invalid parameters, servo limit, integration failures), which takes precedence.
+    """
+    name = experiment(experiment_name).name
+    first = np.asarray(next(iter(metrics.values())), dtype=float)
+    status = np.zeros(first.shape, dtype=np.int8)
+    if name == "forward":
+        speed = np.asarray(metrics["speed_m_s"], dtype=float)
+        status[np.isfinite(speed) & (speed <= 0.0)] = STATUS_CODES["backward"]
+    elif name == "turn":
+        radius = np.asarray(metrics["turning_radius_m"], dtype=float)
+        feather = np.asarray(metrics["max_feathering_deg"], dtype=float)
+        status[np.isnan(radius) & np.isfinite(feather)] = STATUS_CODES["no_turn"]
+    return status
 
 
 def status_attrs() -> dict:
