@@ -28,26 +28,32 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from .params import (Body, FeatheringJoint, Fin, Fish, Fluid, Gait, ModelOptions,
-                     ParameterError, RigidJoint, joint_preset, paper_fish)
+from .designspace import check_value, format_value
+from .params import (JOINTS, OPTION_CHOICES, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
+                     ModelOptions, ParameterError, RigidJoint, joint_preset, paper_fish)
 
 __all__ = ["Config", "load_config", "parse_config", "dump_config", "write_config",
-           "apply_option", "netcdf_safe", "write_netcdf"]
+           "apply_option", "netcdf_safe", "write_netcdf", "OPTION_KEYS", "MAX_CONFIG_BYTES"]
 
 
 @dataclass(frozen=True)
 class Config:
-    """A fish, a gait and model options, as read from a config file."""
+    """A fish, a gait and model options, as read from a config file.
+
+    ``given`` maps what the file itself set (``freq_hz``, ``amplitude_deg``, ``pr``, ``joint``
+    and each option key) to its value, so that the CLI can say when a flag replaces one.
+    """
 
     fish: Fish
     gait: Gait
     options: ModelOptions
+    given: dict = field(default_factory=dict, compare=False)
 
 
 def _field_names(cls) -> set[str]:
@@ -55,138 +61,194 @@ def _field_names(cls) -> set[str]:
 
 
 def _number(where: str, key: str, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where}: {key} = {value!r} is invalid: must be a number")
-    return float(value)
+    """A TOML value that must be a number in the bounds table: never coerced or truncated."""
+    return check_value(key, value, source=where, strict=True)
 
 
 def _is_none(value) -> bool:
     return value is None or (isinstance(value, str) and value.strip().lower() in ("none", "off", ""))
 
 
-def apply_option(options: ModelOptions, key: str, value) -> ModelOptions:
-    """``options`` with one option set from text or a TOML value (``--option key=value``)."""
-    names = _field_names(ModelOptions) | {"servo_rate_limit_deg_s"}
-    if key not in names:
-        raise ParameterError(f"unknown option {key!r}; valid options: {', '.join(sorted(names))}")
-    if key == "servo_rate_limit_deg_s":
-        key = "servo_rate_limit"
-        if _is_none(value):
-            value = None
-        else:
-            try:
-                value = math.radians(float(value))
-            except (TypeError, ValueError):
-                raise ParameterError(f"option servo_rate_limit_deg_s = {value!r} is invalid: "
-                                     "must be a number (deg/s) or none") from None
-    elif key in ("n_span", "n_chord"):
-        try:
-            value = int(value)
-        except (TypeError, ValueError):
-            raise ParameterError(f"option {key} = {value!r} is invalid: must be an integer "
-                                 "from 1 to 256") from None
-    elif key == "servo_rate_limit":
-        if _is_none(value):
-            value = None
-        else:
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ParameterError(f"option servo_rate_limit = {value!r} is invalid: must be "
-                                     "a number (rad/s) or none") from None
-    return replace(options, **{key: value})
+#: the keys ``[options]`` / ``--option`` accept (the ModelOptions fields and the deg/s form)
+OPTION_KEYS = tuple(sorted({f.name for f in fields(ModelOptions)} | {"servo_rate_limit_deg_s"}))
+
+
+def apply_option(options: ModelOptions, key: str, value, *, source: str | None = None,
+                 strict: bool = False) -> ModelOptions:
+    """``options`` with one option set from text or a TOML value (``--option key=value``).
+
+    Values are checked against :data:`labriform.designspace.BOUNDS` (messages in the user's
+    units and names). ``source`` names where the value came from (a file: the message starts
+    with it; default: ``--option``); ``strict`` (TOML) refuses text where a number belongs and
+    non-text where a choice belongs.
+    """
+    src = source or f"--option {key}="
+    if key not in OPTION_KEYS:
+        pre = f"{source}: " if source else ""
+        raise ParameterError(f"{pre}unknown option {key!r}; valid options: {', '.join(OPTION_KEYS)}")
+    if key in OPTION_CHOICES:
+        choices = OPTION_CHOICES[key]
+        if not isinstance(value, str) or value.strip() not in choices:
+            shown = (f"option {key} = {format_value(value)} in [options]" if source
+                     else f"--option {key}={value}")
+            pre = f"{source}: " if source else ""
+            raise ParameterError(f"{pre}{shown} is invalid: valid choices are "
+                                 f"{', '.join(choices)}")
+        return replace(options, **{key: value.strip()})
+    if key in ("servo_rate_limit_deg_s", "servo_rate_limit"):
+        if isinstance(value, str) and _is_none(value):
+            return replace(options, servo_rate_limit=None)
+        v = check_value(key, value, source=src, strict=strict)
+        return replace(options, servo_rate_limit=math.radians(v) if key.endswith("_deg_s") else v)
+    # n_span, n_chord: integers (text such as "12" from the command line; TOML: an integer)
+    v = check_value(key, value, source=src, strict=strict)
+    return replace(options, **{key: int(v)})
+
+
+def _text(where: str, section: str, key: str, value) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ParameterError(f"{where}: {key} = {format_value(value)} in [{section}] is invalid: "
+                             "must be a non-empty string")
+    return value.strip()
+
+
+def _preset(where: str, key: str, value) -> Joint:
+    name = _text(where, "joint", key, value) if key != "joint" else value
+    try:
+        return joint_preset(name)
+    except ParameterError:
+        raise ParameterError(f"{where}: {key} = {format_value(value)} "
+                             f"{'in [joint] ' if key != 'joint' else ''}is invalid: valid "
+                             f"choices are {', '.join(JOINTS)}") from None
 
 
 def parse_config(data: dict, where: str = "config", base: Config | None = None) -> Config:
-    """Build a :class:`Config` from parsed TOML ``data`` on top of ``base`` (default: the paper)."""
-    known = {"joint", "body", "fin", "fluid", "gait", "options"}
+    """Build a :class:`Config` from parsed TOML ``data`` on top of ``base`` (default: the paper).
+
+    Every value is type-checked (a number where a number belongs, never coerced; an integer
+    for counts; text for choices and names) and checked against the bounds table
+    (:data:`labriform.designspace.BOUNDS`); unknown sections and keys are refused with the
+    valid ones. Messages start with ``where`` (the file) and name the key and its section.
+    """
+    known = ("body", "fin", "fluid", "gait", "joint", "options")
     for k in data:
         if k not in known:
             raise ParameterError(f"{where}: unknown section or key {k!r}; valid: "
-                                 f"{', '.join(sorted(known))}")
+                                 f"{', '.join(known)}")
     base = base or Config(paper_fish("JF1"), Gait(), ModelOptions())
     fish = base.fish
-    for section in ("gait", "options"):
+    given: dict = {}
+    for section in ("body", "fin", "fluid", "gait", "options"):
         if not isinstance(data.get(section, {}), dict):
-            raise ParameterError(f"{where}: [{section}] must be a table")
+            raise ParameterError(f"{where}: {section} = {format_value(data[section])} is "
+                                 f"invalid: must be a [{section}] table")
     jsec = data.get("joint")
     if jsec is not None and not isinstance(jsec, (str, dict)):
-        raise ParameterError(f"{where}: joint = {jsec!r} is invalid: must be a preset name "
-                             "or a [joint] table")
+        raise ParameterError(f"{where}: joint = {format_value(jsec)} is invalid: must be a "
+                             "preset name or a [joint] table")
     if isinstance(jsec, str):
-        fish = replace(fish, joint=joint_preset(jsec))
+        fish = replace(fish, joint=_preset(where, "joint", jsec))
+        given["joint"] = jsec
         jsec = None
-    elif isinstance(jsec, dict) and "preset" in jsec:
-        fish = replace(fish, joint=joint_preset(str(jsec["preset"])))
     for section, cls in (("body", Body), ("fin", Fin), ("fluid", Fluid)):
         sec = data.get(section, {})
-        if not isinstance(sec, dict):
-            raise ParameterError(f"{where}: [{section}] must be a table")
         valid = _field_names(cls)
         vals = {}
         for k, v in sec.items():
             if k not in valid:
                 raise ParameterError(f"{where}: unknown key {k!r} in [{section}]; valid keys: "
                                      f"{', '.join(sorted(valid))}")
-            vals[k] = _number(f"{where} [{section}]", k, v)
+            vals[k] = _number(where, k, v)
         if vals:
             fish = replace(fish, **{section: replace(getattr(fish, section), **vals)})
     if isinstance(jsec, dict):
-        valid = {"preset", "K_S", "K_D", "max_feathering_deg", "name", "type"}
-        vals = {}
-        for k, v in jsec.items():
+        valid = ("K_D", "K_S", "max_feathering_deg", "name", "preset", "type")
+        for k in jsec:
             if k not in valid:
                 raise ParameterError(f"{where}: unknown key {k!r} in [joint]; valid keys: "
-                                     f"{', '.join(sorted(valid))}")
-        if jsec.get("type") not in (None, "rigid", "feathering"):
-            raise ParameterError(f"{where}: [joint] type = {jsec['type']!r} is invalid: valid "
-                                 "choices are rigid, feathering")
-        if jsec.get("type") == "rigid":
+                                     f"{', '.join(valid)}")
+        if "preset" in jsec:
+            fish = replace(fish, joint=_preset(where, "preset", jsec["preset"]))
+        kind = _text(where, "joint", "type", jsec["type"]) if "type" in jsec else None
+        if kind not in (None, "rigid", "feathering"):
+            raise ParameterError(f"{where}: type = {format_value(jsec['type'])} in [joint] is "
+                                 "invalid: valid choices are rigid, feathering")
+        if kind == "rigid":
             extra = sorted(set(jsec) & {"K_S", "K_D", "max_feathering_deg"})
             if extra:
-                raise ParameterError(f"{where}: [joint] type = \"rigid\" has no "
+                raise ParameterError(f"{where}: type = \"rigid\" in [joint] has no "
                                      f"{', '.join(extra)}")
             fish = replace(fish, joint=RigidJoint())
         else:
-            for k in ("K_S", "K_D"):
-                if k in jsec:
-                    vals[k] = _number(f"{where} [joint]", k, jsec[k])
+            if kind == "feathering" and not isinstance(fish.joint, FeatheringJoint):
+                fish = replace(fish, joint=FeatheringJoint())
+            vals = {k: _number(where, k, jsec[k]) for k in ("K_S", "K_D") if k in jsec}
             if vals:
                 fish = fish.replace(**vals)
             if "max_feathering_deg" in jsec:
                 j = fish.joint if isinstance(fish.joint, FeatheringJoint) else FeatheringJoint()
-                lim = math.radians(_number(f"{where} [joint]", "max_feathering_deg",
+                lim = math.radians(_number(where, "max_feathering_deg",
                                            jsec["max_feathering_deg"]))
                 fish = replace(fish, joint=replace(j, max_feathering=lim))
-            if "name" in jsec and isinstance(fish.joint, FeatheringJoint):
-                fish = replace(fish, joint=replace(fish.joint, name=str(jsec["name"])))
+            if "name" in jsec:
+                name = _text(where, "joint", "name", jsec["name"])
+                if isinstance(fish.joint, FeatheringJoint):
+                    fish = replace(fish, joint=replace(fish.joint, name=name))
+        given["joint"] = getattr(fish.joint, "name", "custom")
     gsec = data.get("gait", {})
-    gvalid = {"freq_hz", "amplitude_deg", "pr"}
+    gvalid = ("amplitude_deg", "freq_hz", "pr")
     for k in gsec:
         if k not in gvalid:
             raise ParameterError(f"{where}: unknown key {k!r} in [gait]; valid keys: "
-                                 f"{', '.join(sorted(gvalid))}")
+                                 f"{', '.join(gvalid)}")
     g = base.gait
-    gait = Gait.from_deg(_number(where, "freq_hz", gsec.get("freq_hz", g.frequency)),
-                         _number(where, "amplitude_deg",
-                                 gsec.get("amplitude_deg", math.degrees(g.amplitude))),
-                         _number(where, "pr", gsec.get("pr", g.pr)))
+    gv = {"freq_hz": g.frequency, "amplitude_deg": math.degrees(g.amplitude), "pr": g.pr}
+    for k, v in gsec.items():
+        gv[k] = _number(where, k, v)
+        given[k] = gv[k]
+    gait = Gait.from_deg(gv["freq_hz"], gv["amplitude_deg"], gv["pr"]) if gsec else g
     options = base.options
     for k, v in data.get("options", {}).items():
-        options = apply_option(options, k, v)
-    return Config(fish, gait, options)
+        options = apply_option(options, k, v, source=where, strict=True)
+        given[f"option {k}"] = v
+    return Config(fish, gait, options, {**base.given, **given})
+
+
+#: the largest config file read (bytes): a config is a few hundred bytes; this bounds memory
+MAX_CONFIG_BYTES = 1 << 20
 
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
-    """Read a TOML config file (see module docstring); errors name the file and the key."""
+    """Read a TOML config file (see module docstring); errors name the file and the key.
+
+    UTF-8 with or without a byte-order mark; anything else (not UTF-8, not a regular file,
+    larger than :data:`MAX_CONFIG_BYTES`, not TOML) is refused with its path.
+    """
     path = Path(path)
+    shown = repr(str(path))
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError(f"config file {str(path)!r} not found") from None
+        if not path.exists():
+            raise ParameterError(f"config file {shown} not found")
+        if not path.is_file():
+            raise ParameterError(f"config file {shown} is not a regular file")
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ParameterError(f"config file {shown} is {size / 2**20:.1f} MiB: not a config "
+                                 f"(limit {MAX_CONFIG_BYTES / 2**20:g} MiB)")
+        raw = path.read_bytes()
+    except OSError as e:
+        raise ParameterError(f"config file {shown} cannot be read: {e.strerror or e}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"config file {shown} is not UTF-8 text (byte 0x{raw[e.start]:02x} "
+                             f"at offset {e.start})") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{path}: not valid TOML: {e}") from None
+    except RecursionError:
+        raise ParameterError(f"{path}: not valid TOML: nested too deeply") from None
     return parse_config(data, where=str(path), base=base)
 
 

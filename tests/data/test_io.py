@@ -33,10 +33,17 @@ def test_example_config_loads():
 
 @pytest.mark.parametrize("data, needle", [
     ({"gait": {"freq": 1}}, "unknown key 'freq' in [gait]"),
-    ({"body": {"C_D": "big"}}, "C_D = 'big' is invalid"),
+    ({"body": {"C_D": "big"}}, "C_D = 'big' in [body] is invalid: must be a number in [0, 10]"),
     ({"wing": {}}, "unknown section or key 'wing'"),
-    ({"joint": {"preset": "JF7"}}, "unknown joint 'JF7'"),
-    ({"body": {"mass": -1}}, "Body.mass = -1.0 is invalid"),
+    ({"joint": {"preset": "JF7"}}, "preset = 'JF7' in [joint] is invalid: valid choices are JF1"),
+    ({"body": {"mass": -1}}, "x.toml: mass = -1 in [body] is invalid: must be a number in "
+                             "[0.01, 100] kg"),
+    ({"options": {"n_span": 3.7}}, "n_span = 3.7 in [options] is invalid: must be an integer"),
+    ({"options": {"n_span": True}}, "n_span = true in [options] is invalid"),
+    ({"options": {"n_span": 3.0}}, "n_span = 3.0 in [options] is invalid"),
+    ({"joint": {"max_feathering_deg": 500}}, "max_feathering_deg = 500 in [joint] is invalid: "
+                                             "must be a number in (0, 90] deg"),
+    ({"gait": {"freq_hz": {"a": 1}}}, "freq_hz = a table in [gait] is invalid"),
 ])
 def test_errors(data, needle):
     with pytest.raises(ParameterError) as e:

@@ -21,7 +21,7 @@ def test_swim_json_has_the_metrics():
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) == {"speed_m_s", "speed_bl_s", "strouhal", "efficiency",
-                        "froude_efficiency", "cost_of_transport", "max_feathering_deg"}
+                        "froude_efficiency", "cost_of_transport", "max_feathering_deg", "status"}
     assert out["speed_m_s"] > 0 and 0 < out["efficiency"] < 1
     assert out["speed_bl_s"] == pytest.approx(out["speed_m_s"] / 0.15)
 
@@ -47,16 +47,16 @@ def test_config_file_and_option(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (["swim", "--freq", "-1"], "Gait.frequency = -1.0"),
-    (["swim", "--freq", "nan"], "Gait.frequency = nan"),
-    (["swim", "--amplitude", "95"], "> 0 and < 90 (deg)"),
-    (["swim", "--amplitude", "0"], "> 0 and < 90 (deg)"),
-    (["swim", "--joint", "JF9"], "valid choices: JF1, JF2, JF3, JF4, rigid"),
+    (["swim", "--freq", "-1"], "--freq -1 is invalid: must be a number in [0.05, 20] Hz"),
+    (["swim", "--freq", "nan"], "--freq nan is invalid"),
+    (["swim", "--amplitude", "95"], "in [0.5, 85] deg"),
+    (["swim", "--amplitude", "0"], "in [0.5, 85] deg"),
+    (["swim", "--joint", "JF9"], "valid choices are JF1, JF2, JF3, JF4, rigid"),
     (["swim", "--option", "stopper=glue"], "valid choices are reset, contact"),
     (["swim", "--option", "colour=red"], "unknown option 'colour'"),
     (["swim", "--option", "flow"], "expected KEY=VALUE"),
     (["swim", "--config", "nonexistent.toml"], "not found"),
-    (["swim", "--pr", "-2"], "Gait.pr"),
+    (["swim", "--pr", "-2"], "--pr -2 is invalid: must be a number in [0.1, 10]"),
     (["swim", "--bogus"], "unrecognized arguments"),
     (["fly"], "invalid choice"),
 ])
@@ -80,8 +80,8 @@ def test_console_script_entry_point_error_exit_code():
 
 
 @pytest.mark.parametrize("text, needle", [
-    ("options = 3\n", "[options] must be a table"),
-    ("gait = 5\n", "[gait] must be a table"),
+    ("options = 3\n", "must be a [options] table"),
+    ("gait = 5\n", "must be a [gait] table"),
     ("joint = 5\n", "joint = 5 is invalid"),
     ('[joint]\ntype = "rigid"\nK_S = 1e-4\n', 'has no K_S'),
     ('[joint]\ntype = "springy"\n', "valid choices are rigid, feathering"),

@@ -3,31 +3,54 @@
 One module per command, each with ``register(subparsers)``: ``swim``, ``turn``, ``anchored``
 (:mod:`.swim`, :mod:`.turn`, :mod:`.anchored`, sharing :func:`.simulation.add_simulation_command`),
 ``sweep``, ``reproduce``, ``design`` and ``identify``. Any user error prints one line on stderr
-and exits with status 2, without a traceback.
+and exits with status 2, without a traceback; Ctrl-C at any moment (the imports included: this
+module imports nothing of labriform until :func:`main` runs, inside its guard) prints one line
+and exits 130; a closed output pipe (``labriform swim | head -1``) ends quietly with 141
+(128 + SIGPIPE), as the shell's own tools do.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import sys
 
-from .._version import __version__
-from ..params import ParameterError
-from .common import UsageError
-
-__all__ = ["main", "build_parser", "COMMANDS"]
+__all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "EXIT_INTERRUPT", "EXIT_PIPE"]
 
 #: the command modules, in help order
 COMMANDS = ("swim", "turn", "anchored", "sweep", "reproduce", "design", "identify")
+#: exit statuses: a user error, Ctrl-C (128 + SIGINT), a closed output pipe (128 + SIGPIPE)
+EXIT_USAGE, EXIT_INTERRUPT, EXIT_PIPE = 2, 130, 141
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump
-        raise UsageError(f"{self.prog.removeprefix('labriform').strip() or 'usage'}: {message}")
+def build_parser():
+    """The ``labriform`` argument parser (argparse): one-line errors, no abbreviated flags, and
+    a single-valued flag given twice is refused (``--freq 1 --freq 2`` would silently keep 2)."""
+    import argparse
+    import importlib
 
+    from .._version import __version__
+    from .common import UsageError
 
-def build_parser() -> argparse.ArgumentParser:
+    class _StoreOnce(argparse._StoreAction):
+        def __call__(self, parser, namespace, values, option_string=None):
+            seen = namespace.__dict__.setdefault("_given_flags", set())
+            if self.dest in seen:
+                raise UsageError(f"{parser.prog.removeprefix('labriform').strip()}: "
+                                 f"{option_string} given twice ({getattr(namespace, self.dest)!r}"
+                                 f" and {values!r}); give it once")
+            seen.add(self.dest)
+            super().__call__(parser, namespace, values, option_string)
+
+    class _Parser(argparse.ArgumentParser):
+        def __init__(self, *a, **kw):
+            kw.setdefault("allow_abbrev", False)
+            super().__init__(*a, **kw)
+            self.register("action", None, _StoreOnce)
+            self.register("action", "store", _StoreOnce)
+
+        def error(self, message):  # one line, no usage dump
+            raise UsageError(f"{self.prog.removeprefix('labriform').strip() or 'usage'}: "
+                             f"{message}")
+
     parser = _Parser(prog="labriform", description="Simulate and design pectoral-fin robotic "
                      "fish with passive feathering joints (Behbahani & Tan 2016).")
     parser.add_argument("--version", action="version", version=f"labriform {__version__}")
@@ -37,27 +60,65 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_pipe() -> None:
+    """After a closed pipe: point stdout at /dev/null so the interpreter's final flush of the
+    unwritten buffer raises nothing at exit (the Python docs' idiom for SIGPIPE)."""
+    import os
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``labriform`` console script; returns the exit status."""
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if not getattr(args, "func", None):
-            parser.print_help()
-            return 2
-        return int(args.func(args) or 0)
-    except (UsageError, ParameterError) as e:
-        print(f"labriform: error: {e}", file=sys.stderr)
-        return 2
-    except (ValueError, OSError) as e:
-        print(f"labriform: error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:  # an integration that failed: not the user's input
-        print(f"labriform: failed: {e}", file=sys.stderr)
-        return 1
+        try:
+            from ..params import ParameterError
+            from .common import UsageError
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            args.__dict__.pop("_given_flags", None)
+            if not getattr(args, "func", None):
+                parser.print_help()
+                return EXIT_USAGE
+            status = int(args.func(args) or 0)
+            sys.stdout.flush()
+            return status
+        except BrokenPipeError:
+            _quiet_pipe()
+            return EXIT_PIPE
+        except (UsageError, ParameterError) as e:
+            _error("error", e)
+            return EXIT_USAGE
+        except RecursionError as e:  # e.g. a pathologically nested input
+            _error("error", f"input nested too deeply ({e})")
+            return EXIT_USAGE
+        except MemoryError:
+            _error("error", "out of memory (a grid or input too large for this machine)")
+            return EXIT_USAGE
+        except (ValueError, OSError) as e:
+            _error("error", e)
+            return EXIT_USAGE
+        except RuntimeError as e:  # an integration that failed: not the user's input
+            _error("failed", e)
+            return 1
     except KeyboardInterrupt:
-        print("labriform: interrupted", file=sys.stderr)
-        return 130
+        try:
+            print("labriform: interrupted", file=sys.stderr)
+        except (OSError, ValueError, KeyboardInterrupt):
+            pass
+        return EXIT_INTERRUPT
+
+
+def _error(kind: str, e) -> None:
+    """One line on stderr (a message spanning lines is joined)."""
+    text = " ".join(str(e).split("\n")).strip() or type(e).__name__
+    try:
+        print(f"labriform: {kind}: {text}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover
