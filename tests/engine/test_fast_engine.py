@@ -40,7 +40,7 @@ def _fast(joint, values, options, experiment, settle=30.0, n_cycles=None):
     cols = {k: np.array([v], dtype=float) for k, v in values.items()}
     out = fast.evaluate_points(cols, 1, fish=paper_fish(joint), gait=Gait(), options=options,
                                experiment=experiment, settle=settle, n_cycles=n_cycles)
-    return {k: float(v[0]) for k, v in out.items()}
+    return {k: float(v[0]) for k, v in out.items() if k != "status"}
 
 
 def _reference(joint, values, options, experiment, settle=30.0, n_cycles=None):
@@ -61,6 +61,8 @@ def _assert_agree(fast_m, ref_m, label):
         f = fast_m[k]
         if k == "max_feathering_deg":
             assert abs(f - r) <= MAX_FEATHERING_TOL_DEG, (label, k, f, r)
+        elif math.isnan(r):
+            assert math.isnan(f), (label, k, f, r)     # undefined on both paths
         elif not math.isfinite(r):
             assert f == r, (label, k, f, r)
         else:
@@ -350,8 +352,9 @@ def test_sweep_api_uses_the_fast_engine_with_the_contract_keys():
         assert fast.supports(paper_fish(), ModelOptions(), exp)
         out = fast.evaluate_points({"freq": np.array([1.0, 2.0])}, 2, fish=paper_fish(),
                                    gait=Gait(), options=ANCH, experiment=exp)
-        assert set(out) == set(designspace.METRICS[exp])
+        assert set(out) == set(designspace.METRICS[exp]) | {"status"}
         assert all(v.shape == (2,) for v in out.values())
+        assert out["status"].dtype == np.int8 and np.all(out["status"] == 0)
     ds = sweep.evaluate({"K_S": np.geomspace(1e-5, 1e-3, 3), "freq": [1.0, 2.0]})
     assert ds["efficiency"].dims == ("K_S", "freq") and ds.attrs["engine"] == "fast"
 

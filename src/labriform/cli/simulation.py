@@ -1,13 +1,25 @@
 """The runner of the three simulation commands (``swim``, ``turn``, ``anchored``), which differ
-only in the experiment they run (:data:`labriform.designspace.EXPERIMENTS`)."""
+only in the experiment they run (:data:`labriform.designspace.EXPERIMENTS`).
+
+The fast engine is the default (it covers every option; agreement with the reference path is
+stated and tested in :mod:`labriform.engine.fast`); ``--engine reference`` runs the scipy
+path, ``--check`` runs both and prints their difference, and ``--plot`` draws the reference
+path's time series whatever the engine. A compile of the fast engine's kernels (a fresh
+install, or an edited source) is announced on stderr, never silent.
+"""
 
 from __future__ import annotations
 
+import inspect
 import math
 import sys
+import threading
+import time
 
+from ..designspace import STATUS, STATUS_CODES
 from ..designspace import experiment as experiment_spec
-from .common import UsageError, add_design_arguments, design_from_args, print_metrics
+from ..params import ParameterError
+from .common import add_design_arguments, design_from_args, print_metrics
 
 __all__ = ["add_simulation_command", "header"]
 
@@ -22,22 +34,107 @@ def header(fish, gait, options, what: str) -> str:
             f"aoa {options.aoa}, flow {options.flow}, body moment {options.body_moment}")
 
 
+def _announce_compile():
+    """Start a stderr notice that appears if loading the fast engine takes more than 1.5 s
+    (numba compiling rather than loading its cache), with elapsed seconds; returns a stopper."""
+    done = threading.Event()
+    t0 = time.perf_counter()
+
+    def run():
+        if done.wait(1.5):
+            return
+        tty = sys.stderr.isatty()
+        print("compiling the fast engine (once per install, ~30 s)...", end="" if tty else "\n",
+              file=sys.stderr, flush=True)
+        while not done.wait(5.0 if tty else 15.0):
+            s = f" {time.perf_counter() - t0:.0f} s"
+            print(s if tty else f"  still compiling ({s.strip()})", end="" if tty else "\n",
+                  file=sys.stderr, flush=True)
+        print(f" done ({time.perf_counter() - t0:.0f} s)" if tty else
+              f"compiled in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+
+    th = threading.Thread(target=run, daemon=True)
+    th.start()
+
+    def stop():
+        done.set()
+        th.join(timeout=1.0)
+    return stop
+
+
+def _fast(fish, gait, options, experiment):
+    """Metrics and status name of one design on the fast engine (ParameterError if refused)."""
+    import numpy as np
+    stop = _announce_compile()
+    try:
+        from ..engine import fast
+        out = fast.evaluate_points({}, 1, fish=fish, gait=gait, options=options,
+                                   experiment=experiment)
+    finally:
+        stop()
+    code = int(np.asarray(out.pop("status"))[0])
+    if code == STATUS_CODES["infeasible_servo"]:
+        # the reference path's refusal, with its message (labriform.model.Model)
+        from ..model import Model
+        Model(fish, (gait, None), options)
+        raise ParameterError(STATUS[code][1])
+    if code == STATUS_CODES["invalid_parameter"]:
+        raise ParameterError("a parameter or gait value is outside its valid range")
+    metrics = {k: float(v[0]) for k, v in out.items()}
+    from ..designspace import metric_status
+    if code == STATUS_CODES["ok"]:
+        code = int(metric_status(experiment, {k: np.array([v]) for k, v in metrics.items()})[0])
+    return metrics, STATUS[code][0]
+
+
+def _print(metrics, as_json, head, status, extra=None):
+    if "status" in inspect.signature(print_metrics).parameters:
+        print_metrics(metrics, as_json, head, extra=extra, status=status)
+    else:
+        print_metrics(metrics, as_json, head, extra=extra)
+
+
 def _simulate(args, experiment: str):
     from .. import experiments as ex
-    from ..sweep import evaluate_points
+    experiment = experiment_spec(experiment).name
     fish, gait, options = design_from_args(args)
-    if args.plot and args.engine == "fast":
-        raise UsageError("--plot needs the reference engine (the fast engine keeps no time "
-                         "series)")
-    if args.engine == "fast":
-        ds = evaluate_points({}, fish=fish, gait=gait, options=options, experiment=experiment)
-        metrics = {k: float(ds[k].values[0]) for k in ds.data_vars}
-        res = None
-    else:
-        res = ex.run(experiment, fish, gait, options)
+    res = None
+    if args.engine == "reference":
+        res = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot))
         metrics = res.metrics()
-    print_metrics(metrics, args.json, header(fish, gait, options, experiment))
-    if args.plot and res is not None:
+        status = "ok"
+        from ..designspace import metric_status
+        import numpy as np
+        code = int(metric_status(experiment, {k: np.array([v]) for k, v in metrics.items()})[0])
+        status = STATUS[code][0]
+    else:
+        metrics, status = _fast(fish, gait, options, experiment)
+    extra = None
+    if args.check:
+        if args.engine == "fast":
+            ref = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot))
+            res = ref
+            other = ref.metrics()
+            label = "reference"
+        else:
+            other, _ = _fast(fish, gait, options, experiment)
+            label = "fast"
+        diff = {}
+        for k, v in metrics.items():
+            o = other.get(k, math.nan)
+            diff[k] = (o - v) / abs(v) if math.isfinite(v) and v != 0 else o - v
+        extra = {f"check_{label}": other, "check_relative_difference": diff}
+        if not args.json:
+            print(f"check: the {label} engine differs by (relative; deg for angles)",
+                  file=sys.stderr)
+            for k, v in metrics.items():
+                o = other.get(k, math.nan)
+                d = o - v if k.endswith("_deg") else diff[k]
+                print(f"  {k:<24} {o:>12.6g}  {d:+.2e}", file=sys.stderr)
+    _print(metrics, args.json, header(fish, gait, options, experiment), status, extra)
+    if args.plot:
+        if res is None:
+            res = ex.run(experiment, fish, gait, options)
         res.plot().savefig(args.plot, dpi=120)
         print(f"figure written to {args.plot}", file=sys.stderr)
     return 0
@@ -48,7 +145,11 @@ def add_simulation_command(sub, name: str) -> None:
     help_ = experiment_spec(name).description
     p = sub.add_parser(name, help=help_, description=help_)
     add_design_arguments(p)
-    p.add_argument("--engine", choices=("reference", "fast"), default="reference",
-                   help="reference: scipy solve_ivp with events (default); fast: batched kernel")
-    p.add_argument("--plot", metavar="FILE.png", help="also save the result's figure")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast",
+                   help="fast: the compiled batched kernel (default; agrees with the reference "
+                        "within 0.2 %% on speed); reference: scipy solve_ivp with events")
+    p.add_argument("--check", action="store_true",
+                   help="also run the other engine and print the difference")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="also save the result's figure (the reference path's time series)")
     p.set_defaults(func=lambda a, n=name: _simulate(a, n))

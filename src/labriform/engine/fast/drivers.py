@@ -13,10 +13,11 @@ from numba import prange
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
 from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_AUTO, N_OUT,
-                     O_EXPERIMENT, O_FLOW, O_METHOD, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
+                     O_EXPERIMENT, O_FLOW, O_METHOD, O_ORBIT_MAXCYC, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
                      P_OK, P_TP, P_TR, PATH_INVALID, R_PATH, STOPPER_RESET)
 from .loads import quad_nodes
 from .march import march
+from .orbit import contact_orbit
 from .periodic import anchored_periodic, forward_periodic, turn_periodic
 
 __all__ = ["run_design", "run_batch", "run_serial"]
@@ -27,7 +28,7 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     """Evaluate one design (a parameter row) into ``out`` (:data:`OUT_NAMES`)."""
     for k in range(N_OUT):
         out[k] = np.nan
-    if prm[P_OK] == 0.0:
+    if prm[P_OK] != 1.0:
         out[R_PATH] = PATH_INVALID
         return
     Q = quad_nodes(prm, xs, ws, xc, wc)
@@ -42,6 +43,12 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     periodic = (opts[O_METHOD] == METHOD_AUTO and opts[O_STOPPER] == STOPPER_RESET
                 and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))
     if not periodic:
+        # contact stopper, anchored flow: the fin's own periodic orbit where a march from rest
+        # reaches one of the fin-beat period in time (.orbit), the whole protocol where not
+        if (opts[O_METHOD] == METHOD_AUTO and opts[O_FLOW] == FLOW_ANCHORED
+                and exp != EXP_ANCHORED
+                and contact_orbit(prm, opts, Q, coef_p, coef_r, out, opts[O_ORBIT_MAXCYC])):
+            return
         march(prm, opts, Q, coef_p, coef_r, out)
     elif exp == EXP_FORWARD:
         forward_periodic(prm, opts, Q, coef_p, coef_r, out)

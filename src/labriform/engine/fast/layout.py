@@ -18,16 +18,19 @@ __all__ = ["PARAM_NAMES", "N_PARAM", "N_OPT", "OUT_NAMES", "N_OUT", "POWER", "RE
 # the per-design parameter row
 PARAM_NAMES = ("rho", "C_n_max", "S", "C", "l1", "m_p", "I_p", "K_S", "K_D", "lam_max",
                "flexible", "m_x", "m_y", "J_z", "S_A", "C_D", "C_L", "C_M", "c_p", "mass",
-               "freq", "amplitude", "pr", "T0", "T_p", "T_R", "valid", "k_settle", "n_p", "n_r")
+               "freq", "amplitude", "pr", "T0", "T_p", "T_R", "valid", "k_settle", "n_p", "n_r",
+               "status")
 (P_RHO, P_CN, P_S, P_C, P_L1, P_MP, P_IP, P_KS, P_KD, P_LMAX, P_FLEX, P_MX, P_MY, P_JZ, P_SA,
  P_CD, P_CL, P_CM, P_CP, P_MASS, P_FREQ, P_AMP, P_PR, P_T0, P_TP, P_TR, P_OK, P_K, P_NP,
- P_NR) = range(len(PARAM_NAMES))
+ P_NR, P_STATUS) = range(len(PARAM_NAMES))
+#: ``status`` column: the design table's verdict, a :data:`labriform.designspace.STATUS` code
+#: (ok, invalid_parameter, infeasible_servo); ``valid`` is 1 exactly where it is ok
 N_PARAM = len(PARAM_NAMES)
 
 # the integer option vector
 (O_STOPPER, O_AOA, O_FLOW, O_MOMENT, O_EXPERIMENT, O_NCYCLES, O_NSPAN, O_NCHORD,
- O_METHOD) = range(9)
-N_OPT = 9
+ O_METHOD, O_ORBIT_MAXCYC) = range(10)
+N_OPT = 10
 STOPPER_RESET, STOPPER_CONTACT = 0, 1
 AOA_PAPER, AOA_SIGNED, AOA_3D = 0, 1, 2
 FLOW_ANCHORED, FLOW_RELATIVE = 0, 1
@@ -37,12 +40,15 @@ METHOD_AUTO, METHOD_INTEGRATE = 0, 1  # auto: periodic shortcut where exact; int
 
 # the output row
 OUT_NAMES = ("speed", "fin_work", "thrust", "max_lambda", "dpsi", "arc", "duration", "path",
-             "lambda_cycle", "newton_iters")
-(R_SPEED, R_WORK, R_THRUST, R_LMAX, R_DPSI, R_ARC, R_DUR, R_PATH, R_LAMC, R_NEWTON) = range(
-    len(OUT_NAMES))
+             "lambda_cycle", "newton_iters", "fin_cycles")
+(R_SPEED, R_WORK, R_THRUST, R_LMAX, R_DPSI, R_ARC, R_DUR, R_PATH, R_LAMC, R_NEWTON,
+ R_FINCYC) = range(len(OUT_NAMES))
 N_OUT = len(OUT_NAMES)
 #: how a design was computed (output ``path``)
 PATH_STEADY, PATH_TRANSIENT, PATH_MARCH, PATH_INVALID = 0.0, 1.0, 2.0, 3.0
+#: output ``fin_cycles`` (contact stopper, anchored flow): the cycles marched from rest until the
+#: fin's state at a cycle start repeated (its periodic orbit, of the fin-beat period); NaN where
+#: the fin was not on such an orbit in time and the whole protocol was marched
 
 # forcing channels of one stage (summed over fins, body frame): fin hydro force and moment,
 # the fins' momenta (w = m_p v_c and its moment), water power, thrust

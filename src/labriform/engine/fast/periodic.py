@@ -30,8 +30,8 @@ from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, F_FX, F_PW
                      R_PATH, R_SPEED, R_THRUST, R_WORK, W_F, W_G, W_Y)
 from .step import MAX_EVENTS_PER_STEP, advance, body_rhs, new_work, segment
 
-__all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "forward_periodic",
-           "turn_periodic", "anchored_periodic"]
+__all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "surge_table", "forward_periodic",
+           "forward_body", "turn_periodic", "turn_body", "anchored_periodic"]
 
 #: a transient counts as decayed when its estimated remainder at the window start is below this
 #: fraction of the steady state (the metrics' tolerances are 1e-3 and coarser)
@@ -159,19 +159,28 @@ def replay_3d(Y, tab, ns, prm, w):
 @kernel
 def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
     tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
-    T0 = prm[P_T0]
-    N = opts[O_NCYCLES]
-    K = int(prm[P_K])
     out[R_WORK] = work
-    out[R_THRUST] = thrust / T0
+    out[R_THRUST] = thrust / prm[P_T0]
     out[R_LMAX] = lmax
     if ns < 0:
         out[R_PATH] = PATH_INVALID
         out[R_SPEED] = np.nan
         return
     st = surge_table(tab, ns, prm)
+    # the body starts at rest: P_x = w_x(0), i.e. u = w_x(0) / m_x
+    forward_body(st, prm, opts, st[0, 5], int(prm[P_K]), out)
+
+
+@kernel
+def forward_body(st, prm, opts, u_start, K, out):
+    """Surge over the periodic table ``st`` (:func:`surge_table`) from ``u = u_start`` with
+    ``K`` settling cycles left before the window: the steady state by Newton on the cycle map
+    where the transient has provably died, the protocol replayed cycle by cycle where not."""
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    ns = st.shape[0]
     kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
-    u0 = st[0, 5]           # w_x / m_x at t = 0: the body starts at rest, V = 0
+    u0 = st[0, 5]           # w_x / m_x at the cycle start: V = u - u0 there
     # Newton on the cycle map u -> u(T0), from the mean-force estimate of the steady speed
     Fm = 0.0
     for r in range(ns):
@@ -203,7 +212,7 @@ def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
         out[R_PATH] = PATH_STEADY
         return
     # plain integration of the reference protocol over the periodic forcing
-    u = u0
+    u = u_start
     for _ in range(K):
         u, X, du = replay_1d(u, st, prm, False)
     Xs = 0.0
@@ -234,25 +243,32 @@ def solve3(M, b):
 @kernel
 def turn_periodic(prm, opts, Q, coef_p, coef_r, out):
     tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 1.0, coef_p, coef_r)
-    T0 = prm[P_T0]
-    N = opts[O_NCYCLES]
-    K = int(prm[P_K])
     out[R_LMAX] = lmax
     out[R_WORK] = work
-    out[R_THRUST] = thrust / T0
+    out[R_THRUST] = thrust / prm[P_T0]
     if ns < 0:
         out[R_PATH] = PATH_INVALID
         out[R_DPSI] = np.nan
         return
-    w = new_work(2)
     Y0 = np.zeros(N_BODY)
     Y0[B_PX] = tab[0, 1 + F_WX]      # stage 0 of the first step: the fins' momenta at t = 0
     Y0[B_PY] = tab[0, 1 + F_WY]
     Y0[B_H] = tab[0, 1 + F_WH]
+    turn_body(tab, ns, prm, opts, Y0, int(prm[P_K]), out)
+
+
+@kernel
+def turn_body(tab, ns, prm, opts, Y0, K, out):
+    """The planar body over the periodic table from ``Y0`` with ``K`` settling cycles left:
+    Newton on the cycle map of ``(P_x, P_y, H)`` where the transient has provably died
+    (``||J^K||`` below :data:`TRANSIENT_TOL`), the protocol replayed where not."""
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    w = new_work(2)
     # Newton on the cycle map of (P_x, P_y, H), with a finite-difference Jacobian
     x = Y0[:3].copy()
     Y = Y0.copy()
-    for _ in range(3):           # a few cycles from rest for the initial guess
+    for _ in range(3):           # a few cycles from the start for the initial guess
         Y[3:] = 0.0
         replay_3d(Y, tab, ns, prm, w)
     x[:] = Y[:3]

@@ -19,13 +19,14 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from ... import metrics as mt
-from ...designspace import EXPERIMENTS, canonical_name
+from ...designspace import EXPERIMENTS, STATUS_CODES, canonical_name
 from ...params import Body, FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .drivers import run_batch, run_serial
+from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "warmup", "STEP_SETTINGS", "CHUNK"]
+           "design_status", "check_orbits", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -164,10 +165,13 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
         P[:, K.P_T0] = T0
         P[:, K.P_TP] = Tp
         P[:, K.P_TR] = TR
-        valid &= ~ModelOptions.exceeds_rate_limit(Gait.peak_rate_of(amp, Tp, TR),
-                                                  options.servo_rate_limit)
         finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
         valid &= finite
+        servo = valid & ModelOptions.exceeds_rate_limit(Gait.peak_rate_of(amp, Tp, TR),
+                                                        options.servo_rate_limit)
+        status = np.where(valid, STATUS_CODES["ok"], STATUS_CODES["invalid_parameter"])
+        status[servo] = STATUS_CODES["infeasible_servo"]
+        valid &= ~servo
         kset = mt.settle_cycles(T0, float(settle))   # t1 = ceil(settle / T0) T0
         n_p = np.maximum(st["n_power"], 2 * np.ceil(Tp / (2 * st["max_step"])))
         n_r = np.maximum(st["n_recovery"], np.ceil(TR / st["max_step"]))
@@ -176,6 +180,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     P[:, K.P_NP] = np.where(valid, n_p, 2)
     P[:, K.P_NR] = np.where(valid, n_r, 1)
     P[:, K.P_OK] = valid.astype(float)
+    P[:, K.P_STATUS] = status
     P[~valid, K.P_T0] = 1.0
     opts = np.zeros(K.N_OPT, dtype=np.int64)
     opts[K.O_STOPPER] = {"reset": K.STOPPER_RESET, "contact": K.STOPPER_CONTACT}[options.stopper]
@@ -191,6 +196,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     opts[K.O_NSPAN] = options.n_span
     opts[K.O_NCHORD] = options.n_chord
     opts[K.O_METHOD] = K.METHOD_AUTO
+    opts[K.O_ORBIT_MAXCYC] = ORBIT_MAXCYC
     return P, opts
 
 
@@ -251,6 +257,69 @@ def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
     return out
 
 
+#: raw outputs that must be finite for a design's run to count as a success, per experiment
+_PRIMARY = {"forward": (K.R_SPEED, K.R_WORK, K.R_THRUST, K.R_LMAX),
+            "turn": (K.R_DPSI, K.R_ARC, K.R_LMAX),
+            "anchored": (K.R_LMAX, K.R_THRUST, K.R_WORK)}
+
+
+def design_status(raw: np.ndarray, P: np.ndarray, experiment: str) -> np.ndarray:
+    """Per-design :data:`labriform.designspace.STATUS_CODES` (int8) of a run of the kernels.
+
+    The design table's verdict (``ok``, ``invalid_parameter``, ``infeasible_servo``), and
+    ``integration_failure`` where a design that could run did not finish: its forcing table
+    overflowed (chattering events) or its march blew up (a non-finite primary output).
+    """
+    status = P[:, K.P_STATUS].astype(np.int8)
+    ok = status == STATUS_CODES["ok"]
+    with np.errstate(invalid="ignore"):
+        failed = raw[:, K.R_PATH] == K.PATH_INVALID
+        for r in _PRIMARY[experiment]:
+            failed |= ~np.isfinite(raw[:, r])
+    status[ok & failed] = STATUS_CODES["integration_failure"]
+    return status
+
+
+#: designs of a map whose contact-stopper orbit is checked against the full march
+ORBIT_CHECK_SAMPLE = 3
+
+
+def check_orbits(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
+                 sample: int = ORBIT_CHECK_SAMPLE) -> float:
+    """March a sample of the designs the fin-orbit shortcut (:mod:`.orbit`) solved, and return
+    the largest relative difference of their raw outputs from the shortcut's (0 if none).
+
+    The orbit the shortcut accepts is by construction the one a march from rest reaches (it is
+    that march, stopped once the fin's cycle repeats); this check holds every map to it.
+    """
+    idx = np.flatnonzero(np.isfinite(raw[:, K.R_FINCYC]) & (P[:, K.P_OK] == 1.0))
+    if idx.size == 0:
+        return 0.0
+    pick = idx[np.unique(np.linspace(0, idx.size - 1, min(sample, idx.size)).round().astype(int))]
+    o2 = opts.copy()
+    o2[K.O_METHOD] = K.METHOD_INTEGRATE
+    march = run_table(P[pick], o2)
+    worst = 0.0
+    turn = opts[K.O_EXPERIMENT] == K.EXP_TURN
+    cols = [K.R_DPSI, K.R_ARC] if turn else [K.R_SPEED]
+    cols += [K.R_WORK, K.R_THRUST]
+    with np.errstate(all="ignore"):
+        for c in cols:
+            a, b = raw[pick, c], march[:, c]
+            m = np.isfinite(a) | np.isfinite(b)
+            if m.any():
+                d = np.abs(a[m] - b[m]) / np.maximum(np.abs(b[m]), 1e-9)
+                worst = max(worst, float(np.nanmax(np.where(np.isnan(d), np.inf, d))))
+        lam = np.abs(raw[pick, K.R_LMAX] - march[:, K.R_LMAX])
+        worst = max(worst, float(np.nanmax(lam)) if np.isfinite(lam).any() else 0.0)
+    return worst
+
+
+#: the shortcut and the march may differ by the march's own conditioning (events over 30 s:
+#: up to ~3e-4 of a metric); beyond this the map is marched instead, with a warning
+ORBIT_CHECK_TOL = 1e-3
+
+
 def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
                     options: ModelOptions, experiment: str,
                     progress: Callable[[int, int], None] | None = None,
@@ -259,17 +328,34 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     """Metrics of ``n`` designs given column-wise (the contract of :mod:`labriform.sweep`).
 
     Returns ``{metric: array (n,)}`` with exactly the keys of
-    ``labriform.designspace.METRICS[experiment]``; designs that cannot run are NaN. ``progress``
-    is called as ``progress(done, n)`` after every ``chunk`` designs. ``settle`` and
-    ``n_cycles`` are the protocol's, as in :func:`labriform.experiments.forward`.
+    ``labriform.designspace.METRICS[experiment]``, plus ``"status"``: an int8 array of
+    :data:`labriform.designspace.STATUS_CODES` (:func:`design_status`); every metric is NaN
+    where the status is not ``ok``. ``progress`` is called as ``progress(done, n)`` after every
+    ``chunk`` designs. ``settle`` and ``n_cycles`` are the protocol's, as in
+    :func:`labriform.experiments.forward`.
     """
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment,
                            settle=settle, n_cycles=n_cycles)
     raw = run_table(P, opts, chunk=chunk, progress=progress)
+    if options.stopper == "contact" and options.flow == "anchored" and experiment != "anchored":
+        worst = check_orbits(P, opts, raw)
+        if not worst <= ORBIT_CHECK_TOL:
+            import warnings
+            warnings.warn(f"the contact stopper's fin-orbit shortcut differs from the march by "
+                          f"{worst:.2g} (relative) on a sample of this map: marching every design",
+                          RuntimeWarning, stacklevel=2)
+            opts = opts.copy()
+            opts[K.O_METHOD] = K.METHOD_INTEGRATE
+            raw = run_table(P, opts, chunk=chunk)
     length = cols.get("length")
     length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
               else np.full(n, fish.body.length))
-    return metrics_from_raw(raw, P, experiment, length)
+    out = metrics_from_raw(raw, P, experiment, length)
+    status = design_status(raw, P, experiment)
+    for v in out.values():
+        v[status != STATUS_CODES["ok"]] = np.nan
+    out["status"] = status
+    return out
 
 
 def warmup() -> float:
