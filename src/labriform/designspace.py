@@ -496,6 +496,8 @@ def check_value(name: str, value, *, source: str | None = None, strict: bool = F
     if strict and (isinstance(value, str) or (b.integer and not isinstance(value, (int, np.integer)))):
         raise refuse()
     if isinstance(value, str):
+        if not value.isascii():  # float() reads '１' (fullwidth) as 1: refuse what one can't see
+            raise refuse()
         try:
             v = float(value.strip())
         except ValueError:

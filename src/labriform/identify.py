@@ -77,6 +77,16 @@ class _Group:
     cond_index: np.ndarray           # condition of each of those rows
     quantities: tuple[str, ...]      # quantity of each of those rows
 
+    @property
+    def by_quantity(self) -> dict[str, np.ndarray]:
+        """Quantity -> bool mask over this group's rows (computed once per group)."""
+        cache = self.__dict__.get("_by_quantity")
+        if cache is None:
+            q = np.array(self.quantities)
+            cache = {name: q == name for name in dict.fromkeys(self.quantities)}
+            object.__setattr__(self, "_by_quantity", cache)
+        return cache
+
 
 class MeasurementModel:
     """Model predictions of the measurements ``data`` as a function of named parameters.
@@ -168,9 +178,8 @@ class MeasurementModel:
             cols["pr"] = np.tile(g.conditions[:, 2], k)
             ds = evaluate_points(cols, fish=g.fish, gait=Gait(), options=self.options,
                                  experiment=g.experiment, engine=self.engine)
-            for q in set(g.quantities):
+            for q, sel in g.by_quantity.items():
                 vals = np.asarray(ds[q].values, dtype=float).reshape(k, c)
-                sel = np.array([qq == q for qq in g.quantities])
                 out[:, g.rows[sel]] = vals[:, g.cond_index[sel]]
         return out
 
@@ -197,7 +206,11 @@ def measurement_sigma(data: MeasurementSet) -> tuple[np.ndarray, bool, list[str]
     have = np.isfinite(s)
     notes: list[str] = []
     qty = np.array([mm.quantity for mm in data])
-    floor = np.array([1e-3 * max(np.max(np.abs(y[qty == q])), 1e-300) for q in qty])
+    # per quantity (one pass over the distinct quantities: O(m), not O(m^2) on 10^5 rows)
+    floor = np.empty(y.shape)
+    for q in dict.fromkeys(qty):
+        sel = qty == q
+        floor[sel] = 1e-3 * max(float(np.max(np.abs(y[sel]))), 1e-300)
     mag = np.maximum(np.abs(y), floor)
     if have.all():
         return s.copy(), True, notes

@@ -70,6 +70,8 @@ SWEEP_EXPERIMENT = {name: experiment(name).name for name in QUANTITIES}
 #: quantities that are positive (> 0) or non-negative (>= 0) by definition
 _POSITIVE = {"turning_radius_m", "turning_period_s"}
 _NON_NEGATIVE = {"max_feathering_deg"}
+#: the largest measurement file read (bytes): ~2 million rows; bounds memory
+MAX_FILE_BYTES = 256 * 2**20
 #: how many problems a MeasurementError message lists before it says "... and N more"
 _MAX_LISTED = 25
 
@@ -236,7 +238,10 @@ def parse_measurements(text: str, source: str = "<measurements>") -> Measurement
     if not content:
         raise MeasurementError(source, ["no header row: expected the columns "
                                         + ",".join(COLUMNS)])
-    rows = list(csv.reader(io.StringIO("\n".join(ln for _, ln in content))))
+    try:
+        rows = list(csv.reader(io.StringIO("\n".join(ln for _, ln in content))))
+    except csv.Error as e:  # a NUL byte, a field over the csv module's limit, ...
+        raise MeasurementError(source, [f"not a CSV file: {e}"]) from None
     header_line = content[0][0]
     header = [h.strip() for h in rows[0]]
     col: dict[str, int] = {}
@@ -323,11 +328,21 @@ def load_measurements(path: str | Path) -> MeasurementSet:
     """
     path = Path(path)
     try:
+        if path.exists() and not path.is_file():
+            raise ParameterError(f"measurement file {str(path)!r} is not a regular file")
+        if path.exists() and path.stat().st_size > MAX_FILE_BYTES:
+            raise ParameterError(f"measurement file {str(path)!r} is "
+                                 f"{path.stat().st_size / 2**20:.0f} MiB: larger than the "
+                                 f"{MAX_FILE_BYTES / 2**20:g} MiB limit")
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise ParameterError(f"measurement file {str(path)!r} not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ParameterError(f"measurement file {str(path)!r} cannot be read: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"measurement file {str(path)!r} is not UTF-8 text (byte at "
+                             f"offset {e.start})") from None
+    except OSError as e:
+        raise ParameterError(f"measurement file {str(path)!r} cannot be read: "
+                             f"{e.strerror or e}") from None
     return parse_measurements(text, source=str(path))
 
 

@@ -26,6 +26,7 @@ def build_parser():
     a single-valued flag given twice is refused (``--freq 1 --freq 2`` would silently keep 2)."""
     import argparse
     import importlib
+    import re
 
     from .._version import __version__
     from .common import UsageError
@@ -46,6 +47,9 @@ def build_parser():
             super().__init__(*a, **kw)
             self.register("action", None, _StoreOnce)
             self.register("action", "store", _StoreOnce)
+            # "-inf", "-1e5", "-nan" are values, not flags (argparse knows only -1 and -.5)
+            self._negative_number_matcher = re.compile(
+                r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
         def error(self, message):  # one line, no usage dump
             raise UsageError(f"{self.prog.removeprefix('labriform').strip() or 'usage'}: "

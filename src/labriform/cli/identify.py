@@ -77,6 +77,9 @@ def register(subparsers) -> None:
 
 
 def _pairs(items, what: str, parse) -> dict:
+    """``NAME=VALUE`` (``--start``) or ``NAME=LO:HI`` (``--bounds``) items, each value checked
+    against :data:`labriform.designspace.BOUNDS` (fitted in log space: > 0)."""
+    from ..designspace import bound
     from ..params import ParameterError
     out = {}
     for item in items:
@@ -84,12 +87,18 @@ def _pairs(items, what: str, parse) -> dict:
             raise ParameterError(f"--{what} {item!r} is invalid: expected NAME=" +
                                  ("VALUE" if what == "start" else "LO:HI"))
         k, v = (s.strip() for s in item.split("=", 1))
+        if k in out:
+            raise ParameterError(f"--{what} {item!r}: {k} is given twice")
         try:
-            out[k] = parse(v)
+            b = bound(k)
+        except ParameterError as e:
+            raise ParameterError(f"--{what} {item!r}: {e}") from None
+        try:
+            out[k] = parse(v, b)
         except ValueError:
-            raise ParameterError(f"--{what} {item!r} is invalid: expected NAME=" +
-                                 ("VALUE (a positive number)" if what == "start" else
-                                  "LO:HI (positive numbers, LO < HI)")) from None
+            expect = ("VALUE" if what == "start" else "LO:HI with LO < HI")
+            raise ParameterError(f"--{what} {item!r} is invalid: expected NAME={expect}, "
+                                 f"positive (fitted in log space) and {b.range_text()}") from None
     return out
 
 
@@ -120,18 +129,34 @@ def _select(data, specs, source):
     return data
 
 
-def _bounds(v: str) -> tuple[float, float]:
-    lo, hi = (float(s) for s in v.split(":"))
-    if not (math.isfinite(lo) and math.isfinite(hi)):
+def _bounds(v: str, b) -> tuple[float, float]:
+    parts = v.split(":")
+    if len(parts) != 2:
+        raise ValueError
+    lo, hi = (float(s) for s in parts)
+    if not (0 < lo < hi) or not (b.mask(lo) and b.mask(hi)):
         raise ValueError
     return lo, hi
 
 
-def _start(v: str) -> float:
+def _start(v: str, b) -> float:
     x = float(v)
-    if not math.isfinite(x):
+    if not (x > 0 and b.mask(x)):
         raise ValueError
     return x
+
+
+#: --bootstrap and --seed ranges: refits cost a fit each; numpy seeds are 32-bit
+MAX_BOOTSTRAP = 10_000
+MAX_SEED = 2**32 - 1
+
+
+def _count(args, name: str, hi: int) -> int:
+    from ..params import ParameterError
+    v = getattr(args, name)
+    if not 0 <= v <= hi:
+        raise ParameterError(f"--{name} {v} is invalid: must be an integer in [0, {hi}]")
+    return v
 
 
 def run(args) -> int:
@@ -144,8 +169,13 @@ def run(args) -> int:
     names = parse_names(args.fit)
     start = _pairs(args.start, "start", _start)
     bounds = _pairs(args.bounds, "bounds", _bounds)
-    if args.bootstrap < 0:
-        raise ParameterError(f"--bootstrap {args.bootstrap} is invalid: must be >= 0")
+    _count(args, "bootstrap", MAX_BOOTSTRAP)
+    _count(args, "seed", MAX_SEED)
+    from .common import PLOT_SUFFIXES, check_output_path
+    if args.out is not None:
+        check_output_path(args.out, flag="--out")
+    if args.plot is not None:
+        check_output_path(args.plot, flag="--plot", suffixes=PLOT_SUFFIXES)
     data = load_measurements(args.data)
     if args.joint:
         sel = data.select(joint=args.joint)
