@@ -12,7 +12,14 @@ What it computes, and how:
   advanced over that forcing table — its periodic orbit found by Newton's method on the cycle
   map when the 30-s transient from rest has provably died by the metric window, and the
   reference protocol integrated cycle by cycle over the table when it has not;
-* **relative flow** or **contact stopper**: fins and body are marched together through the
+* **contact stopper, anchored flow**: the fin never depends on the body, so it is marched
+  from rest (with the body) one cycle at a time until its state at a cycle start repeats --
+  its own periodic orbit, of the fin-beat period, the one a march from rest reaches
+  (:mod:`.orbit`); that cycle is then the forcing table and the body is driven over it as
+  above. Where the fin does not repeat its cycle in time (subharmonic, quasi-periodic or slow
+  fins) the whole protocol is marched; every map checks a sample against the march
+  (:func:`check_orbits`);
+* **relative flow**, or a fin not on its orbit: fins and body are marched together through the
   whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
   fixed-step exponential integrator and event handling.
 
@@ -59,8 +66,8 @@ Modules (each one concern)
 
 from __future__ import annotations
 
-from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, design_table, evaluate_points,
-                    metrics_from_raw, run_table, supports, warmup)
+from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, design_status, design_table,
+                    evaluate_points, metrics_from_raw, run_table, supports, warmup)
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "warmup", "STEP_SETTINGS", "CHUNK", "SERIAL_MAX"]
+           "design_status", "check_orbits", "warmup", "STEP_SETTINGS", "CHUNK", "SERIAL_MAX"]
