@@ -94,9 +94,10 @@ def test_malformed_config_is_one_line_exit_2(tmp_path, capsys, text, needle):
     assert needle in err and err.count("\n") == 1
 
 
-def test_plot_needs_reference_engine(capsys):
-    assert main(["swim", "--engine", "fast", "--plot", "x.png"]) == 2
-    assert "--plot needs the reference engine" in capsys.readouterr().err
+def test_plot_path_checked_before_the_run(capsys, tmp_path):
+    # --plot works with either engine (issue 9 item 1); a bad path is refused before any work
+    assert main(["swim", "--engine", "fast", "--plot", str(tmp_path / "no" / "x.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err
 
 
 def test_reference_sweep_marks_invalid_designs_nan():

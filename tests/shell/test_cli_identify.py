@@ -191,7 +191,7 @@ def test_start_and_bounds(tmp_path, capsys, fake_model):
     (["--joint", "JF1", "--fit", "K_S", "--start", "K_S=abc"], "--start"),
     (["--joint", "JF1", "--fit", "K_S", "--bounds", "K_S=1"], "--bounds"),
     (["--joint", "JF1", "--fit", "K_S", "--start", "K_D=1e-4"], "not fitted"),
-    (["--joint", "JF1", "--fit", "K_S", "--start", "K_S=-1"], "positive start"),
+    (["--joint", "JF1", "--fit", "K_S", "--start", "K_S=-1"], "positive (fitted in log space)"),
     (["--joint", "JF1", "--fit", "K_S", "--bootstrap", "-1"], "--bootstrap"),
     (["--joint", "JF1", "--fit", "max_feathering"], "give a start value (--start"),
     (["--joint", "JF1", "--fit", "C_D", "--select", "joint=rigid"], "no rows left"),
