@@ -517,3 +517,29 @@ def test_coverage():
     assert not missing, f"CSV columns without a bad-input case: {missing}"
     kinds = {c.kind for c in CASES}
     assert kinds >= {"flag", "grid", "toml", "csv", "store", "path"}
+
+
+# ---------------------------------------------------------------- signals and pipes
+@pytest.mark.parametrize("delay", [0.02, 0.1, 0.3, 0.8])
+def test_ctrl_c_at_any_moment_is_one_line_and_130(delay):
+    import signal
+    import subprocess
+    import sys
+    import time
+    p = subprocess.Popen([sys.executable, "-m", "labriform", "swim", "--engine", "fast"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    if p.returncode == 0:  # finished before the signal: nothing to check
+        return
+    assert p.returncode == 130 and err.splitlines() == ["labriform: interrupted"], err
+
+
+def test_closed_pipe_ends_quietly_with_141():
+    import subprocess
+    import sys
+    r = subprocess.run(f"{sys.executable} -m labriform swim --engine fast | true; "
+                       "echo \" ${PIPESTATUS[0]}\"", shell=True, executable="/bin/bash",
+                       capture_output=True, text=True, timeout=120)
+    assert r.stdout.split()[-1] == "141" and "Traceback" not in r.stderr, r.stderr

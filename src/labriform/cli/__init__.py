@@ -75,8 +75,15 @@ def _quiet_pipe() -> None:
         pass
 
 
+class _NeverRaised(Exception):
+    """Placeholder for the error classes until their modules are imported."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``labriform`` console script; returns the exit status."""
+    # the except clauses below name these: bound before the imports, so that a Ctrl-C during
+    # the imports does not make evaluating them fail
+    UsageError = ParameterError = _NeverRaised
     try:
         try:
             from ..params import ParameterError

@@ -167,7 +167,7 @@ def design_from_args(args, *, notes=None) -> tuple:
             try:
                 preset = joint_preset(joint.strip())
             except ParameterError:
-                raise ParameterError(f"--joint {joint} is invalid: valid choices are "
+                raise ParameterError(f"--joint {joint} is invalid: unknown joint; valid choices are "
                                      f"{', '.join(JOINTS)}"
                                      + (f" or the config's joint "
                                         f"{getattr(fish.joint, 'name', 'custom')!r}"
