@@ -89,3 +89,74 @@ def test_invalid_designs_are_nan_in_the_file(tmp_path, capsys):
     assert np.isfinite(v[0]) and np.isnan(v[1])      # 3 Hz needs 471 deg/s
     assert json.loads(stdout)["metrics"]["speed_m_s"]["nan"] == 1
     ds.close()
+
+
+def test_status_in_the_file_summary_and_table(tmp_path, capsys):
+    out = tmp_path / "st.nc"
+    argv = ["--grid", "freq=1,3", "--grid", "K_S=1e-4,1e-1", "--option",
+            "servo_rate_limit_deg_s=200"]
+    rc, stdout, stderr = _run(capsys, *argv, "--out", str(out), "--json")
+    assert rc == 0, stderr
+    s = json.loads(stdout)
+    assert s["status"]["infeasible_servo"] == 2 and sum(s["status"].values()) == 4
+    assert s["metrics"]["speed_m_s"]["nan_status"] == {"infeasible_servo": 2}
+    ds = xr.open_dataset(out, engine="scipy")
+    st = ds["status"].values
+    assert st.dtype == np.int8 and ds["status"].dims == ("freq", "K_S")
+    assert (st[1] == designspace.STATUS_CODES["infeasible_servo"]).all()
+    assert ds["status"].attrs["flag_meanings"].split()[:2] == ["ok", "pending"]
+    assert list(ds["status"].attrs["flag_values"]) == sorted(designspace.STATUS)
+    for k in ds.data_vars:             # every NaN has a non-ok status
+        assert not (np.isnan(ds[k].values) & (st == 0)).any()
+    ds.close()
+    rc, stdout, _ = _run(capsys, *argv)
+    assert "status" in stdout and "2 infeasible_servo" in stdout
+    assert "(n/a: 2 infeasible_servo)" in stdout and "inf " not in stdout
+
+
+def test_store_on_the_command_line_matches_the_file(tmp_path, capsys):
+    pytest.importorskip("zarr")
+    argv = ["--grid", "K_S=1e-5:1e-3:3:log", "--grid", "freq=0.5,1.5", "--json"]
+    rc, a, err = _run(capsys, *argv, "--out", str(tmp_path / "a.nc"))
+    assert rc == 0, err
+    rc, b, err = _run(capsys, *argv, "--store", str(tmp_path / "m.zarr"), "--chunk-size", "1x2",
+                      "--out", str(tmp_path / "b.nc"))
+    assert rc == 0, err
+    sa, sb = json.loads(a), json.loads(b)
+    assert sa["metrics"] == sb["metrics"] and sa["status"] == sb["status"]
+    assert sb["store"] == str(tmp_path / "m.zarr")
+    fa = xr.open_dataset(tmp_path / "a.nc", engine="scipy")
+    fb = xr.open_dataset(tmp_path / "b.nc", engine="scipy")
+    for k in list(fa.data_vars) + ["status"]:
+        np.testing.assert_array_equal(fa[k].values, fb[k].values)
+    fa.close(), fb.close()
+    z = xr.open_zarr(tmp_path / "m.zarr")
+    assert z.attrs["grid_K_S"] == "1e-5:1e-3:3:log" and z["speed_m_s"].chunks == ((1,) * 3, (2,))
+    # --chunk-size is checked
+    for bad in ("0", "x", "2x0", "1.5"):
+        rc, _, err = _run(capsys, *argv, "--store", str(tmp_path / "n.zarr"), "--chunk-size", bad)
+        assert rc == 2 and "--chunk-size" in err and err.count("\n") == 1
+    rc, _, err = _run(capsys, *argv, "--store", str(tmp_path / "n.zarr"), "--chunk-size", "1x1x1")
+    assert rc == 2 and "one block length per --grid axis" in err
+    rc, _, err = _run(capsys, "--grid", "freq=1", "--scheduler", "tcp://x:1")
+    assert rc == 2 and "--scheduler needs --store" in err
+
+
+def test_progress_bar_ends_its_line_before_a_message_and_rates_this_run_only():
+    import io
+
+    from labriform.cli.sweep import ProgressBar
+    buf = io.StringIO()
+    bar = ProgressBar(stream=buf)
+    bar(900, 1000)              # a resumed sweep: 900 done before
+    bar(950, 1000)
+    bar.message("labriform: a message")
+    bar(1000, 1000)
+    text = buf.getvalue()
+    assert "\nlabriform: a message\n" in text           # on its own line
+    assert "(900 done before)" in text and text.endswith("\n")
+    bar.t0 -= 10.0              # 50 designs in 10 s this run: 50 left -> ~10 s, not ~1 s
+    buf.truncate(0)
+    bar._last = -1
+    bar(950, 1000)
+    assert "~10 s left" in buf.getvalue()
