@@ -180,10 +180,8 @@ add("sweep-config-flag", ["sweep", "--grid", "K_S=1e-4,2e-4", "--config", "{d}"]
 # ---------------------------------------------------------------- reproduce
 add("reproduce-out-missing", ["reproduce"], "--out")
 add("reproduce-out-file", ["reproduce", "--quick", "--out", "{ok.toml}"], "--out", "is a file",
-    kind="path", xfail="cli/reproduce.py: call check_output_path(args.out, flag='--out', "
-                       "kind='dir') before run_all")
-add("reproduce-out-empty", ["reproduce", "--out", ""], "--out ''", kind="path",
-    xfail="cli/reproduce.py: call check_output_path(args.out, flag='--out', kind='dir')")
+    kind="path")
+add("reproduce-out-empty", ["reproduce", "--out", ""], "--out ''", kind="path")
 add("reproduce-option", ["reproduce", "--out", "{d}/r", "--option", "stopper=glue"],
     "stopper=glue", "valid choices")
 add("reproduce-option-noeq", ["reproduce", "--out", "{d}/r", "--option", "x"], "'x'",

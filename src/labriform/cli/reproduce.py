@@ -66,7 +66,10 @@ def _run_reproduce(args) -> int:
     from ..params import ModelOptions
     from ..report import write_report
     from ..studies import FULL, QUICK, run_all, write_outputs
+    from .common import check_output_path
 
+    # a bad --out is refused before the studies run, never after
+    check_output_path(args.out, flag="--out", kind="dir")
     options = ModelOptions()
     for item in args.option:
         if "=" not in item:
