@@ -265,9 +265,9 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def _chunk_file(zarr, store: Path, var: str, idx) -> str:
-    meta = zarr.open_array(store / var, mode="r").metadata
-    return f"{var}/{meta.encode_chunk_key(tuple(int(i) for i in idx))}"
+def _chunk_file(arrays, var: str, idx) -> str:
+    """The chunk file (relative to the store) of block ``idx`` of variable ``var``."""
+    return f"{var}/{arrays[var].metadata.encode_chunk_key(tuple(int(i) for i in idx))}"
 
 
 def _init_store(store: Path, axes, metrics, block, identity, h, attrs) -> None:
@@ -349,7 +349,7 @@ def _check_store(store: Path, identity: dict, h: str) -> bool:
                      f"{MANIFEST}); use another path")
 
 
-def _verify(zarr, store: Path, marker: Path, idx, region, h: str, names) -> str | None:
+def _verify(arrays, marker: Path, idx, region, h: str, names) -> str | None:
     """None if the block named by ``marker`` is intact; else the reason (file and cause)."""
     rel = f"{DONE}/{marker.name}"
     try:
@@ -365,9 +365,9 @@ def _verify(zarr, store: Path, marker: Path, idx, region, h: str, names) -> str 
         return f"done marker {rel} names block {m.get('block')} region {m.get('region')}"
     sums = m.get("sha256") or {}
     for var in names:
-        f = _chunk_file(zarr, store, var, idx)
+        f = _chunk_file(arrays, var, idx)
         try:
-            got = np.asarray(zarr.open_array(store / var, mode="r")[region])
+            got = np.asarray(arrays[var][region])
         except Exception as e:  # noqa: BLE001 (any failure to decode is a corrupt chunk)
             return f"chunk file {f} cannot be read ({type(e).__name__}: {e})"
         if var not in sums:
@@ -378,7 +378,7 @@ def _verify(zarr, store: Path, marker: Path, idx, region, h: str, names) -> str 
     return None
 
 
-def _write_block(zarr, store: Path, axes, idx, region, out: dict, h: str, names) -> None:
+def _write_block(arrays, store: Path, axes, idx, region, out: dict, h: str, names) -> None:
     """Write one block's region, flush it, read it back, then mark it done (by rename)."""
     dims = tuple(axes)
     shape = tuple(s.stop - s.start for s in region)
@@ -389,13 +389,13 @@ def _write_block(zarr, store: Path, axes, idx, region, out: dict, h: str, names)
     ds.to_zarr(store, region=dict(zip(dims, region)), consolidated=False)
     sums = {}
     for var in names:
-        f = store / _chunk_file(zarr, store, var, idx)
+        f = store / _chunk_file(arrays, var, idx)
         if f.exists():
             with open(f, "rb+") as fh:
                 os.fsync(fh.fileno())
             _fsync_dir(f.parent)
         want = status if var == "status" else data[var][1]
-        back = np.asarray(zarr.open_array(store / var, mode="r")[region])
+        back = np.asarray(arrays[var][region])
         if _sha(back) != _sha(want):
             raise StoreError(f"store {str(store)!r}: chunk file {f.relative_to(store)} reads back "
                              "different from what was written")
@@ -487,6 +487,7 @@ def _sweep(zarr, grid, store, fish, gait, options, experiment, engine, chunk_siz
     if not _check_store(store, identity, h):
         prov = dsp.provenance(fish, gait, options, experiment, engine)
         _init_store(store, axes, metrics, block, identity, h, {**prov, **attrs})
+    arrays = {var: zarr.open_array(store / var, mode="r") for var in names}
     counts = [math.ceil(s / b) for s, b in zip(shape, block)]
     blocks = list(itertools.product(*(range(c) for c in counts)))
     regions = {idx: _region(idx, block, shape) for idx in blocks}
@@ -497,7 +498,7 @@ def _sweep(zarr, grid, store, fish, gait, options, experiment, engine, chunk_siz
         if not marker.exists():
             todo.append(idx)
             continue
-        why = _verify(zarr, store, marker, idx, regions[idx], h, names)
+        why = _verify(arrays, marker, idx, regions[idx], h, names)
         if why is None:
             done += sizes[idx]
         else:
@@ -517,7 +518,7 @@ def _sweep(zarr, grid, store, fish, gait, options, experiment, engine, chunk_siz
 
     def finish(idx, out):
         nonlocal done
-        _write_block(zarr, store, axes, idx, regions[idx], out, h, names)
+        _write_block(arrays, store, axes, idx, regions[idx], out, h, names)
         done += sizes[idx]
         if progress is not None:
             progress(done, n)
