@@ -200,4 +200,7 @@ def evaluate(grid: Mapping[str, Sequence[float]], *, fish: Fish | None = None,
                            engine=engine, progress=progress)
     ds = grid_dataset(axes, {k: flat[k].values for k in flat.data_vars}, flat.attrs)
     shape = tuple(a.size for a in axes.values())
-    return add_status(ds, flat["status"].values.reshape(shape), tuple(axes))
+    status = (flat["status"].values if "status" in flat.variables  # (a stand-in may not say)
+              else design_status(dsp.experiment(experiment).name,
+                                 {k: flat[k].values for k in flat.data_vars}))
+    return add_status(ds, status.reshape(shape), tuple(axes))
