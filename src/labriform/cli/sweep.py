@@ -107,6 +107,13 @@ class ProgressBar:
             self.stream.write("\n")
         self.stream.flush()
 
+    def close(self) -> None:
+        """End the bar's line if one is drawn (before an error or interruption message)."""
+        if self._open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._open = False
+
     def message(self, text: str) -> None:
         """Print one line, ending the bar's line first if one is drawn."""
         if self._open:
@@ -197,6 +204,28 @@ def _chunk_size(text: str):
     return parts[0] if "x" not in t else tuple(parts)
 
 
+def _compute(args, grid, fish, gait, options, experiment, chunk_size, progress, attrs):
+    """The sweep itself: into the store (``--store``) or in memory."""
+    from ..sweep import evaluate
+    if args.store:
+        from ..scaleout import sweep_to_store
+
+        def report(text):
+            if progress is not None:
+                progress.message(f"labriform: {text}")
+            else:
+                print(f"labriform: {text}", file=sys.stderr)
+
+        ds = sweep_to_store(grid, args.store, fish=fish, gait=gait, options=options,
+                            experiment=experiment, engine=args.engine, chunk_size=chunk_size,
+                            scheduler=args.scheduler, progress=progress, report=report,
+                            attrs=attrs)
+    else:
+        ds = evaluate(grid, fish=fish, gait=gait, options=options, experiment=experiment,
+                      engine=args.engine, progress=progress)
+    return ds
+
+
 def run(args) -> int:
     """Run ``labriform sweep``; returns the exit status."""
     from .._version import __version__
@@ -204,7 +233,6 @@ def run(args) -> int:
     from ..io import netcdf_safe, write_netcdf
     from ..params import ParameterError
     from ..designspace import canonical_name, parse_grid
-    from ..sweep import evaluate
     fish, gait, options = design_from_args(args)
     grid, specs, seen = {}, {}, {}
     for spec in args.grid:
@@ -231,22 +259,12 @@ def run(args) -> int:
                                  else []))
     extra = {**{f"grid_{k}": v for k, v in specs.items()}, "labriform_version": __version__}
     t0 = time.perf_counter()
-    if args.store:
-        from ..scaleout import sweep_to_store
-
-        def report(text):
-            if progress is not None:
-                progress.message(f"labriform: {text}")
-            else:
-                print(f"labriform: {text}", file=sys.stderr)
-
-        ds = sweep_to_store(grid, args.store, fish=fish, gait=gait, options=options,
-                            experiment=experiment, engine=args.engine, chunk_size=chunk_size,
-                            scheduler=args.scheduler, progress=progress, report=report,
-                            attrs={**extra, "command": command})
-    else:
-        ds = evaluate(grid, fish=fish, gait=gait, options=options, experiment=experiment,
-                      engine=args.engine, progress=progress)
+    try:
+        ds = _compute(args, grid, fish, gait, options, experiment, chunk_size, progress,
+                      {**extra, "command": command})
+    finally:               # an error or Ctrl-C: its line starts on a line of its own
+        if progress is not None:
+            progress.close()
     seconds = time.perf_counter() - t0
     ds.attrs.update(extra)
     ds.attrs["command"] = command
