@@ -103,7 +103,7 @@ def test_store_refuses_a_different_sweep(tmp_path):
 
 def test_identity_records_version_and_names_it(tmp_path, monkeypatch):
     sweep_to_store({"freq": [1.0]}, tmp_path / "s.zarr")
-    monkeypatch.setattr(so, "__version__", "9.9.9")
+    monkeypatch.setattr(so.identity, "__version__", "9.9.9")  # the version the identity records
     with pytest.raises(StoreError, match="labriform_version '.*' in the store, '9.9.9' here"):
         sweep_to_store({"freq": [1.0]}, tmp_path / "s.zarr")
 
