@@ -96,7 +96,7 @@ def _print(metrics, as_json, head, status, extra=None):
 
 def _simulate(args, experiment: str):
     from .. import experiments as ex
-    experiment = experiment_spec(experiment).name
+    command, experiment = experiment, experiment_spec(experiment).name
     fish, gait, options = design_from_args(args)
     res = None
     if args.engine == "reference":
@@ -122,16 +122,17 @@ def _simulate(args, experiment: str):
         diff = {}
         for k, v in metrics.items():
             o = other.get(k, math.nan)
-            diff[k] = (o - v) / abs(v) if math.isfinite(v) and v != 0 else o - v
-        extra = {f"check_{label}": other, "check_relative_difference": diff}
+            # angles [deg] absolute, everything else relative (as the engines' agreement is stated)
+            diff[k] = (o - v if k.endswith("_deg") or not (math.isfinite(v) and v != 0)
+                       else (o - v) / abs(v))
+        extra = {f"check_{label}": other, "check_difference": diff}
         if not args.json:
             print(f"check: the {label} engine differs by (relative; deg for angles)",
                   file=sys.stderr)
             for k, v in metrics.items():
                 o = other.get(k, math.nan)
-                d = o - v if k.endswith("_deg") else diff[k]
-                print(f"  {k:<24} {o:>12.6g}  {d:+.2e}", file=sys.stderr)
-    _print(metrics, args.json, header(fish, gait, options, experiment), status, extra)
+                print(f"  {k:<24} {o:>12.6g}  {diff[k]:+.2e}", file=sys.stderr)
+    _print(metrics, args.json, header(fish, gait, options, command), status, extra)
     if args.plot:
         if res is None:
             res = ex.run(experiment, fish, gait, options)
