@@ -19,7 +19,7 @@ from .layout import (B_ARC, B_H, B_PSI, B_PSIINT, B_PX, B_PY, B_THRUST, B_WORK, 
                      PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR, R_LMAX, R_PATH, R_SPEED, R_THRUST,
                      R_WORK, STOPPER_RESET, W_F, W_N, W_TMP)
 from .loads import stage
-from .step import advance, new_work, segment
+from .step import advance, new_state, segment
 
 __all__ = ["march"]
 
@@ -47,12 +47,7 @@ def march(prm, opts, Q, coef_p, coef_r, out):
         mult = 2.0
     ctx = np.array([float(nf), mult, 1.0 if relative else 0.0])
     coupled = exp != EXP_ANCHORED
-    w = new_work(2)
-    fy = np.zeros((2, 2))
-    modes = np.full(2, AT_STOP, dtype=np.int64)
-    Y = np.zeros(N_BODY)
-    strokes = np.zeros(2, dtype=np.int64)
-    forced = np.zeros(2, dtype=np.bool_)
+    w, fy, modes, Y, strokes, forced = new_state()
     track = np.array([0.0, 0.0])
     notab = np.zeros((0, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)

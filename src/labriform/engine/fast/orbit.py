@@ -33,14 +33,14 @@ import math
 
 import numpy as np
 
-from ...joint import AT_STOP, FREE
+from ...joint import FREE
 from .jit import kernel
-from .layout import (B_H, B_PX, B_PY, B_THRUST, B_WORK, EXP_TURN, F_WH, F_WX, F_WY, N_BODY,
+from .layout import (B_H, B_PX, B_PY, B_THRUST, B_WORK, EXP_TURN, F_WH, F_WX, F_WY,
                      N_TAB, O_EXPERIMENT, P_FLEX, P_K, P_MX, P_NP, P_NR, P_T0, P_TP, POWER,
                      R_FINCYC, R_LMAX, R_THRUST, R_WORK, W_F, W_N, W_TMP)
 from .loads import stage
 from .periodic import forward_body, surge_table, turn_body
-from .step import MAX_EVENTS_PER_STEP, advance, new_work, segment
+from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment
 
 __all__ = ["ORBIT_TOL", "ORBIT_MAXCYC", "contact_orbit"]
 
@@ -61,12 +61,7 @@ def contact_orbit(prm, opts, Q, coef_p, coef_r, out, maxcyc):
     T0 = prm[P_T0]
     K = int(prm[P_K])
     flex = prm[P_FLEX] != 0.0
-    w = new_work(2)
-    fy = np.zeros((2, 2))
-    modes = np.full(2, AT_STOP, dtype=np.int64)
-    Y = np.zeros(N_BODY)
-    strokes = np.zeros(2, dtype=np.int64)
-    forced = np.zeros(2, dtype=np.bool_)
+    w, fy, modes, Y, strokes, forced = new_state()
     track = np.array([0.0, 1.0])
     cap = int(prm[P_NP]) + int(prm[P_NR]) + 16 * MAX_EVENTS_PER_STEP
     tab = np.zeros((cap, N_TAB))

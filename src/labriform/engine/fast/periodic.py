@@ -28,7 +28,7 @@ from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, F_FX, F_PW
                      P_MX, P_MY, P_NP, P_NR, P_RHO, P_SA, P_T0, PATH_INVALID, PATH_STEADY,
                      PATH_TRANSIENT, POWER, R_ARC, R_DPSI, R_DUR, R_LAMC, R_LMAX, R_NEWTON,
                      R_PATH, R_SPEED, R_THRUST, R_WORK, W_F, W_G, W_Y)
-from .step import MAX_EVENTS_PER_STEP, advance, body_rhs, new_work, segment
+from .step import MAX_EVENTS_PER_STEP, advance, body_rhs, new_state, new_work, segment
 
 __all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "surge_table", "forward_periodic",
            "forward_body", "turn_periodic", "turn_body", "anchored_periodic"]
@@ -52,12 +52,7 @@ def fin_cycle_table(prm, opts, Q, nf_active, mult, coef_p, coef_r):
     cap = n_p + n_r + 16 * MAX_EVENTS_PER_STEP   # room for event sub-steps
     tab = np.zeros((cap, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)
-    w = new_work(2)
-    fy = np.zeros((2, 2))
-    modes = np.full(2, AT_STOP, dtype=np.int64)
-    Y = np.zeros(N_BODY)
-    strokes = np.zeros(2, dtype=np.int64)
-    forced = np.zeros(2, dtype=np.bool_)
+    w, fy, modes, Y, strokes, forced = new_state()
     track = np.array([0.0, 1.0])
     flex = prm[P_FLEX] != 0.0
     for seg in range(3):

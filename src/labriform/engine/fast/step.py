@@ -317,3 +317,13 @@ def new_work(nf):
     return (np.zeros((2, 2)), np.zeros((1, N_BODY)), np.zeros((4, N_CH)), np.zeros((4, 2)),
             np.zeros((1, N_TMP)), np.zeros((4, N_BODY)), np.zeros((1, N_COEF)),
             np.zeros(EXPM_SCRATCH))
+
+
+@kernel
+def new_state():
+    """Fresh state of one design at t = 0 (DESIGN §2): scratch (:func:`new_work`), fin states
+    ``fy [2, 2]`` at rest, both fins held on the stopper (``modes``), the body at rest
+    (``Y [N_BODY]``), stroke indices and the forced-reset flags of both fins."""
+    return (new_work(2), np.zeros((2, 2)), np.full(2, AT_STOP, dtype=np.int64),
+            np.zeros(N_BODY), np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.bool_))
+
