@@ -13,13 +13,11 @@ import numpy as np
 
 from ...joint import AT_LIMIT, AT_STOP, FREE
 from .jit import kernel
-from .layout import (B_ARC, B_H, B_PSI, B_PSIINT, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y,
-                     EXP_ANCHORED, EXP_TURN, F_WH, F_WX, F_WY, FLOW_RELATIVE, IDLE, N_BODY, N_TAB,
-                     O_EXPERIMENT, O_FLOW, O_NCYCLES, O_STOPPER, P_FLEX, P_K, P_LMAX, P_T0, P_TP,
-                     PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR, R_LMAX, R_PATH, R_SPEED, R_THRUST,
-                     R_WORK, STOPPER_RESET, W_F, W_N, W_TMP)
-from .loads import stage
-from .step import advance, new_state, segment
+from .layout import (B_ARC, B_PSI, B_PSIINT, B_THRUST, B_WORK, B_X, B_Y, EXP_ANCHORED, EXP_TURN,
+                     FLOW_RELATIVE, IDLE, N_BODY, N_TAB, O_EXPERIMENT, O_FLOW, O_NCYCLES,
+                     O_STOPPER, P_FLEX, P_K, P_LMAX, P_T0, PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR,
+                     R_LMAX, R_PATH, R_SPEED, R_THRUST, R_WORK, STOPPER_RESET)
+from .step import advance, new_state, segment, start_momenta
 
 __all__ = ["march"]
 
@@ -59,16 +57,9 @@ def march(prm, opts, Q, coef_p, coef_r, out):
         kw0, sw0 = K, 0
         kw1, sw1 = K + N, 0
     Yw0 = np.zeros(N_BODY)
-    # initial momenta: body at rest with the fins moving (V = 0)
-    F0 = w[W_F]
     strokes[0] = POWER
     strokes[1] = POWER if exp != EXP_TURN else IDLE
-    lam0 = np.zeros(2)
-    stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[W_N], 0,
-          w[W_TMP][0])
-    Y[B_PX] = F0[0, F_WX]
-    Y[B_PY] = F0[0, F_WY]
-    Y[B_H] = F0[0, F_WH]
+    start_momenta(ctx, opts, prm, Q, strokes, Y, w)
     k = 0
     seg = 0
     while True:

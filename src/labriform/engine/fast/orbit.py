@@ -35,12 +35,10 @@ import numpy as np
 
 from ...joint import FREE
 from .jit import kernel
-from .layout import (B_H, B_PX, B_PY, B_THRUST, B_WORK, EXP_TURN, F_WH, F_WX, F_WY,
-                     N_TAB, O_EXPERIMENT, P_FLEX, P_K, P_MX, P_NP, P_NR, P_T0, P_TP, POWER,
-                     R_FINCYC, R_LMAX, R_THRUST, R_WORK, W_F, W_N, W_TMP)
-from .loads import stage
+from .layout import (B_PX, B_THRUST, B_WORK, EXP_TURN, N_TAB, O_EXPERIMENT, P_FLEX, P_K, P_MX,
+                     P_NP, P_NR, P_T0, POWER, R_FINCYC, R_LMAX, R_THRUST, R_WORK)
 from .periodic import forward_body, surge_table, turn_body
-from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment
+from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment, start_momenta
 
 __all__ = ["ORBIT_TOL", "ORBIT_MAXCYC", "contact_orbit"]
 
@@ -66,15 +64,8 @@ def contact_orbit(prm, opts, Q, coef_p, coef_r, out, maxcyc):
     cap = int(prm[P_NP]) + int(prm[P_NR]) + 16 * MAX_EVENTS_PER_STEP
     tab = np.zeros((cap, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)
-    # initial momenta: body at rest with the fin moving (V = 0), as in the march
-    F0 = w[W_F]
     strokes[0] = POWER
-    lam0 = np.zeros(2)
-    stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[W_N], 0,
-          w[W_TMP][0])
-    Y[B_PX] = F0[0, F_WX]
-    Y[B_PY] = F0[0, F_WY]
-    Y[B_H] = F0[0, F_WH]
+    start_momenta(ctx, opts, prm, Q, strokes, Y, w)   # as the march starts
     ncyc = min(maxcyc, K)
     prev = math.inf
     found = -1

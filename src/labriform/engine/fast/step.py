@@ -327,3 +327,18 @@ def new_state():
     return (new_work(2), np.zeros((2, 2)), np.full(2, AT_STOP, dtype=np.int64),
             np.zeros(N_BODY), np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.bool_))
 
+
+@kernel
+def start_momenta(ctx, opts, prm, Q, strokes, Y, w):
+    """Momenta of the body state ``Y`` at t = 0: the body at rest (V = 0) with the fins moving
+    at the middle of their first power stroke, so ``P = sum m_p v_c`` and ``H = sum w_h``
+    (the momentum form of :func:`body_rhs`, DESIGN §3 item 7). ``strokes`` says which fins
+    beat."""
+    F0 = w[W_F]
+    lam0 = np.zeros(2)
+    stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[W_N], 0,
+          w[W_TMP][0])
+    Y[B_PX] = F0[0, F_WX]
+    Y[B_PY] = F0[0, F_WY]
+    Y[B_H] = F0[0, F_WH]
+
