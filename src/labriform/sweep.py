@@ -42,7 +42,8 @@ _FAILED = dsp.STATUS_CODES["integration_failure"]
 
 def _reference_point(fish: Fish, gait: Gait, options: ModelOptions, experiment: str
                      ) -> dict[str, float]:
-    from . import experiments as ex  # noqa: PLC0415 (lazy: keeps scipy/xarray of the reference off a fast-only import)
+    # lazy: a fast-engine sweep never pays for importing the reference path (scipy.integrate)
+    from . import experiments as ex
     r = ex.run(experiment, fish, gait, options, keep_series=False)
     return {k: float(getattr(r, k)) for k in dsp.METRICS[experiment]}
 
