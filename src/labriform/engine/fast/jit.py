@@ -29,7 +29,7 @@ from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
 
-__all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "drop_stale_cache", "jit", "kernel",
+__all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_cache", "jit", "kernel",
            "stroke_servo", "fin_frame", "frame_derivatives",
            "velocity_coefficients", "point_position", "fin_centre", "gauss_node", "gauss_weight",
            "span_moments_of", "locked_terms", "held", "feathering_moment", "drag_loads", "inertial_rates",
@@ -45,6 +45,19 @@ FASTMATH = {"reassoc", "contract", "nsz"}
 PHYSICS_MODULES = ("kinematics", "hydro", "joint", "body")
 
 
+def source_digest() -> str:
+    """sha256 of every source the kernels are compiled from (this package and
+    :data:`PHYSICS_MODULES`)."""
+    here = Path(__file__).resolve().parent
+    core = here.parents[1]
+    sources = sorted(here.glob("*.py")) + [core / f"{m}.py" for m in PHYSICS_MODULES]
+    h = hashlib.sha256()
+    for path in sources:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def drop_stale_cache() -> bool:
     """Delete the cached kernels if any source they are compiled from changed; True if it did.
 
@@ -56,12 +69,7 @@ def drop_stale_cache() -> bool:
         return False
     here = Path(__file__).resolve().parent
     core = here.parents[1]
-    sources = sorted(here.glob("*.py")) + [core / f"{m}.py" for m in PHYSICS_MODULES]
-    h = hashlib.sha256()
-    for path in sources:
-        h.update(path.name.encode())
-        h.update(path.read_bytes())
-    digest = h.hexdigest()
+    digest = source_digest()
     stamp = here / "__pycache__" / "kernel-sources.sha256"
     try:
         if stamp.is_file() and stamp.read_text() == digest:

@@ -22,6 +22,7 @@ from ... import metrics as mt
 from ...designspace import EXPERIMENTS, STATUS_CODES, canonical_name
 from ...params import Body, FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
+from .warm import ensure_compiled
 from .drivers import run_batch, run_serial
 from .orbit import ORBIT_MAXCYC
 
@@ -207,7 +208,13 @@ def _leggauss(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
               progress: Callable[[int, int], None] | None = None) -> np.ndarray:
-    """Run the kernel over parameter rows, ``chunk`` designs per call; raw outputs ``(n, N_OUT)``."""
+    """Run the kernel over parameter rows, ``chunk`` designs per call; raw outputs ``(n, N_OUT)``.
+
+    The first call in a process makes sure the kernels are in numba's cache, compiling them in
+    a child process if not (:func:`.warm.ensure_compiled`), so that every process runs the same
+    object code and results are bitwise the same across processes.
+    """
+    ensure_compiled()
     xs, ws = _leggauss(int(opts[K.O_NSPAN]))
     xc, wc = _leggauss(int(opts[K.O_NCHORD]))
     n = P.shape[0]

@@ -1,0 +1,42 @@
+"""Every process runs the same compiled kernels (labriform.engine.fast.warm).
+
+The kernels are compiled in a child process and loaded from numba's cache, because numba's
+in-process JIT and its cached object code round the fastmath blade-element sums differently:
+without this, a sweep resumed in a new process, or spread over workers, would not be bitwise
+equal to one run in a single process.
+"""
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from labriform.engine.fast import jit, table, warm
+
+_CODE = ("import json, numpy as np, labriform as lf\n"
+         "ds = lf.evaluate_points({'freq': np.linspace(0.5, 3, 6), 'K_S': np.geomspace(1e-5, 1e-3, 6)},"
+         " options=lf.ModelOptions(stopper='contact'))\n"
+         "print(json.dumps({k: ds[k].values.tobytes().hex() for k in ds.data_vars}))\n")
+
+
+def test_the_kernels_are_compiled_once_for_the_current_sources():
+    table.evaluate_points({"freq": np.array([1.0])}, 1, fish=table.Fish(), gait=table.Gait(),
+                          options=table.ModelOptions(), experiment="forward")
+    stamp = warm._stamp()
+    assert stamp.is_file() and stamp.read_text() == jit.source_digest()
+    # with the stamp current, nothing is compiled again
+    warm._done = False
+    assert warm.ensure_compiled() is False
+
+
+def test_two_processes_give_bitwise_the_same_numbers():
+    # the contact stopper's marches amplify any difference of rounding ~1e9-fold
+    runs = [subprocess.run([sys.executable, "-c", _CODE], capture_output=True, text=True,
+                           check=True).stdout for _ in range(2)]
+    a, b = (json.loads(r) for r in runs)
+    assert a == b
+    # and this process (which compiled nothing itself) agrees with both
+    import labriform as lf
+    ds = lf.evaluate_points({"freq": np.linspace(0.5, 3, 6), "K_S": np.geomspace(1e-5, 1e-3, 6)},
+                            options=lf.ModelOptions(stopper="contact"))
+    assert {k: ds[k].values.tobytes().hex() for k in ds.data_vars} == a
