@@ -18,7 +18,8 @@ from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_
 from .loads import quad_nodes
 from .march import march
 from .orbit import contact_orbit
-from .periodic import anchored_periodic, forward_periodic, turn_periodic
+from .periodic import anchored_periodic, forward_periodic
+from .turning import turn_periodic
 
 __all__ = ["run_design", "run_batch", "run_serial"]
 

@@ -37,7 +37,8 @@ from ...joint import FREE
 from .jit import kernel
 from .layout import (B_PX, B_THRUST, B_WORK, EXP_TURN, N_TAB, O_EXPERIMENT, P_FLEX, P_K, P_MX,
                      P_NP, P_NR, P_T0, POWER, R_FINCYC, R_LMAX, R_THRUST, R_WORK)
-from .periodic import forward_body, surge_table, turn_body
+from .periodic import forward_body, surge_table
+from .turning import turn_body
 from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment, start_momenta
 
 __all__ = ["ORBIT_TOL", "ORBIT_MAXCYC", "contact_orbit"]

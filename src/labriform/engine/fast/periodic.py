@@ -21,17 +21,15 @@ import math
 import numpy as np
 
 from ...joint import AT_STOP
-from .etd import matmul
 from .jit import kernel
-from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, F_FX, F_PW, F_TH, F_WH,
-                     F_WX, F_WY, N_BODY, N_TAB, N_TAB_CH, O_NCYCLES, P_CD, P_FLEX, P_JZ, P_K,
-                     P_MX, P_MY, P_NP, P_NR, P_RHO, P_SA, P_T0, PATH_INVALID, PATH_STEADY,
-                     PATH_TRANSIENT, POWER, R_ARC, R_DPSI, R_DUR, R_LAMC, R_LMAX, R_NEWTON,
-                     R_PATH, R_SPEED, R_THRUST, R_WORK, W_F, W_G, W_Y)
-from .step import MAX_EVENTS_PER_STEP, advance, body_rhs, new_state, new_work, segment
+from .layout import (B_THRUST, B_WORK, F_FX, F_WX, N_TAB, N_TAB_CH, O_NCYCLES, P_CD, P_FLEX,
+                     P_K, P_MX, P_NP, P_NR, P_RHO, P_SA, P_T0, PATH_INVALID,
+                     PATH_STEADY, PATH_TRANSIENT, POWER, R_LAMC, R_LMAX,
+                     R_NEWTON, R_PATH, R_SPEED, R_THRUST, R_WORK)
+from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment
 
 __all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "surge_table", "forward_periodic",
-           "forward_body", "turn_periodic", "turn_body", "anchored_periodic"]
+           "forward_body", "anchored_periodic"]
 
 #: a transient counts as decayed when its estimated remainder at the window start is below this
 #: fraction of the steady state (the metrics' tolerances are 1e-3 and coarser)
@@ -126,31 +124,6 @@ def replay_1d(u, st, prm, want_deriv):
     return u, X, du
 
 
-@kernel(_nrt=False)
-def replay_3d(Y, tab, ns, prm, w):
-    """One cycle of the planar body (eqs 23-31, momentum form) over a forcing table; in place."""
-    Gst = w[W_G]
-    Ys = w[W_Y][0]
-    F = w[W_F]
-    for r in range(ns):
-        h = tab[r, 0]
-        for st in range(4):
-            if st == 0:
-                for k in range(N_BODY):
-                    Ys[k] = Y[k]
-            else:
-                fac = h if st == 3 else 0.5 * h
-                for k in range(N_BODY):
-                    Ys[k] = Y[k] + fac * Gst[st - 1, k]
-            for c in range(N_TAB_CH):
-                F[0, c] = tab[r, 1 + N_TAB_CH * st + c]
-            F[0, F_PW] = 0.0
-            F[0, F_TH] = 0.0
-            body_rhs(Ys, F, 0, prm, Gst, st)
-        for k in range(N_BODY):
-            Y[k] = Y[k] + h / 6.0 * (Gst[0, k] + 2.0 * Gst[1, k] + 2.0 * Gst[2, k] + Gst[3, k])
-
-
 @kernel
 def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
     tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
@@ -215,131 +188,6 @@ def forward_body(st, prm, opts, u_start, K, out):
         u, X, du = replay_1d(u, st, prm, False)
         Xs += X
     out[R_SPEED] = Xs / (N * T0)
-    out[R_PATH] = PATH_TRANSIENT
-
-
-@kernel
-def solve3(M, b):
-    """Solve the 3x3 system ``M x = b`` by Cramer's rule (NaN if singular)."""
-    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-    x = np.empty(3)
-    for c in range(3):
-        A = M.copy()
-        for r in range(3):
-            A[r, c] = b[r]
-        x[c] = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
-                - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
-                + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])) / det
-    return x
-
-
-@kernel
-def turn_periodic(prm, opts, Q, coef_p, coef_r, out):
-    tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 1.0, coef_p, coef_r)
-    out[R_LMAX] = lmax
-    out[R_WORK] = work
-    out[R_THRUST] = thrust / prm[P_T0]
-    if ns < 0:
-        out[R_PATH] = PATH_INVALID
-        out[R_DPSI] = np.nan
-        return
-    Y0 = np.zeros(N_BODY)
-    Y0[B_PX] = tab[0, 1 + F_WX]      # stage 0 of the first step: the fins' momenta at t = 0
-    Y0[B_PY] = tab[0, 1 + F_WY]
-    Y0[B_H] = tab[0, 1 + F_WH]
-    turn_body(tab, ns, prm, opts, Y0, int(prm[P_K]), out)
-
-
-@kernel
-def turn_body(tab, ns, prm, opts, Y0, K, out):
-    """The planar body over the periodic table from ``Y0`` with ``K`` settling cycles left:
-    Newton on the cycle map of ``(P_x, P_y, H)`` where the transient has provably died
-    (``||J^K||`` below :data:`TRANSIENT_TOL`), the protocol replayed where not."""
-    T0 = prm[P_T0]
-    N = opts[O_NCYCLES]
-    w = new_work(2)
-    # Newton on the cycle map of (P_x, P_y, H), with a finite-difference Jacobian
-    x = Y0[:3].copy()
-    Y = Y0.copy()
-    for _ in range(3):           # a few cycles from the start for the initial guess
-        Y[3:] = 0.0
-        replay_3d(Y, tab, ns, prm, w)
-    x[:] = Y[:3]
-    scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
-    J = np.zeros((3, 3))
-    ok = False
-    it = 0
-    fx = np.zeros(3)
-    for it in range(1, NEWTON_MAXIT + 1):
-        Y[:3] = x
-        Y[3:] = 0.0
-        replay_3d(Y, tab, ns, prm, w)
-        for k in range(3):
-            fx[k] = Y[k] - x[k]
-        for c in range(3):
-            eps = 1e-7 * (abs(x[c]) + scale[c])
-            Y[:3] = x
-            Y[c] += eps
-            Y[3:] = 0.0
-            replay_3d(Y, tab, ns, prm, w)
-            for k in range(3):
-                J[k, c] = (Y[k] - x[k] - fx[k]) / eps
-        # solve (J - I) dx = -f, i.e. (I - J) dx = f
-        M = np.eye(3) - J
-        dx = solve3(M, fx)
-        if not (math.isfinite(dx[0]) and math.isfinite(dx[1]) and math.isfinite(dx[2])):
-            break
-        small = True
-        for k in range(3):
-            x[k] += dx[k]
-            if abs(dx[k]) > 1e-12 * (abs(x[k]) + scale[k]):
-                small = False
-        if small:
-            ok = True
-            break
-    out[R_NEWTON] = it
-    # contraction over the settling cycles: ||J^K|| (J at the fixed point)
-    decayed = False
-    if ok:
-        res = np.eye(3)
-        base = J.copy()
-        tmp3 = np.empty((3, 3))
-        e = K
-        while e > 0:               # J^K by repeated squaring
-            if e & 1:
-                matmul(res, base, 3, tmp3)
-                res[:, :] = tmp3
-            matmul(base, base, 3, tmp3)
-            base[:, :] = tmp3
-            e >>= 1
-        Jk = res
-        nrm = 0.0
-        for a in range(3):
-            for b in range(3):
-                nrm = max(nrm, abs(Jk[a, b]) * scale[b] / scale[a])
-        out[R_LAMC] = nrm
-        decayed = nrm < TRANSIENT_TOL / 10.0
-    if decayed:
-        Y[:3] = x
-        Y[3:] = 0.0
-        replay_3d(Y, tab, ns, prm, w)
-        out[R_DPSI] = N * Y[B_PSI]
-        out[R_ARC] = N * Y[B_ARC]
-        out[R_DUR] = N * T0
-        out[R_PATH] = PATH_STEADY
-        return
-    Y[:] = Y0
-    for _ in range(K):
-        replay_3d(Y, tab, ns, prm, w)
-    psi1 = Y[B_PSI]
-    arc1 = Y[B_ARC]
-    for _ in range(N):
-        replay_3d(Y, tab, ns, prm, w)
-    out[R_DPSI] = Y[B_PSI] - psi1
-    out[R_ARC] = Y[B_ARC] - arc1
-    out[R_DUR] = N * T0
     out[R_PATH] = PATH_TRANSIENT
 
 

@@ -1,0 +1,295 @@
+"""The periodic shortcut for turning: the planar body (surge, sway, yaw) over the forcing table.
+
+The left fin beats, the right one rests (DESIGN §3 item 15); the fin's forcing table is one
+cycle (:func:`.periodic.fin_cycle_table`). The body's periodic orbit is found by Newton's method
+on the cycle map of ``(P_x, P_y, H)`` (Jacobian exact for the discrete map, by a tangent-linear
+replay) where the transient from rest has provably died by the metric window
+(:data:`.periodic.TRANSIENT_TOL`); elsewhere the reference protocol is replayed cycle by cycle.
+Only the momenta, the heading and the arc length are replayed (:func:`replay_turn`): nothing in
+the cycle map depends on the position.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .etd import matmul
+from .jit import kernel
+from .layout import (B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY, N_BODY,
+                     N_TAB_CH, O_NCYCLES, PATH_INVALID, PATH_STEADY, PATH_TRANSIENT, P_CD, P_CL,
+                     P_CM, P_JZ, P_K, P_MX, P_MY, P_RHO, P_SA, P_T0, R_ARC, R_DPSI, R_DUR, R_LAMC,
+                     R_LMAX, R_NEWTON, R_PATH, R_THRUST, R_WORK, W_F, W_G, W_Y)
+from .periodic import NEWTON_MAXIT, TRANSIENT_TOL, fin_cycle_table
+from .step import body_rhs
+
+__all__ = ["replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body"]
+
+
+@kernel(_nrt=False)
+def replay_3d(Y, tab, ns, prm, w):
+    """One cycle of the planar body (eqs 23-31, momentum form) over a forcing table; in place."""
+    Gst = w[W_G]
+    Ys = w[W_Y][0]
+    F = w[W_F]
+    for r in range(ns):
+        h = tab[r, 0]
+        for st in range(4):
+            if st == 0:
+                for k in range(N_BODY):
+                    Ys[k] = Y[k]
+            else:
+                fac = h if st == 3 else 0.5 * h
+                for k in range(N_BODY):
+                    Ys[k] = Y[k] + fac * Gst[st - 1, k]
+            for c in range(N_TAB_CH):
+                F[0, c] = tab[r, 1 + N_TAB_CH * st + c]
+            F[0, F_PW] = 0.0
+            F[0, F_TH] = 0.0
+            body_rhs(Ys, F, 0, prm, Gst, st)
+        for k in range(N_BODY):
+            Y[k] = Y[k] + h / 6.0 * (Gst[0, k] + 2.0 * Gst[1, k] + 2.0 * Gst[2, k] + Gst[3, k])
+
+
+@kernel(_nrt=False)
+def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
+    """One cycle of the planar body over a forcing table, reduced to what the turning metrics
+    read: the momenta ``x = (P_x, P_y, H)`` (in place), returning ``(int omega dt, int |V| dt)``.
+
+    The same RK4 over the same stages as :func:`replay_3d` (eqs 23-28, momentum form); the
+    world position, work and thrust are not carried (nothing in the cycle map depends on
+    them), and the drag's ``cos beta, sin beta`` of ``beta = atan(V_y / V_x)`` are written as
+    ``|V_x| / |V|, sgn(V_x) V_y / |V|`` (the same numbers to roundoff). With ``want_jac`` the
+    exact derivative of this discrete map, ``d x_end / d x``, is carried along (tangent-linear
+    RK4) into ``Jc`` (3 x 3); ``Ds`` (4 x 3 x 3) and ``A`` (3 x 3) are scratch.
+    """
+    mx = prm[P_MX]
+    my = prm[P_MY]
+    jz = prm[P_JZ]
+    cD = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD]
+    cL = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CL]
+    cM = prm[P_CM]
+    imx = 1.0 / mx
+    imy = 1.0 / my
+    ijz = 1.0 / jz
+    px = x[0]
+    py = x[1]
+    hh_ = x[2]
+    psi = 0.0
+    arc = 0.0
+    if want_jac:
+        for a in range(3):
+            for b in range(3):
+                Jc[a, b] = 1.0 if a == b else 0.0
+    for r in range(ns):
+        h = tab[r, 0]
+        sx0 = 0.0
+        sy0 = 0.0
+        sh0 = 0.0
+        kx = 0.0
+        ky = 0.0
+        kh = 0.0
+        om_sum = 0.0
+        v_sum = 0.0
+        for st in range(4):
+            if st == 0:
+                ysx = px
+                ysy = py
+                ysh = hh_
+            else:
+                fac = h if st == 3 else 0.5 * h
+                ysx = px + fac * kx
+                ysy = py + fac * ky
+                ysh = hh_ + fac * kh
+            base = 1 + N_TAB_CH * st
+            Vx = (ysx - tab[r, base + F_WX]) / mx
+            Vy = (ysy - tab[r, base + F_WY]) / my
+            om = (ysh - tab[r, base + F_WH]) / jz
+            V2 = Vx * Vx + Vy * Vy
+            V = math.sqrt(V2)
+            if Vy == 0.0:
+                beta = 0.0
+            elif Vx == 0.0:
+                beta = math.copysign(0.5 * math.pi, Vy)
+            else:
+                beta = math.atan(Vy / Vx)
+            dx = -cD * V * Vx + cL * beta * V * Vy
+            dy = -cD * V * Vy - cL * beta * V * Vx
+            md = -cM * om * abs(om)
+            kx = my * Vy * om + tab[r, base + F_FX] + dx
+            ky = -mx * Vx * om + tab[r, base + F_FY] + dy
+            kh = tab[r, base + F_M] + md
+            wgt = 1.0 if (st == 0 or st == 3) else 2.0
+            sx0 += wgt * kx
+            sy0 += wgt * ky
+            sh0 += wgt * kh
+            om_sum += wgt * om
+            v_sum += wgt * V
+            if want_jac:
+                # A = d(k)/d(V_x, V_y, omega)
+                if V > 0.0:
+                    iv = 1.0 / V
+                    b2 = iv * iv
+                    dVVx_x = V + Vx * Vx * iv
+                    dVVx_y = Vx * Vy * iv
+                    dVVy_y = V + Vy * Vy * iv
+                    db_x = -Vy * b2
+                    db_y = Vx * b2
+                    A[0, 0] = -cD * dVVx_x + cL * (db_x * V * Vy + beta * dVVx_y)
+                    A[0, 1] = -cD * dVVx_y + cL * (db_y * V * Vy + beta * dVVy_y) + my * om
+                    A[1, 0] = -cD * dVVx_y - cL * (db_x * V * Vx + beta * dVVx_x) - mx * om
+                    A[1, 1] = -cD * dVVy_y - cL * (db_y * V * Vx + beta * dVVx_y)
+                else:
+                    A[0, 0] = 0.0
+                    A[0, 1] = my * om
+                    A[1, 0] = -mx * om
+                    A[1, 1] = 0.0
+                A[0, 2] = my * Vy
+                A[1, 2] = -mx * Vx
+                A[2, 0] = 0.0
+                A[2, 1] = 0.0
+                A[2, 2] = -2.0 * cM * abs(om)
+                fac = 0.0 if st == 0 else (h if st == 3 else 0.5 * h)
+                for b in range(3):
+                    t0 = Jc[0, b] + (fac * Ds[st - 1, 0, b] if st > 0 else 0.0)
+                    t1 = Jc[1, b] + (fac * Ds[st - 1, 1, b] if st > 0 else 0.0)
+                    t2 = Jc[2, b] + (fac * Ds[st - 1, 2, b] if st > 0 else 0.0)
+                    u0 = t0 * imx
+                    u1 = t1 * imy
+                    u2 = t2 * ijz
+                    for a in range(3):
+                        Ds[st, a, b] = A[a, 0] * u0 + A[a, 1] * u1 + A[a, 2] * u2
+        px = px + h / 6.0 * sx0
+        py = py + h / 6.0 * sy0
+        hh_ = hh_ + h / 6.0 * sh0
+        psi += h / 6.0 * om_sum
+        arc += h / 6.0 * v_sum
+        if want_jac:
+            for a in range(3):
+                for b in range(3):
+                    Jc[a, b] += h / 6.0 * (Ds[0, a, b] + 2.0 * Ds[1, a, b] + 2.0 * Ds[2, a, b]
+                                           + Ds[3, a, b])
+    x[0] = px
+    x[1] = py
+    x[2] = hh_
+    return psi, arc
+
+
+@kernel
+def solve3(M, b):
+    """Solve the 3x3 system ``M x = b`` by Cramer's rule (NaN if singular)."""
+    det = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+           - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+           + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+    x = np.empty(3)
+    for c in range(3):
+        A = M.copy()
+        for r in range(3):
+            A[r, c] = b[r]
+        x[c] = (A[0, 0] * (A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+                - A[0, 1] * (A[1, 0] * A[2, 2] - A[1, 2] * A[2, 0])
+                + A[0, 2] * (A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0])) / det
+    return x
+
+
+@kernel
+def turn_periodic(prm, opts, Q, coef_p, coef_r, out):
+    tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 1.0, coef_p, coef_r)
+    out[R_LMAX] = lmax
+    out[R_WORK] = work
+    out[R_THRUST] = thrust / prm[P_T0]
+    if ns < 0:
+        out[R_PATH] = PATH_INVALID
+        out[R_DPSI] = np.nan
+        return
+    Y0 = np.zeros(N_BODY)
+    Y0[B_PX] = tab[0, 1 + F_WX]      # stage 0 of the first step: the fins' momenta at t = 0
+    Y0[B_PY] = tab[0, 1 + F_WY]
+    Y0[B_H] = tab[0, 1 + F_WH]
+    turn_body(tab, ns, prm, opts, Y0, int(prm[P_K]), out)
+
+
+@kernel
+def turn_body(tab, ns, prm, opts, Y0, K, out):
+    """The planar body over the periodic table from ``Y0`` with ``K`` settling cycles left:
+    Newton on the cycle map of ``(P_x, P_y, H)`` where the transient has provably died
+    (``||J^K||`` below :data:`TRANSIENT_TOL`), the protocol replayed where not.
+
+    The cycle map and its exact Jacobian ``J`` come from one tangent-linear replay
+    (:func:`replay_turn`) per Newton iteration; the heading and the arc length are the only
+    parts of the state the metrics read, and nothing in the map depends on them."""
+    T0 = prm[P_T0]
+    N = opts[O_NCYCLES]
+    Ds = np.empty((4, 3, 3))
+    A = np.empty((3, 3))
+    x = Y0[:3].copy()
+    y = x.copy()
+    J = np.zeros((3, 3))
+    for _ in range(3):           # a few cycles from the start for the initial guess
+        replay_turn(x, tab, ns, prm, False, J, Ds, A)
+    scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
+    ok = False
+    it = 0
+    fx = np.zeros(3)
+    for it in range(1, NEWTON_MAXIT + 1):
+        y[:] = x
+        replay_turn(y, tab, ns, prm, True, J, Ds, A)
+        for k in range(3):
+            fx[k] = y[k] - x[k]
+        # solve (J - I) dx = -f, i.e. (I - J) dx = f
+        M = np.eye(3) - J
+        dx = solve3(M, fx)
+        if not (math.isfinite(dx[0]) and math.isfinite(dx[1]) and math.isfinite(dx[2])):
+            break
+        small = True
+        for k in range(3):
+            x[k] += dx[k]
+            if abs(dx[k]) > 1e-12 * (abs(x[k]) + scale[k]):
+                small = False
+        if small:
+            ok = True
+            break
+    out[R_NEWTON] = it
+    # contraction over the settling cycles: ||J^K|| (J at the fixed point)
+    decayed = False
+    if ok:
+        res = np.eye(3)
+        base = J.copy()
+        tmp3 = np.empty((3, 3))
+        e = K
+        while e > 0:               # J^K by repeated squaring
+            if e & 1:
+                matmul(res, base, 3, tmp3)
+                res[:, :] = tmp3
+            matmul(base, base, 3, tmp3)
+            base[:, :] = tmp3
+            e >>= 1
+        Jk = res
+        nrm = 0.0
+        for a in range(3):
+            for b in range(3):
+                nrm = max(nrm, abs(Jk[a, b]) * scale[b] / scale[a])
+        out[R_LAMC] = nrm
+        decayed = nrm < TRANSIENT_TOL / 10.0
+    if decayed:
+        y[:] = x
+        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A)
+        out[R_DPSI] = N * dpsi
+        out[R_ARC] = N * arc
+        out[R_DUR] = N * T0
+        out[R_PATH] = PATH_STEADY
+        return
+    y[:] = Y0[:3]
+    for _ in range(K):
+        replay_turn(y, tab, ns, prm, False, J, Ds, A)
+    psi_w = 0.0
+    arc_w = 0.0
+    for _ in range(N):
+        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A)
+        psi_w += dpsi
+        arc_w += arc
+    out[R_DPSI] = psi_w
+    out[R_ARC] = arc_w
+    out[R_DUR] = N * T0
+    out[R_PATH] = PATH_TRANSIENT
