@@ -214,12 +214,16 @@ def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
     a child process if not (:func:`.warm.ensure_compiled`), so that every process runs the same
     object code and results are bitwise the same across processes.
     """
-    ensure_compiled()
     xs, ws = _leggauss(int(opts[K.O_NSPAN]))
     xc, wc = _leggauss(int(opts[K.O_NCHORD]))
     n = P.shape[0]
     out = np.full((n, K.N_OUT), np.nan)
     chunk = max(1, int(chunk))
+    # the entry points this call uses (a one-design command compiles only the serial one):
+    # the sizes of its full chunks and of its last one
+    if n:
+        for size in {min(chunk, n), n - (math.ceil(n / chunk) - 1) * chunk}:
+            ensure_compiled("serial" if size <= SERIAL_MAX else "parallel")
     for a in range(0, n, chunk):
         b = min(n, a + chunk)
         run = run_serial if b - a <= SERIAL_MAX else run_batch

@@ -29,55 +29,62 @@ from .jit import source_digest
 
 __all__ = ["ensure_compiled", "STAMP_NAME"]
 
-#: the stamp (beside numba's cache) holding the digest of the sources last compiled
-STAMP_NAME = "kernels-compiled.sha256"
+#: the stamp (beside numba's cache) holding the digest of the sources last compiled, per entry
+#: point (``{}`` is ``serial`` or ``parallel``)
+STAMP_NAME = "kernels-compiled-{}.sha256"
 #: set in the child's environment so that it compiles for itself
 _CHILD = "LABRIFORM_COMPILING_KERNELS"
-#: compiled (or found compiled) in this process already
-_done = False
+#: entry points compiled (or found compiled) in this process already
+_done: set[str] = set()
 
-_CHILD_CODE = (
-    "import numpy as np\n"
-    "from labriform.engine.fast import table\n"
-    "table.warmup()\n"
-    # a batch above SERIAL_MAX compiles the parallel entry point too
-    "table.evaluate_points({'freq': np.linspace(1.0, 2.0, table.SERIAL_MAX + 1)},\n"
-    "                      table.SERIAL_MAX + 1, fish=table.Fish(), gait=table.Gait(),\n"
-    "                      options=table.ModelOptions(), experiment='forward')\n")
+#: what the child runs to compile each entry point: the serial one (batches up to SERIAL_MAX,
+#: e.g. one design of the CLI) and the parallel one (a batch above SERIAL_MAX)
+_CHILD_CODE = {
+    "serial": "from labriform.engine.fast import table\ntable.warmup()\n",
+    "parallel": (
+        "import numpy as np\n"
+        "from labriform.engine.fast import table\n"
+        "n = table.SERIAL_MAX + 1\n"
+        "table.evaluate_points({'freq': np.linspace(1.0, 2.0, n)}, n, fish=table.Fish(),\n"
+        "                      gait=table.Gait(), options=table.ModelOptions(),\n"
+        "                      experiment='forward')\n"),
+}
 
 
-def _stamp() -> Path:
-    return Path(__file__).resolve().parent / "__pycache__" / STAMP_NAME
+def _stamp(entry: str = "serial") -> Path:
+    return Path(__file__).resolve().parent / "__pycache__" / STAMP_NAME.format(entry)
 
 
-def ensure_compiled() -> bool:
-    """Make sure numba's cache holds the kernels for the current sources; True if it compiled.
+def ensure_compiled(entry: str = "serial") -> bool:
+    """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"`` or
+    ``"parallel"``) for the current sources; True if it compiled it.
 
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
-    global _done
-    if _done or os.environ.get(_CHILD) or numba.config.DISABLE_JIT or numba.config.CACHE_DIR:
-        _done = True
+    if entry in _done:
         return False
-    stamp = _stamp()
+    if os.environ.get(_CHILD) or numba.config.DISABLE_JIT or numba.config.CACHE_DIR:
+        _done.add(entry)
+        return False
+    stamp = _stamp(entry)
     digest = source_digest()
     try:
         if stamp.is_file() and stamp.read_text() == digest:
-            _done = True
+            _done.add(entry)
             return False
         stamp.parent.mkdir(exist_ok=True)
         probe = stamp.with_suffix(".probe")
         probe.write_text("")
         probe.unlink()
     except OSError:          # no writable cache beside the sources: compile in-process
-        _done = True
+        _done.add(entry)
         return False
     env = dict(os.environ, **{_CHILD: "1"})
-    r = subprocess.run([sys.executable, "-c", _CHILD_CODE], env=env, capture_output=True,
+    r = subprocess.run([sys.executable, "-c", _CHILD_CODE[entry]], env=env, capture_output=True,
                        text=True)
     if r.returncode != 0:
         last = (r.stderr.strip().splitlines() or ["no output"])[-1]
         raise RuntimeError(f"compiling the fast engine's kernels failed: {last}")
     stamp.write_text(digest)
-    _done = True
+    _done.add(entry)
     return True
