@@ -11,7 +11,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from ..designspace import STATUS, STATUS_CODES, check_value
+from ..designspace import STATUS, STATUS_CODES, bound, check_value
 from ..io import Config, apply_option, load_config
 from ..params import JOINTS, Gait, ModelOptions, ParameterError, joint_preset, paper_fish
 
@@ -32,12 +32,13 @@ def add_design_arguments(p: argparse.ArgumentParser, *, gait: bool = True) -> No
     p.add_argument("--joint", help="joint preset: JF1, JF2, JF3, JF4 or rigid (default JF1, "
                                    "or the config file's; naming the config's own joint keeps it)")
     if gait:
-        p.add_argument("--freq", help="effective fin-beat frequency [Hz], in [0.05, 20] "
-                                      "(default 1)")
-        p.add_argument("--amplitude", help="servo amplitude gamma_A [deg], in [0.5, 85] "
-                                           "(default 25)")
-        p.add_argument("--pr", help="power/recovery stroke speed ratio P/R, in [0.1, 10] "
-                                    "(default 1)")
+        # the ranges come from the bounds table, so the help cannot drift from the checks
+        p.add_argument("--freq", help="effective fin-beat frequency, "
+                                      f"{bound('freq').range_text()} (default 1)")
+        p.add_argument("--amplitude", help="servo amplitude gamma_A, "
+                                           f"{bound('amplitude').range_text()} (default 25)")
+        p.add_argument("--pr", help="power/recovery stroke speed ratio P/R, "
+                                    f"{bound('pr').range_text()} (default 1)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="model option, e.g. stopper=contact, aoa=3d, flow=relative, "
                         "body_moment=full, servo_rate_limit_deg_s=200, n_span=12 (repeatable)")
