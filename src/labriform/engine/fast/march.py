@@ -17,7 +17,7 @@ from .layout import (B_ARC, B_PSI, B_PSIINT, B_THRUST, B_WORK, B_X, B_Y, EXP_ANC
                      FLOW_RELATIVE, IDLE, N_BODY, N_TAB, O_EXPERIMENT, O_FLOW, O_NCYCLES,
                      O_STOPPER, P_FLEX, P_K, P_LMAX, P_T0, PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR,
                      R_LMAX, R_PATH, R_SPEED, R_THRUST, R_WORK, STOPPER_RESET)
-from .step import advance, new_state, segment, start_momenta
+from .step import advance, new_state, reset_fin, segment, start_momenta
 
 __all__ = ["march"]
 
@@ -82,9 +82,7 @@ def march(prm, opts, Q, coef_p, coef_r, out):
                 strokes[i] = stroke
                 forced[i] = (reset and stroke == POWER) or not flex
             if seg == 2 and reset and strokes[i] == POWER and modes[i] != AT_STOP:
-                fy[i, 0] = 0.0      # reset (DESIGN §3 item 6); P is continuous across it
-                fy[i, 1] = 0.0
-                modes[i] = AT_STOP
+                reset_fin(fy, modes, i)
         H = dur / nst
         cf = coef_p if stroke == POWER else coef_r
         for j in range(nst):

@@ -26,7 +26,7 @@ from .layout import (B_THRUST, B_WORK, F_FX, F_WX, N_TAB, N_TAB_CH, O_NCYCLES, P
                      P_K, P_MX, P_NP, P_NR, P_RHO, P_SA, P_T0, PATH_INVALID,
                      PATH_STEADY, PATH_TRANSIENT, POWER, R_LAMC, R_LMAX,
                      R_NEWTON, R_PATH, R_SPEED, R_THRUST, R_WORK)
-from .step import MAX_EVENTS_PER_STEP, advance, new_state, segment
+from .step import MAX_EVENTS_PER_STEP, advance, new_state, reset_fin, segment
 
 __all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "surge_table", "forward_periodic",
            "forward_body", "anchored_periodic"]
@@ -61,9 +61,7 @@ def fin_cycle_table(prm, opts, Q, nf_active, mult, coef_p, coef_r):
         if seg == 2:
             for i in range(2):
                 if modes[i] != AT_STOP:      # reset at the power stroke's start (item 6)
-                    fy[i, 0] = 0.0
-                    fy[i, 1] = 0.0
-                    modes[i] = AT_STOP
+                    reset_fin(fy, modes, i)
         H = dur / nst
         cf = coef_p if stroke == POWER else coef_r
         for j in range(nst):

@@ -342,3 +342,13 @@ def start_momenta(ctx, opts, prm, Q, strokes, Y, w):
     Y[B_PY] = F0[0, F_WY]
     Y[B_H] = F0[0, F_WH]
 
+
+@kernel(_nrt=False)
+def reset_fin(fy, modes, i):
+    """The stopper reset of DESIGN §3 item 6 at a power stroke's start: fin ``i`` back on its
+    stopper at rest (Lambda = Lambda_dot = 0). The body's momentum variables are continuous
+    across it (the impulse is folded into them, see :func:`body_rhs`)."""
+    fy[i, 0] = 0.0
+    fy[i, 1] = 0.0
+    modes[i] = AT_STOP
+
