@@ -533,7 +533,15 @@ def test_ctrl_c_at_any_moment_is_one_line_and_130(delay):
         return
     if p.returncode == -2 and not err:  # before the interpreter installed its handler: the
         return                          # default action, which the shell reports as 130
-    assert p.returncode == 130 and err.splitlines() == ["labriform: interrupted"], err
+    frames = [ln.split('"')[1] for ln in err.splitlines() if ln.lstrip().startswith('File "')]
+    ours = [f for f in frames if "/labriform/" in f
+            and not f.endswith(("/labriform/__init__.py", "/labriform/_version.py"))]
+    if p.returncode in (1, -2) and err.rstrip().endswith("KeyboardInterrupt") and not ours:
+        # the interpreter's own start-up (site, runpy, the package's two-line __init__ that
+        # runpy runs before __main__) was interrupted: CPython, not labriform, reports that
+        return
+    # exit 130, or death by SIGINT after the line (both read as 130 by a shell)
+    assert p.returncode in (130, -2) and err.splitlines() == ["labriform: interrupted"], err
 
 
 def test_closed_pipe_ends_quietly_with_141():
@@ -543,3 +551,32 @@ def test_closed_pipe_ends_quietly_with_141():
                        "echo \" ${PIPESTATUS[0]}\"", shell=True, executable="/bin/bash",
                        capture_output=True, text=True, timeout=120)
     assert r.stdout.split()[-1] == "141" and "Traceback" not in r.stderr, r.stderr
+
+
+def test_ctrl_c_swallowed_by_an_extension_import_still_reads_as_interrupted(monkeypatch, capsys):
+    """numpy's C import under Ctrl-C raises ImportError, not KeyboardInterrupt: the CLI's SIGINT
+    watcher tells the two apart; an ImportError with no signal is a broken install (exit 1)."""
+    import signal
+
+    from labriform import cli
+
+    def interrupted_import():
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass  # what PyCapsule_Import does with it
+        raise ImportError('PyCapsule_Import could not import module "datetime"')
+
+    monkeypatch.setattr(cli, "build_parser", interrupted_import)
+    assert cli.main(["swim"]) == cli.EXIT_INTERRUPT
+    assert capsys.readouterr().err.splitlines() == ["labriform: interrupted"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+
+    def broken_import():
+        raise ImportError("libfoo.so: cannot open shared object file\n")
+
+    monkeypatch.setattr(cli, "build_parser", broken_import)
+    assert cli.main(["swim"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("labriform: failed: import failed") \
+        and "libfoo.so" in err[0], err

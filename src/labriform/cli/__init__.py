@@ -79,8 +79,57 @@ class _NeverRaised(Exception):
     """Placeholder for the error classes until their modules are imported."""
 
 
+class _SigintSeen:
+    """SIGINT handler that remembers the signal, then raises KeyboardInterrupt as Python's own
+    does. Why: a C extension importing under Ctrl-C may swallow the KeyboardInterrupt and raise
+    ImportError instead (numpy: "PyCapsule_Import could not import module 'datetime'"), and only
+    the remembered signal tells that apart from a broken installation."""
+
+    def __init__(self):
+        self.seen = False
+
+    def __call__(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+
+def _watch_sigint():
+    """Install a :class:`_SigintSeen` where Python's default handler is (main thread only);
+    returns (watcher, previous handler or None when nothing was installed)."""
+    import _signal as signal  # built in, no Python to run: "signal" would import enum (slow)
+    watcher = _SigintSeen()
+    try:
+        previous = signal.getsignal(signal.SIGINT)
+        if previous is not signal.default_int_handler:
+            return watcher, None
+        signal.signal(signal.SIGINT, watcher)
+    except (ValueError, OSError):  # not the main thread: leave the handler alone
+        return watcher, None
+    return watcher, previous
+
+
+def _restore_sigint(previous) -> None:
+    if previous is not None:
+        import _signal as signal
+        try:
+            signal.signal(signal.SIGINT, previous)
+        except (ValueError, OSError):
+            pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``labriform`` console script; returns the exit status."""
+    watcher, previous = None, None
+    try:
+        watcher, previous = _watch_sigint()
+        return _main(argv, watcher)
+    except KeyboardInterrupt:  # before _main's own guard: while installing the watcher
+        return _interrupted()
+    finally:
+        _restore_sigint(previous)
+
+
+def _main(argv, watcher) -> int:
     # the except clauses below name these: bound before the imports, so that a Ctrl-C during
     # the imports does not make evaluating them fail
     UsageError = ParameterError = _NeverRaised
@@ -115,12 +164,22 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as e:  # an integration that failed: not the user's input
             _error("failed", e)
             return 1
+        except ImportError as e:
+            if not watcher.seen:  # a broken installation: one line, then the library's advice
+                _error("failed", f"import failed ({type(e).__name__}: "
+                       f"{str(e).strip().splitlines()[-1] if str(e).strip() else e!r})")
+                return 1
+            raise KeyboardInterrupt from e  # Ctrl-C swallowed by an extension's import
     except KeyboardInterrupt:
-        try:
-            print("labriform: interrupted", file=sys.stderr)
-        except (OSError, ValueError, KeyboardInterrupt):
-            pass
-        return EXIT_INTERRUPT
+        return _interrupted()
+
+
+def _interrupted() -> int:
+    try:
+        print("labriform: interrupted", file=sys.stderr)
+    except (OSError, ValueError, KeyboardInterrupt):
+        pass
+    return EXIT_INTERRUPT
 
 
 def _error(kind: str, e) -> None:
