@@ -146,3 +146,37 @@ def _title(ds, what: str) -> str:
     return (f"{what}: joint {a.get('joint', '?')}, f = {a.get('freq_hz', math.nan):g} Hz, "
             f"γ_A = {a.get('amplitude_deg', math.nan):g}°, P/R = {a.get('pr', math.nan):g}, "
             f"stopper {a.get('stopper', '?')}, flow {a.get('flow', '?')}")
+
+
+def plot_front(curves: dict, ax=None, marks: dict | None = None):
+    """Pareto fronts in objective space, one colour per model reading (the data of
+    :meth:`labriform.optimize.OptimizationResult.front_curves`): the front's designs, their
+    5-95 % bands over an identification's parameter uncertainty where given, and optional
+    ``marks`` (label -> (x, y), e.g. the paper's joints) as labelled stars."""
+    if ax is None:
+        fig, ax = new_figure()
+        ax = fig.axes[0]
+    labels = curves["objectives"]
+    for k, f in enumerate(curves["fronts"]):
+        pts = np.asarray(f["points"], dtype=float)
+        if pts.shape[0] == 0:
+            continue
+        colour = f"C{k}"
+        x = pts[:, 0]
+        y = pts[:, 1] if pts.shape[1] > 1 else np.zeros_like(x)
+        order = np.argsort(x)
+        ax.plot(x[order], y[order], "o-", ms=3, lw=1, color=colour, label=f["label"])
+        if f.get("band") is not None:
+            bx, by = (np.asarray(b, dtype=float) for b in f["band"])
+            ax.errorbar(x, y, xerr=np.abs(bx.T - x), yerr=np.abs(by.T - y), fmt="none",
+                        ecolor=colour, alpha=0.3, lw=0.8)
+    for name, (x, y) in (marks or {}).items():
+        ax.plot([x], [y], "*", ms=11, color="k")
+        ax.annotate(name, (x, y), textcoords="offset points", xytext=(5, 5))
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1] if len(labels) > 1 else "")
+    ax.grid(True, alpha=0.3)
+    if len(curves["fronts"]) > 1 or marks:
+        ax.legend()
+    ax.set_title("Pareto front" + ("s" if len(curves["fronts"]) > 1 else ""))
+    return ax.figure
