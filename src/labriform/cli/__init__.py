@@ -16,7 +16,7 @@ import sys
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "EXIT_INTERRUPT", "EXIT_PIPE"]
 
 #: the command modules, in help order
-COMMANDS = ("swim", "turn", "anchored", "sweep", "reproduce", "design", "identify")
+COMMANDS = ("swim", "turn", "anchored", "sweep", "reproduce", "design", "identify", "optimize")
 #: exit statuses: a user error, Ctrl-C (128 + SIGINT), a closed output pipe (128 + SIGPIPE)
 EXIT_USAGE, EXIT_INTERRUPT, EXIT_PIPE = 2, 130, 141
 
