@@ -22,6 +22,19 @@ names its unit (``freq_hz``, ``amplitude_deg``, ``max_feathering_deg``,
 
     [options]                # labriform.params.ModelOptions
     stopper = "reset"
+
+    [uncertainty]            # written by `labriform identify --out`: see below
+    names = ["K_S", "K_D"]
+    log = [true, true]
+    values = [0.00018, 3.5e-05]
+    covariance = [[0.0012, 0.0004], [0.0004, 0.0031]]
+
+``[uncertainty]`` is the covariance of fitted parameters in the fit's coordinates (``ln x``
+where ``log`` is true, ``x`` in SI units otherwise), a
+:class:`labriform.uncertainty.ParameterUncertainty` (all four keys required; validated:
+known distinct names, one value and one boolean per name, a finite symmetric positive
+semi-definite matrix). It is stored in :attr:`Config.uncertainty` and does not change the fish:
+commands that simulate ignore it; ``labriform optimize --uncertainty`` reads it.
 """
 
 from __future__ import annotations
@@ -37,9 +50,11 @@ import xarray as xr
 from .designspace import check_value, format_value
 from .params import (JOINTS, OPTION_CHOICES, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
                      ModelOptions, ParameterError, RigidJoint, joint_preset, paper_fish)
+from .uncertainty import ParameterUncertainty, UncertaintyError
 
 __all__ = ["Config", "load_config", "parse_config", "dump_config", "write_config",
-           "apply_option", "netcdf_safe", "write_netcdf", "OPTION_KEYS", "MAX_CONFIG_BYTES"]
+           "apply_option", "netcdf_safe", "write_netcdf", "OPTION_KEYS", "UNCERTAINTY_KEYS",
+           "MAX_CONFIG_BYTES"]
 
 
 @dataclass(frozen=True)
@@ -48,12 +63,15 @@ class Config:
 
     ``given`` maps what the file itself set (``freq_hz``, ``amplitude_deg``, ``pr``, ``joint``
     and each option key) to its value, so that the CLI can say when a flag replaces one.
+    ``uncertainty`` is the file's ``[uncertainty]`` section (fitted parameters' covariance,
+    written by ``labriform identify --out``), or None.
     """
 
     fish: Fish
     gait: Gait
     options: ModelOptions
     given: dict = field(default_factory=dict, compare=False)
+    uncertainty: ParameterUncertainty | None = None
 
 
 def _field_names(cls) -> set[str]:
@@ -122,6 +140,55 @@ def _preset(where: str, key: str, value) -> Joint:
                              f"choices are {', '.join(JOINTS)}") from None
 
 
+#: the keys of ``[uncertainty]`` (all required)
+UNCERTAINTY_KEYS = ("names", "log", "values", "covariance")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _uncertainty(where: str, sec) -> ParameterUncertainty:
+    """The ``[uncertainty]`` table as a :class:`ParameterUncertainty`; messages name the file,
+    the key and the section."""
+    if not isinstance(sec, dict):
+        raise ParameterError(f"{where}: uncertainty = {format_value(sec)} is invalid: must be "
+                             "an [uncertainty] table")
+    for k in sec:
+        if k not in UNCERTAINTY_KEYS:
+            raise ParameterError(f"{where}: unknown key {k!r} in [uncertainty]; valid keys: "
+                                 f"{', '.join(UNCERTAINTY_KEYS)}")
+    missing = [k for k in UNCERTAINTY_KEYS if k not in sec]
+    if missing:
+        raise ParameterError(f"{where}: [uncertainty] has no {', '.join(missing)}; it needs "
+                             f"all of {', '.join(UNCERTAINTY_KEYS)}")
+
+    def bad(key, problem):
+        return ParameterError(f"{where}: {key} = {format_value(sec[key])} in [uncertainty] is "
+                              f"invalid: {problem}")
+    checks = (("names", lambda v: isinstance(v, str), "an array of parameter names (strings)"),
+              ("log", lambda v: isinstance(v, bool), "an array of booleans (true, false)"),
+              ("values", _is_number, "an array of numbers"))
+    for key, ok, expect in checks:
+        if not isinstance(sec[key], list) or not all(ok(v) for v in sec[key]):
+            raise bad(key, f"must be {expect}")
+    cov = sec["covariance"]
+    if not isinstance(cov, list) or not all(isinstance(r, list) and all(_is_number(v) for v in r)
+                                            for r in cov):
+        raise bad("covariance", "must be an array of arrays of numbers (one row per name)")
+    p = len(sec["names"])
+    if len(cov) != p or any(len(r) != p for r in cov):
+        widths = ", ".join(str(w) for w in sorted({len(r) for r in cov}))
+        shape = f"{len(cov)} rows" + (f" of {widths} numbers" if cov else "")
+        raise bad("covariance", f"must be a {p} x {p} array (one row and one column per "
+                                f"name), not {shape}")
+    try:
+        return ParameterUncertainty(tuple(sec["names"]), sec["values"], tuple(sec["log"]),
+                                    cov, source=where)
+    except UncertaintyError as e:
+        raise bad(e.field, e.problem) from None
+
+
 def parse_config(data: dict, where: str = "config", base: Config | None = None) -> Config:
     """Build a :class:`Config` from parsed TOML ``data`` on top of ``base`` (default: the paper).
 
@@ -130,7 +197,7 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
     (:data:`labriform.designspace.BOUNDS`); unknown sections and keys are refused with the
     valid ones. Messages start with ``where`` (the file) and name the key and its section.
     """
-    known = ("body", "fin", "fluid", "gait", "joint", "options")
+    known = ("body", "fin", "fluid", "gait", "joint", "options", "uncertainty")
     for k in data:
         if k not in known:
             raise ParameterError(f"{where}: unknown section or key {k!r}; valid: "
@@ -211,7 +278,8 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
     for k, v in data.get("options", {}).items():
         options = apply_option(options, k, v, source=where, strict=True)
         given[f"option {k}"] = v
-    return Config(fish, gait, options, {**base.given, **given})
+    unc = _uncertainty(where, data["uncertainty"]) if "uncertainty" in data else base.uncertainty
+    return Config(fish, gait, options, {**base.given, **given}, unc)
 
 
 #: the largest config file read (bytes): a config is a few hundred bytes; this bounds memory
@@ -263,8 +331,9 @@ def _toml_value(v) -> str:
 
 
 def dump_config(fish: Fish, gait: Gait | None = None, options: ModelOptions | None = None,
-                header: str = "") -> str:
-    """TOML text that :func:`load_config` reads back into the same fish, gait and options."""
+                header: str = "", uncertainty: ParameterUncertainty | None = None) -> str:
+    """TOML text that :func:`load_config` reads back into the same fish, gait and options
+    (and, if given, the ``[uncertainty]`` section, bitwise)."""
     lines = [f"# {line}" for line in header.splitlines()] if header else []
     for section in ("body", "fin", "fluid"):
         obj = getattr(fish, section)
@@ -292,14 +361,17 @@ def dump_config(fish: Fish, gait: Gait | None = None, options: ModelOptions | No
                     lines.append(f"servo_rate_limit_deg_s = {_toml_value(math.degrees(v))}")
                 continue
             lines.append(f"{f.name} = {_toml_value(v)}")
+    if uncertainty is not None:
+        lines += ["", *uncertainty.to_toml_lines()]
     return "\n".join(lines).lstrip("\n") + "\n"
 
 
 def write_config(path: str | Path, fish: Fish, gait: Gait | None = None,
-                 options: ModelOptions | None = None, header: str = "") -> Path:
+                 options: ModelOptions | None = None, header: str = "",
+                 uncertainty: ParameterUncertainty | None = None) -> Path:
     """Write :func:`dump_config` to ``path``."""
     path = Path(path)
-    path.write_text(dump_config(fish, gait, options, header))
+    path.write_text(dump_config(fish, gait, options, header, uncertainty))
     return path
 
 

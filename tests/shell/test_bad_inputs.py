@@ -20,7 +20,7 @@ import pytest
 
 from labriform import designspace as dsp
 from labriform.cli import build_parser, main
-from labriform.io import OPTION_KEYS, load_config
+from labriform.io import OPTION_KEYS, UNCERTAINTY_KEYS, load_config
 from labriform.measurements import COLUMNS, load_measurements
 from labriform.params import Body, Fin, Fluid
 
@@ -302,6 +302,52 @@ toml_case("options-n_span-whole-float", "[options]\nn_span = 3.0\n", "n_span = 3
           rng("n_span"))
 toml_case("options-n_span-text", '[options]\nn_span = "8"\n', "n_span = '8'", rng("n_span"))
 toml_case("options-unknown", "[options]\ncolour = 1\n", "'colour'", "stopper")
+# [uncertainty] (identify --out writes it): types, shape, symmetry, PSD, names, keys, log values
+UNC = {"names": '["C_D", "C_L"]', "log": "[true, false]", "values": "[0.5, 4.2]",
+       "covariance": "[[0.01, 0.002], [0.002, 0.3]]"}
+
+
+def unc_text(**kw):
+    return "[uncertainty]\n" + "".join(f"{k} = {v}\n" for k, v in {**UNC, **kw}.items()
+                                       if v is not None)
+
+
+for id, kw, needles in (
+        ("covariance-ragged", {"covariance": "[[0.01, 0.002], [0.002]]"}, ("2 x 2", "2 rows")),
+        ("covariance-size", {"covariance": "[[0.01]]"}, ("2 x 2", "1 rows of 1 numbers")),
+        ("covariance-3x3", {"covariance": "[[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]"},
+         ("2 x 2", "3 rows of 3")),
+        ("covariance-flat", {"covariance": "[0.01, 0.3]"}, ("arrays of numbers",)),
+        ("covariance-text", {"covariance": '[["a", 0.0], [0.0, 0.3]]'}, ("arrays of numbers",)),
+        ("covariance-bool", {"covariance": "[[true, 0.0], [0.0, 0.3]]"}, ("arrays of numbers",)),
+        ("covariance-number", {"covariance": "0.01"}, ("covariance = 0.01", "arrays")),
+        ("covariance-asym", {"covariance": "[[0.01, 0.002], [0.003, 0.3]]"},
+         ("symmetric", "covariance[0][1] = 0.002", "covariance[1][0] = 0.003")),
+        ("covariance-not-psd", {"covariance": "[[0.01, 0.1], [0.1, 0.3]]"},
+         ("positive semi-definite", "smallest eigenvalue")),
+        ("covariance-neg-var", {"covariance": "[[-0.01, 0.0], [0.0, 0.3]]"}, ("negative",)),
+        ("covariance-nan", {"covariance": "[[nan, 0.0], [0.0, 0.3]]"}, ("finite",)),
+        ("names-unknown", {"names": '["C_D", "C_Q"]'}, ("'C_Q'", "valid names")),
+        ("names-twice", {"names": '["C_D", "C_D"]'}, ("'C_D'", "twice")),
+        ("names-number", {"names": "[1, 2]"}, ("names = an array", "strings")),
+        ("names-empty", {"names": "[]", "log": "[]", "values": "[]", "covariance": "[]"},
+         ("at least one",)),
+        ("log-number", {"log": "[1, 0]"}, ("log = an array", "booleans")),
+        ("log-short", {"log": "[true]"}, ("one boolean per name",)),
+        ("values-neg-log", {"values": "[-0.5, 4.2]"}, ("C_D = -0.5", "> 0", "log space")),
+        ("values-zero-log", {"values": "[0, 4.2]"}, ("C_D = 0.0", "> 0")),
+        ("values-text", {"values": '["0.5", 4.2]'}, ("numbers",)),
+        ("values-short", {"values": "[0.5]"}, ("one number per name",)),
+        ("values-inf", {"values": "[0.5, inf]"}, ("finite",)),
+        ("missing-covariance", {"covariance": None}, ("has no covariance", "needs all of"))):
+    key = id.split("-")[0]
+    shown = () if key == "missing" else (f"{key} = ",)
+    toml_case(f"uncertainty-{id}", unc_text(**kw), *shown, "[uncertainty]", *needles)
+toml_case("uncertainty-unknown", unc_text() + "std = [0.1, 0.5]\n", "'std'", "[uncertainty]",
+          "valid keys", "names, log, values, covariance")
+toml_case("uncertainty-value", "uncertainty = 3\n", "uncertainty = 3", "[uncertainty] table")
+toml_case("uncertainty-other-command", unc_text(covariance="[[0.01, 0.1], [0.1, 0.3]]"),
+          "positive semi-definite", cmd="design")
 toml_case("section-unknown", "[wing]\nspan = 1\n", "'wing'", "valid")
 toml_case("section-value", "body = 3\n", "body = 3", "[body] table")
 toml_case("options-value", "options = 3\n", "options = 3", "[options] table")
@@ -508,6 +554,7 @@ def test_coverage():
     keys = {f"[{s}] {k}" for s, ks in TOML_KEYS.items() for k in ks}
     keys |= {f"[joint] {k}" for k in ("max_feathering_deg", "name", "preset", "type")}
     keys |= {f"[options] {k}" for k in OPTION_KEYS}
+    keys |= {f"[uncertainty] {k}" for k in UNCERTAINTY_KEYS}
     missing = sorted(k for k in keys if f"\n{k.split('] ')[1]} =" not in "\n" + toml_text)
     assert not missing, f"TOML keys without a bad-input case: {missing}"
     csv_needles = {n for c in CASES if c.kind == "csv" for n in c.needles}

@@ -1,6 +1,14 @@
 """``labriform identify``: fit model parameters to tank measurements (paper section 4.2).
 
 Parses, loads, calls :func:`labriform.identify.identify`, prints and saves; nothing else.
+
+``--out FITTED.toml`` writes the base model with the fitted values, and the fit's covariance
+as an ``[uncertainty]`` section (names, log, values, covariance in the fit's coordinates: ln x
+for parameters fitted in log space; floats by ``repr``, so they read back bitwise; see
+:class:`labriform.uncertainty.ParameterUncertainty`). ``--config`` accepts the file, and
+commands that simulate ignore the section; ``labriform optimize --uncertainty FITTED.toml``
+reads it to optimise over the fitted parameters' spread. A fit that leaves a parameter
+undetermined (infinite standard error) writes no ``[uncertainty]``, and says why.
 """
 
 from __future__ import annotations
@@ -24,6 +32,9 @@ examples (the bundled synthetic data set, labriform/data/paper_synthetic.csv):
       --config body.toml --out fitted.toml
   # then simulate with the fitted model
   labriform swim --config fitted.toml --freq 1.25
+  # fitted.toml carries the fit's covariance as [uncertainty] (machine-readable; ignored
+  # by swim); design against that spread:
+  labriform optimize --uncertainty fitted.toml ...
 
 Exit status 2 on a bad measurement file (every problem listed with its row and column),
 an unknown parameter name, or bad options."""
@@ -60,7 +71,8 @@ def register(subparsers) -> None:
                         "repeatable)")
     p.add_argument("--out", metavar="FITTED.toml",
                    help="write the base model with the fitted values as a config file that "
-                        "--config accepts")
+                        "--config accepts, with the fit's covariance as an [uncertainty] "
+                        "section (for optimize --uncertainty)")
     p.add_argument("--plot", metavar="FILE.png", help="plot data (error bars) vs fitted model")
     p.add_argument("--bootstrap", type=int, default=0, metavar="N",
                    help="also N bootstrap refits for confidence intervals (default 0: none)")
@@ -199,13 +211,29 @@ def run(args) -> int:
     else:
         _print_report(result, args)
     if args.out:
-        write_config(args.out, result.fish, None, result.options, _toml_header(result, args))
-        print(f"fitted model written to {args.out}", file=sys.stderr)
+        unc, why = _uncertainty(fit)
+        header = _toml_header(result, args)
+        if unc is None:
+            header += f"\nno [uncertainty] section: {why}"
+        write_config(args.out, result.fish, None, result.options, header, uncertainty=unc)
+        print(f"fitted model written to {args.out}"
+              + (" (with its [uncertainty])" if unc is not None else
+                 f" without [uncertainty]: {why}"), file=sys.stderr)
     if args.plot:
         fig = result.plot()
         fig.savefig(args.plot, dpi=120)
         print(f"figure written to {args.plot}", file=sys.stderr)
     return 0
+
+
+def _uncertainty(fit):
+    """``(ParameterUncertainty, "")`` of ``fit``, or ``(None, why)`` where the fit has no
+    covariance that describes it (an undetermined parameter, no error estimate)."""
+    from ..uncertainty import ParameterUncertainty, UncertaintyError
+    try:
+        return ParameterUncertainty.from_fit(fit), ""
+    except UncertaintyError as e:
+        return None, e.problem
 
 
 def _num(v: float, digits: int = 4) -> str:
