@@ -177,6 +177,66 @@ add("sweep-option-flag", ["sweep", "--grid", "K_S=1e-4,2e-4", "--option", "aoa=2
 add("sweep-config-flag", ["sweep", "--grid", "K_S=1e-4,2e-4", "--config", "{d}"], "config file",
     "not a regular file")
 
+# ---------------------------------------------------------------- optimize (issue 12)
+OPT = ["optimize", "--var", "K_S=1e-6:1e-3:log", "--objective", "max:speed_m_s"]
+for id, argv, needles in (
+        ("unknown-var", ["--var", "K_Z=1:2"], ("'K_Z'", "valid names")),
+        ("var-lo-hi", ["--var", "freq=3:1"], ("freq=3:1", "below")),
+        ("var-equal", ["--var", "freq=1:1"], ("freq=1:1", "below")),
+        ("var-log-zero", ["--var", "K_D=0:1e-3:log"], ("K_D=0:1e-3:log", "LO > 0")),
+        ("var-out-of-bounds", ["--var", "freq=0.01:3"], ("freq", rng("freq"))),
+        ("var-nan", ["--var", "freq=nan:3"], ("'nan'", "finite")),
+        ("var-form", ["--var", "freq"], ("--var 'freq'", "NAME=LO:HI")),
+        ("var-text", ["--var", "freq=a:b"], ("'a'", "not a number")),
+        ("var-count", ["--var", "n_span=1:8"], ("n_span",)),
+        ("var-twice", ["--var", "K_S=1e-5:1e-4"], ("K_S", "twice")),
+        ("var-material", ["--var", "material=FLX980,steel"], ("'steel'", "FLX980")),
+        ("var-depth-and-ks", ["--var", "depth_mm=0.2:2"], ("K_S", "depth_mm", "one of them")),
+        ("var-depth-bounds", ["--var", "depth_mm=0:2"], ("depth_mm", "mm")),
+        ("unknown-metric", ["--objective", "max:speed"], ("'speed'", "speed_m_s")),
+        ("objective-form", ["--objective", "speed_m_s"], ("'speed_m_s'", "max:METRIC")),
+        ("objective-quantile", ["--objective", "max:efficiency@q0"], ("q0", "[1, 99]")),
+        ("objective-needs-draws", ["--objective", "max:efficiency@q05"],
+         ("@q05", "--uncertainty")),
+        ("objective-twice", ["--objective", "max:speed_m_s"], ("speed_m_s", "twice")),
+        ("constraint-form", ["--constraint", "max_feathering_deg=45"],
+         ("max_feathering_deg=45", "METRIC<=VALUE")),
+        ("constraint-metric", ["--constraint", "feathering<=45"], ("'feathering'",)),
+        ("constraint-value", ["--constraint", "max_feathering_deg<=lots"], ("'lots'",)),
+        ("constraint-inf", ["--constraint", "max_feathering_deg<=inf"], ("'inf'", "finite")),
+        ("budget-zero", ["--budget", "0"], ("--budget", "[1,")),
+        ("budget-huge", ["--budget", "100000000000"], ("--budget", "10000000")),
+        ("budget-text", ["--budget", "many"], ("--budget", "'many'")),
+        ("pop-size-one", ["--pop-size", "1"], ("--pop-size", "[2,")),
+        ("seed-negative", ["--seed", "-1"], ("--seed", "[0,")),
+        ("samples-zero", ["--samples", "0"], ("--samples", "[2,")),
+        ("experiment", ["--experiment", "fly"], ("--experiment", "'fly'")),
+        ("across-form", ["--across", "stopper"], ("--across 'stopper'", "OPTION=v1,v2")),
+        ("across-option", ["--across", "colour=red,blue"], ("'colour'", "stopper")),
+        ("across-value", ["--across", "stopper=reset,soft"], ("soft", "contact")),
+        ("across-twice", ["--across", "stopper=reset,reset"], ("twice",)),
+        ("reference-form", ["--reference", "speed_m_s"], ("--reference 'speed_m_s'",)),
+        ("reference-missing", ["--reference", "efficiency=0"], ("--reference", "speed_m_s")),
+        ("pick-rule", ["--pick", "best"], ("--pick 'best'", "knee")),
+        ("pick-out-dir", ["--pick-out", "{d}"], ("--pick-out", "folder")),
+        ("out-nofolder", ["--out", "{d}/no/front.nc"], ("--out", "does not exist")),
+        ("plot-suffix", ["--plot", "{d}/front.txt"], ("--plot", "'.txt'")),
+        ("uncertainty-missing", ["--uncertainty", "{d}/none.toml"], ("none.toml", "not found")),
+        ("uncertainty-no-section", ["--uncertainty", "{ok.toml}"], ("[uncertainty]",)),
+        ("progress-value", ["--progress=1"], ("--progress",)),
+        ("json-value", ["--json=1"], ("--json",)),
+        ("freq-flag", ["--freq", "-1"], ("--freq -1", rng("freq"))),
+        ("amplitude-flag", ["--amplitude", "100"], ("--amplitude 100",)),
+        ("pr-flag", ["--pr", "0"], ("--pr 0",)),
+        ("joint-flag", ["--joint", "JF0"], ("--joint JF0",)),
+        ("joint-rigid-flexure", ["--joint", "rigid", "--var", "kappa=0.1:1"],
+         ("kappa", "feathering joint")),
+        ("option-flag", ["--option", "aoa=2d"], ("aoa",)),
+        ("config-flag", ["--config", "{d}"], ("config file",))):
+    add(f"optimize-{id}", OPT + list(argv), *needles)
+add("optimize-var-missing", ["optimize", "--objective", "max:speed_m_s"], "--var")
+add("optimize-objective-missing", ["optimize", "--var", "freq=1:2"], "--objective")
+
 # ---------------------------------------------------------------- reproduce
 add("reproduce-out-missing", ["reproduce"], "--out")
 add("reproduce-out-file", ["reproduce", "--quick", "--out", "{ok.toml}"], "--out", "is a file",

@@ -1,0 +1,629 @@
+"""Run the optimiser: pymoo's NSGA-II (two or more objectives) or GA (one), whole populations
+to the fast engine in one batch, every evaluation archived; fronts per model reading.
+
+The budget counts designs: the initial population (Latin hypercube) and then generations of
+the same size until the next one would exceed it, so a run never evaluates more designs than
+``budget``. The Pareto set is taken from *every* evaluated feasible design, not only the
+last population. A design is feasible when its status is ok (every metric of the experiment
+defined, the servo rate limit kept, its parameters valid: a design whose objective is
+undefined is infeasible) and it meets every constraint.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..designspace import EXPERIMENTS, STATUS
+from ..params import Fish, Gait, ModelOptions, ParameterError, paper_fish
+from .front import default_reference, hypervolume, knee_index, non_dominated, oriented
+from .problem import DesignSpace, Evaluation, Evaluator
+from .specs import (MAX_CONSTRAINTS, MAX_OBJECTIVES, MAX_VARIABLES, Constraint, Objective,
+                    Variable, parse_constraint, parse_objective, parse_variable)
+
+__all__ = ["optimize", "Front", "OptimizationResult", "MAX_BUDGET", "DEFAULT_POP_SIZE",
+           "parse_across", "check_pick"]
+
+#: the largest budget (designs) a run accepts: 10^7 designs is hours on two cores
+MAX_BUDGET = 10_000_000
+#: the population of a generation (fewer when the budget is smaller)
+DEFAULT_POP_SIZE = 100
+#: the largest number of parameter draws per design
+MAX_SAMPLES = 10_000
+
+
+@dataclass(frozen=True)
+class Front:
+    """The Pareto set of one model reading.
+
+    ``values`` (variable -> (n,), in the variable's unit; a material by name), ``columns``
+    (the design columns the engine ran: ``K_S``, ``K_D`` from eq 33 included), ``metrics``
+    (every metric of the experiment), ``objectives`` (objective column -> (n,), in its own
+    sense), ``propagated`` (with an uncertainty: metric -> {"mean", "q05", "q95"} -> (n,)),
+    ``hypervolume`` of the front with ``reference_point`` (objective -> value, own unit and
+    sense). Infeasible problems have an empty front and ``least_violating`` (one design's
+    values, metrics and total violation).
+    """
+
+    reading: str
+    options: ModelOptions
+    X: np.ndarray
+    values: dict
+    columns: dict
+    metrics: dict
+    objectives: dict
+    status: np.ndarray
+    hypervolume: float
+    reference_point: dict
+    n_evaluations: int
+    feasible_count: int
+    least_violating: dict | None = None
+    propagated: dict = field(default_factory=dict)
+    robust: np.ndarray | None = None
+    note: str = ""
+
+    @property
+    def size(self) -> int:
+        return int(self.X.shape[0])
+
+    @property
+    def feasible(self) -> bool:
+        return self.size > 0
+
+    def row(self, i: int) -> dict:
+        """Design ``i`` of the front: every variable, objective and metric by name."""
+        d = {k: _scalar(v[i]) for k, v in self.values.items()}
+        d.update({k: _scalar(v[i]) for k, v in self.objectives.items()})
+        d.update({k: _scalar(v[i]) for k, v in self.metrics.items() if k not in d})
+        for m, stats in self.propagated.items():
+            for s, v in stats.items():
+                d[f"{m}@{s}"] = _scalar(v[i])
+        if self.robust is not None:
+            d["robust"] = bool(self.robust[i])
+        return d
+
+
+def _scalar(v):
+    if isinstance(v, (np.floating, float)):
+        return float(v)
+    if isinstance(v, (np.integer, int)):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """Fronts (one per model reading) of a design problem, with what defined it."""
+
+    fronts: tuple[Front, ...]
+    variables: tuple[Variable, ...]
+    objectives: tuple[Objective, ...]
+    constraints: tuple[Constraint, ...]
+    experiment: str
+    fish: Fish
+    gait: Gait
+    seed: int
+    budget: int
+    n_samples: int = 0
+    elapsed_s: float = 0.0
+
+    @property
+    def front(self) -> Front:
+        """The first (or only) reading's front."""
+        return self.fronts[0]
+
+    @property
+    def n_evaluations(self) -> int:
+        return sum(f.n_evaluations for f in self.fronts)
+
+    @property
+    def feasible(self) -> bool:
+        return all(f.feasible for f in self.fronts)
+
+    def pick(self, rule: str = "knee", front: Front | None = None) -> dict:
+        """One design of a front: ``knee`` (nearest the ideal point, objectives scaled over
+        the front) or ``max:NAME`` / ``min:NAME`` (a variable, objective or metric)."""
+        f = front or self.front
+        if not f.feasible:
+            raise ParameterError("no feasible design to pick (the problem is infeasible)")
+        if rule == "knee":
+            F = np.column_stack([o.sign * f.objectives[o.name] for o in self.objectives])
+            return f.row(knee_index(F))
+        sense, _, name = rule.partition(":")
+        cols = {**f.metrics, **f.objectives, **{k: v for k, v in f.values.items()
+                                               if np.asarray(v).dtype.kind == "f"}}
+        for m, stats in f.propagated.items():
+            cols.update({f"{m}@{s}": v for s, v in stats.items()})
+        if sense not in ("max", "min") or name not in cols:
+            raise ParameterError(f"--pick {rule!r} is invalid: expected knee, max:NAME or "
+                                 f"min:NAME with NAME one of {', '.join(sorted(cols))}")
+        v = np.asarray(cols[name], dtype=float)
+        if not np.any(np.isfinite(v)):
+            raise ParameterError(f"--pick {rule!r}: {name} is undefined on the front")
+        i = int(np.nanargmax(v) if sense == "max" else np.nanargmin(v))
+        return f.row(i)
+
+    def picked_fish_gait(self, picked: Mapping, front: Front | None = None) -> tuple[Fish, Gait]:
+        """The fish and gait of a picked design (for :func:`labriform.io.dump_config`)."""
+        from ..designspace import design_fish_gait
+        del front  # every reading shares the variables and the base design
+        space = DesignSpace(self.variables, self.fish)
+        X = space.encode({v.name: [picked[v.name]] for v in self.variables})
+        cols = {k: float(v[0]) for k, v in space.columns(X).items()}
+        return design_fish_gait(self.fish, self.gait, cols)
+
+    def to_dataset(self):
+        """The Pareto sets as one :class:`xarray.Dataset` (dimension ``design``; the model
+        reading of each design in the ``reading`` coordinate; variables and the resolved design
+        columns as coordinates; every metric and objective as data variables, with units)."""
+        import xarray as xr
+
+        from ..designspace import provenance, status_attrs
+        from .specs import metric_unit
+        fronts = [f for f in self.fronts if f.feasible]
+
+        def cat(get):
+            return np.concatenate([np.asarray(get(f)) for f in fronts]) if fronts else np.zeros(0)
+        coords = {"reading": ("design", cat(lambda f: np.array([f.reading] * f.size,
+                                                                dtype=object)).astype(str))}
+        for v in self.variables:
+            arr = cat(lambda f, v=v: f.values[v.name])
+            coords[v.name] = ("design", arr.astype(str) if v.categorical else arr.astype(float),
+                              {"units": v.unit, "long_name": f"design variable {v.text()}"})
+        for k in (fronts[0].columns if fronts else {}):
+            if k not in coords:
+                coords[k] = ("design", cat(lambda f, k=k: f.columns[k]).astype(float),
+                             {"units": _param_unit(k), "long_name": "design column run"})
+        coords["status"] = ("design", cat(lambda f: f.status).astype(np.int8), status_attrs())
+        data = {}
+        metric_names = EXPERIMENTS[self.experiment].metrics
+        for m in metric_names:
+            data[m] = ("design", cat(lambda f, m=m: f.metrics[m]).astype(float),
+                       {"units": metric_unit(m)})
+        for o in self.objectives:
+            key = _nc_name(o.name)
+            if key not in data:
+                data[key] = ("design", cat(lambda f, o=o: f.objectives[o.name]).astype(float),
+                             {"units": metric_unit(o.name), "objective": o.text()})
+            else:
+                data[key][2]["objective"] = o.text()
+        if fronts and fronts[0].propagated:
+            for m, stats in fronts[0].propagated.items():
+                for s in stats:
+                    data[_nc_name(f"{m}@{s}")] = (
+                        "design", cat(lambda f, m=m, s=s: f.propagated[m][s]).astype(float),
+                        {"units": metric_unit(m),
+                         "long_name": f"{s} of {m} over {self.n_samples} parameter draws"})
+        if fronts and fronts[0].robust is not None:
+            data["robust"] = ("design", cat(lambda f: f.robust).astype(np.int8),
+                              {"long_name": "non-dominated under every model reading",
+                               "flag_values": "0 1", "flag_meanings": "no yes"})
+        ds = xr.Dataset(data, coords=coords)
+        attrs = provenance(self.fish, self.gait, self.front.options, self.experiment, "fast")
+        attrs.update({
+            "title": "labriform optimize: Pareto set",
+            # not "variables": scipy's netCDF writer keeps attributes as its own fields
+            "design_variables": " ".join(v.text() for v in self.variables),
+            "design_objectives": " ".join(o.text() for o in self.objectives),
+            "design_constraints": " ".join(c.text() for c in self.constraints) or "none",
+            "readings": " ".join(f.reading or "default" for f in self.fronts),
+            "seed": self.seed, "budget": self.budget, "n_evaluations": self.n_evaluations,
+            "n_samples": self.n_samples,
+            "hypervolume": " ".join(repr(f.hypervolume) for f in self.fronts),
+            "reference_point": " ".join(
+                ",".join(f"{k}={v!r}" for k, v in f.reference_point.items())
+                for f in self.fronts)})
+        ds.attrs.update(attrs)
+        return ds
+
+    def to_dict(self, pick: str | None = "knee") -> dict:
+        """JSON-ready summary: ``n_evaluations``, ``pareto`` (one entry per design: every
+        variable, objective and metric by name), ``hypervolume``, ``reference_point``,
+        ``picked``; with several readings also ``readings`` (the same per reading)."""
+        def one(f: Front) -> dict:
+            d = {"reading": f.reading or "default", "n_evaluations": f.n_evaluations,
+                 "n_feasible": f.feasible_count,
+                 "pareto": [f.row(i) for i in range(f.size)],
+                 "hypervolume": f.hypervolume, "reference_point": f.reference_point}
+            if f.note:
+                d["note"] = f.note
+            if not f.feasible:
+                d["least_violating"] = f.least_violating
+            d["picked"] = self.pick(pick, f) if (pick and f.feasible) else None
+            return d
+        first = one(self.front)
+        out = {"n_evaluations": self.n_evaluations, **{k: v for k, v in first.items()
+                                                       if k != "n_evaluations"},
+               "experiment": self.experiment, "seed": self.seed, "budget": self.budget,
+               "variables": [v.text() for v in self.variables],
+               "objectives": [o.text() for o in self.objectives],
+               "constraints": [c.text() for c in self.constraints],
+               "elapsed_s": self.elapsed_s}
+        if len(self.fronts) > 1:
+            out["readings"] = [one(f) for f in self.fronts]
+        return out
+
+    def plot(self, ax=None):
+        """The fronts in objective space (see :func:`labriform.plots.plot_front`)."""
+        from ..plots import plot_front
+        return plot_front(self.front_curves(), ax=ax)
+
+    def front_curves(self) -> dict:
+        """What :func:`labriform.plots.plot_front` draws: per reading the objective values of
+        the front, the objectives' labels, and with uncertainty the 5-95 % bands."""
+        from .specs import metric_unit
+        out = {"objectives": [o.text() + f" [{metric_unit(o.name)}]" for o in self.objectives],
+               "fronts": []}
+        for f in self.fronts:
+            pts = np.column_stack([f.objectives[o.name] for o in self.objectives]) \
+                if f.feasible else np.zeros((0, len(self.objectives)))
+            band = None
+            if f.propagated and len(self.objectives) >= 2:
+                ms = [o.metric for o in self.objectives[:2]]
+                if all(m in f.propagated for m in ms):
+                    band = [np.column_stack([f.propagated[m]["q05"], f.propagated[m]["q95"]])
+                            for m in ms]
+            out["fronts"].append({"label": f.reading or "default", "points": pts,
+                                  "band": band})
+        return out
+
+
+def check_pick(rule: str, variables, objectives, experiment: str = "forward") -> str:
+    """Refuse a ``--pick`` rule before any work: ``knee``, or ``max:NAME`` / ``min:NAME`` with
+    NAME a real variable, an objective or a metric of the experiment (``METRIC@mean``,
+    ``@q05``, ``@q95`` with an uncertainty)."""
+    if rule == "knee":
+        return rule
+    experiment, variables, objectives, _ = _resolve(variables, objectives, (), experiment)
+    metrics = EXPERIMENTS[experiment].metrics
+    names = ({v.name for v in variables if not v.categorical} | {o.name for o in objectives}
+             | set(metrics) | {f"{m}@{s}" for m in metrics for s in ("mean", "q05", "q95")})
+    sense, _, name = rule.partition(":")
+    if sense not in ("max", "min") or name not in names:
+        raise ParameterError(f"--pick {rule!r} is invalid: expected knee, max:NAME or min:NAME "
+                             f"with NAME a variable, objective or metric "
+                             f"({', '.join(sorted(n for n in names if '@' not in n))})")
+    return rule
+
+
+def _nc_name(name: str) -> str:
+    """``speed_m_s@q05`` -> ``speed_m_s_q05`` (a netCDF-friendly variable name)."""
+    return name.replace("@", "_")
+
+
+def _param_unit(name: str) -> str:
+    from ..designspace import unit
+    try:
+        return unit(name)
+    except (ParameterError, KeyError):
+        return ""
+
+
+def parse_across(spec: str | None, options: ModelOptions) -> list[tuple[str, ModelOptions]]:
+    """``KEY=v1,v2`` -> ``[("KEY=v1", options with KEY=v1), ...]`` (any model option);
+    ``None`` -> ``[("", options)]``."""
+    if spec is None:
+        return [("", options)]
+    from ..io import apply_option
+    key, eq, rest = spec.partition("=")
+    key = key.strip()
+    values = [v.strip() for v in rest.split(",") if v.strip()]
+    if not eq or not key or not values:
+        raise ParameterError(f"--across {spec!r} is invalid: expected OPTION=v1,v2 (e.g. "
+                             "stopper=reset,contact)")
+    if len(set(values)) != len(values):
+        raise ParameterError(f"--across {spec!r} is invalid: a value is listed twice")
+    return [(f"{key}={v}", apply_option(options, key, v, source=None)) for v in values]
+
+
+def _resolve(variables, objectives, constraints, experiment):
+    exp = EXPERIMENTS.get(experiment) or next(
+        (e for e in EXPERIMENTS.values() if experiment in e.aliases), None)
+    if exp is None:
+        raise ParameterError(f"experiment {experiment!r} is invalid: valid choices are "
+                             f"{', '.join(EXPERIMENTS)}")
+    variables = [parse_variable(v) for v in variables]
+    objectives = [parse_objective(o, exp.name) for o in objectives]
+    constraints = [parse_constraint(c, exp.name) for c in constraints]
+    if not variables:
+        raise ParameterError("give at least one --var NAME=LO:HI")
+    if not objectives:
+        raise ParameterError("give at least one --objective max:METRIC or min:METRIC")
+    for what, items, cap in (("--var", variables, MAX_VARIABLES),
+                             ("--objective", objectives, MAX_OBJECTIVES),
+                             ("--constraint", constraints, MAX_CONSTRAINTS)):
+        if len(items) > cap:
+            raise ParameterError(f"{what} is given {len(items)} times: at most {cap}")
+    names = [o.name for o in objectives]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ParameterError(f"--objective {dup[0]} is given twice")
+    return exp.name, variables, objectives, constraints
+
+
+def _count(name: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ParameterError(f"{name} = {value!r} is invalid: must be an integer in [{lo}, {hi}]")
+    if not lo <= int(value) <= hi:
+        raise ParameterError(f"{name} = {int(value)} is invalid: must be an integer in "
+                             f"[{lo}, {hi}]")
+    return int(value)
+
+
+def optimize(variables: Sequence[str | Variable], objectives: Sequence[str | Objective],
+             constraints: Sequence[str | Constraint] = (), *, fish: Fish | None = None,
+             gait: Gait | None = None, options: ModelOptions | None = None,
+             experiment: str = "forward", across: str | None = None, budget: int = 2000,
+             pop_size: int = DEFAULT_POP_SIZE, seed: int = 0, uncertainty=None,
+             samples: int = 200, reference: Mapping[str, float] | None = None,
+             engine: str = "fast", explore: float = 0.25,
+             progress: Callable[[int, int], None] | None = None) -> OptimizationResult:
+    """Optimise a design over ``variables`` for ``objectives`` subject to ``constraints``.
+
+    Parameters
+    ----------
+    variables, objectives, constraints
+        Text forms of :mod:`labriform.optimize.specs` (``"K_S=1e-6:1e-3:log"``,
+        ``"max:speed_m_s"``, ``"max_feathering_deg<=30"``) or their dataclasses.
+    fish, gait, options
+        The base design (default: the paper's JF1 fish, the default gait and options).
+    experiment
+        ``forward`` (alias ``swim``), ``turn`` or ``anchored``: whose metrics are scored.
+    across
+        ``"OPTION=v1,v2"``: one front per value of a model option (same seed for each),
+        each front's designs then checked under every other reading (``Front.robust``).
+    budget
+        Designs evaluated per reading, at most (the uncertainty's draws not counted).
+    pop_size, seed
+        Population per generation; the seed makes the run reproducible (same seed, same
+        front).
+    uncertainty, samples
+        A :class:`labriform.uncertainty.ParameterUncertainty` (an identification's fit):
+        ``samples`` parameter draws (the same for every design, in the fit's coordinates)
+        propagated to every Pareto design (``Front.propagated``) and, for an ``@mean`` /
+        ``@qNN`` objective, to every design the optimiser evaluates.
+    reference
+        Hypervolume reference point, objective name -> value in its unit (default: see
+        :mod:`labriform.optimize.front`).
+    explore
+        The fraction of the budget spent on an initial Latin hypercube before evolution
+        (see :func:`_search`).
+    progress
+        ``progress(done, total)`` after each generation (designs, over all readings).
+    """
+    import time
+    t0 = time.perf_counter()
+    fish = fish or paper_fish("JF1")
+    gait = gait or Gait()
+    options = options or ModelOptions()
+    experiment, variables, objectives, constraints = _resolve(variables, objectives,
+                                                              constraints, experiment)
+    budget = _count("--budget", budget, 1, MAX_BUDGET)
+    pop_size = _count("--pop-size", pop_size, 2, 100_000)
+    seed = _count("--seed", seed, 0, 2**32 - 1)
+    if not (isinstance(explore, (int, float)) and 0.0 <= explore <= 1.0):
+        raise ParameterError(f"explore = {explore!r} is invalid: must be in [0, 1]")
+    readings = parse_across(across, options)
+    space = DesignSpace(variables, fish)
+    draws = None
+    samples = _count("--samples", samples, 2, MAX_SAMPLES)
+    if uncertainty is not None:
+        draws = uncertainty.sample(samples, seed)
+    elif any(o.statistic for o in objectives):
+        raise ParameterError(f"--objective {next(o for o in objectives if o.statistic).text()} "
+                             "needs --uncertainty FITTED.toml (an identification's output)")
+    if reference is not None:
+        unknown = sorted(set(reference) - {o.name for o in objectives})
+        if unknown or set(reference) != {o.name for o in objectives}:
+            raise ParameterError(f"--reference needs one value per objective "
+                                 f"({', '.join(o.name for o in objectives)}); got "
+                                 f"{', '.join(sorted(reference)) or 'none'}")
+    fronts = []
+    done_before = 0
+    total = budget * len(readings)
+    evaluators = []
+    for label, opts in readings:
+        ev = Evaluator(space, objectives, constraints, gait=gait, options=opts,
+                       experiment=experiment, engine=engine, draws=draws)
+
+        def tick(n, _base=done_before):
+            if progress is not None:
+                progress(min(_base + n, total), total)
+        _search(ev, budget, pop_size, seed, len(objectives), tick, explore)
+        evaluators.append(ev)
+        fronts.append(_front(ev, label, opts, objectives, reference))
+        done_before += budget
+    if draws is not None:
+        fronts = [_propagate(f, ev) for f, ev in zip(fronts, evaluators)]
+    if len(fronts) > 1:
+        fronts = _cross_check(fronts, evaluators)
+    return OptimizationResult(tuple(fronts), tuple(variables), tuple(objectives),
+                              tuple(constraints), experiment, fish, gait, seed, budget,
+                              samples if draws is not None else 0,
+                              time.perf_counter() - t0)
+
+
+def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, tick,
+            explore: float) -> None:
+    """Explore, then evolve; at most ``budget`` designs.
+
+    First a Latin hypercube of ``explore x budget`` designs (at least one population) covers
+    the whole space: a narrow feasible region (a band of joint stiffness where the
+    feathering stays within its bound and the fish still swims forward) is found by sampling,
+    seldom by evolution from elsewhere, because constraint domination lets a feasible
+    population ignore what lies beyond its infeasible surroundings. The best of it (feasible
+    designs by non-dominated rank, then the least violating) seeds pymoo's NSGA-II
+    (``n_obj >= 2``) or GA, which spends the rest of the budget in generations of
+    ``pop_size``.
+    """
+    from scipy.stats import qmc
+    from pymoo.core.callback import Callback
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+    xl, xu = ev.space.bounds
+    pop = min(pop_size, budget)
+    n0 = min(budget, max(pop, int(round(explore * budget))))
+    rng = np.random.default_rng(seed)
+    X0 = qmc.scale(qmc.LatinHypercube(d=ev.space.n_var, seed=rng).random(n0), xl, xu)
+    first = ev(X0)
+    tick(ev.n_evaluations)
+    n_gen = (budget - n0) // pop
+    if n_gen == 0:
+        return
+    n_constr = 1 + len(ev.constraints)
+
+    class _Problem(Problem):
+        def __init__(self):
+            super().__init__(n_var=ev.space.n_var, n_obj=n_obj, n_ieq_constr=n_constr,
+                             xl=xl, xu=xu)
+
+        def _evaluate(self, x, out, *args, **kwargs):
+            # the generation count keeps a run within the budget; should pymoo still ask for
+            # more new designs, the surplus rows are not run (infeasible, not archived)
+            new = sum(1 for r in x if r.tobytes() not in ev._seen)
+            left = budget - ev.n_evaluations
+            F = np.zeros((x.shape[0], n_obj))
+            G = np.ones((x.shape[0], n_constr))
+            m = x.shape[0] if new <= left else _rows_within(x, ev, left)
+            if m:
+                e = ev(x[:m])
+                F[:m], G[:m] = e.F, e.G
+            out["F"], out["G"] = F, G
+
+    class _Tick(Callback):
+        def notify(self, algorithm):
+            tick(ev.n_evaluations)
+
+    seeds = X0[_best(first, pop)]
+    if n_obj >= 2:
+        from pymoo.algorithms.moo.nsga2 import NSGA2
+        algo = NSGA2(pop_size=pop, sampling=seeds, eliminate_duplicates=True)
+    else:
+        from pymoo.algorithms.soo.nonconvex.ga import GA
+        algo = GA(pop_size=pop, sampling=seeds, eliminate_duplicates=True)
+    # generation 1 is the seeds (already evaluated: looked up, not rerun)
+    minimize(_Problem(), algo, ("n_gen", n_gen + 1), seed=seed, verbose=False,
+             callback=_Tick(), copy_algorithm=True)
+
+
+def _rows_within(x: np.ndarray, ev: Evaluator, left: int) -> int:
+    """How many leading rows of ``x`` fit in ``left`` new evaluations."""
+    new = 0
+    for m, r in enumerate(x):
+        if r.tobytes() not in ev._seen:
+            if new == left:
+                return m
+            new += 1
+    return x.shape[0]
+
+
+def _best(e: Evaluation, k: int) -> np.ndarray:
+    """Indices of the ``k`` best designs of ``e``: feasible ones by non-dominated rank (then
+    by their order), then infeasible ones by total violation."""
+    from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+    feas = np.flatnonzero(e.feasible)
+    order = []
+    if feas.size:
+        if e.F.shape[1] == 1:
+            order = list(feas[np.argsort(e.F[feas, 0], kind="stable")])
+        else:
+            for front in NonDominatedSorting().do(e.F[feas]):
+                order += list(feas[np.sort(front)])
+                if len(order) >= k:
+                    break
+    if len(order) < k:
+        infeas = np.flatnonzero(~e.feasible)
+        order += list(infeas[np.argsort(e.violation[infeas], kind="stable")])
+    return np.asarray(order[:k], dtype=int)
+
+
+def _front(ev: Evaluator, label: str, opts: ModelOptions, objectives, reference) -> Front:
+    a = ev.archive
+    feas = np.flatnonzero(a.feasible)
+    n_obj = len(objectives)
+    if feas.size == 0:
+        i = int(np.argmin(a.violation))
+        least = {**{k: _scalar(v[0]) for k, v in ev.space.labelled(a.X[i:i + 1]).items()},
+                 **{k: _scalar(v[i]) for k, v in a.metrics.items()},
+                 "status": STATUS[int(a.status[i])][0], "violation": float(a.violation[i])}
+        empty = np.zeros(0)
+        return Front(label, opts, a.X[:0], {k: empty for k in ev.space.labelled(a.X[:0])},
+                     {}, {k: empty for k in a.metrics}, {k: empty for k in a.objectives},
+                     a.status[:0], 0.0, {}, ev.n_evaluations, 0, least)
+    Ff = a.F[feas]
+    if n_obj == 1:
+        pick = feas[[int(np.argmin(Ff[:, 0]))]]
+    else:
+        pick = feas[non_dominated(Ff)]
+    if reference is None:
+        ref = default_reference(Ff)
+    else:
+        ref = oriented(objectives, reference)
+    F = a.F[pick]
+    hv = hypervolume(F, ref)
+    X = a.X[pick]
+    note = ""
+    if n_obj >= 2 and pick.size == 1:
+        note = ("the objectives peak at the same design: the front is a single point "
+                "(no trade-off between them over these variables)")
+    return Front(
+        reading=label, options=opts, X=X, values=ev.space.labelled(X),
+        columns=ev.space.columns(X), metrics={k: v[pick] for k, v in a.metrics.items()},
+        objectives={k: v[pick] for k, v in a.objectives.items()}, status=a.status[pick],
+        hypervolume=hv, reference_point={o.name: float(o.sign * r)
+                                         for o, r in zip(objectives, ref)},
+        n_evaluations=ev.n_evaluations, feasible_count=int(feas.size), note=note)
+
+
+def _propagate(front: Front, ev: Evaluator) -> Front:
+    """Mean and 5-95 % band of every metric of the front's designs over the draws."""
+    if not front.feasible:
+        return front
+    metrics, status = ev.under_draws(front.X)
+    out = {}
+    for m, v in metrics.items():
+        v = np.where(status == 0, v, np.nan)
+        with np.errstate(invalid="ignore"):
+            out[m] = {"mean": np.nanmean(v, axis=1) if np.any(np.isfinite(v)) else
+                      np.full(v.shape[0], np.nan),
+                      "q05": np.nanquantile(v, 0.05, axis=1),
+                      "q95": np.nanquantile(v, 0.95, axis=1)}
+    return replace(front, propagated=out)
+
+
+def _cross_check(fronts: list[Front], evaluators: list[Evaluator]) -> list[Front]:
+    """Mark each front's designs that no design of any other reading's front dominates when
+    both are run under that reading (the designs the readings agree on)."""
+    out = []
+    for i, f in enumerate(fronts):
+        if not f.feasible:
+            out.append(f)
+            continue
+        robust = np.ones(f.size, dtype=bool)
+        for j, g in enumerate(fronts):
+            if j == i:
+                continue
+            ev = evaluators[j]
+            if not g.feasible:
+                robust[:] = False
+                continue
+            metrics, status = ev._run(ev.space.columns(f.X))
+            mine = ev.score(f.X, metrics, status,
+                            ev.under_draws(f.X) if any(o.statistic for o in ev.objectives)
+                            else None)
+            theirs = np.column_stack([o.sign * g.objectives[o.name] for o in ev.objectives])
+            for k in range(f.size):
+                if not mine.feasible[k]:
+                    robust[k] = False
+                    continue
+                a = mine.F[k]
+                dominated = np.any(np.all(theirs <= a + 1e-12 * np.abs(a), axis=1)
+                                   & np.any(theirs < a - 1e-12 * np.abs(a), axis=1))
+                robust[k] &= not dominated
+        out.append(replace(f, robust=robust))
+    return out
+
