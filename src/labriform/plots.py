@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 if TYPE_CHECKING:
     import xarray as xr
 
-__all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "new_figure"]
+__all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "plot_sensitivity",
+           "new_figure"]
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):
@@ -139,6 +140,41 @@ _IDENTIFY_SCALE = {"speed_m_s": (100.0, "speed (cm/s)"), "turning_radius_m": (10
                    "turning_period_s": (1.0, "period (s)"),
                    "max_feathering_deg": (1.0, "max feathering (deg)"),
                    "mean_thrust_n": (1000.0, "mean thrust (mN)")}
+
+
+def plot_sensitivity(data: dict, ax=None):
+    """Sobol' indices as grouped bars: per variable, the first-order ``S1`` and the total
+    ``ST`` with their confidence half-widths as error bars. Draws ``data``, the dict of
+    :meth:`labriform.sensitivity.SensitivityResult.to_dict` (``indices``: variable -> ``S1``,
+    ``S1_conf``, ``ST``, ``ST_conf``; ``metric``, ``confidence``, ``n_evaluations``); runs
+    nothing. Draws on ``ax`` if given; returns the figure."""
+    names = list(data["indices"])
+    if ax is None:
+        fig, axes = new_figure(1, 1, size=(max(4.5, 1.1 * len(names) + 2.5), 3.8))
+        ax = axes[0, 0]
+    else:
+        fig = ax.figure
+    x = np.arange(len(names))
+    w = 0.38
+    for k, (key, label, color) in enumerate((("S1", "first order $S_1$", "C0"),
+                                             ("ST", "total $S_T$", "C1"))):
+        val = np.array([_nan(data["indices"][n][key]) for n in names])
+        err = np.array([_nan(data["indices"][n][f"{key}_conf"]) for n in names])
+        ax.bar(x + (k - 0.5) * w, val, w, yerr=err, capsize=3, color=color, label=label)
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    ax.set_xticks(x, names, rotation=30 if len(names) > 5 else 0)
+    conf = data.get("confidence", math.nan)
+    ax.set(ylabel="Sobol' index",
+           ylim=(min(0.0, ax.get_ylim()[0]), max(1.05, ax.get_ylim()[1])))
+    ax.legend(fontsize=8)
+    ax.set_title(f"sensitivity of {data.get('metric', '?')} ({data.get('experiment', '?')}): "
+                 f"{data.get('n_evaluations', '?')} designs, error bars {100 * conf:g} % "
+                 "interval", fontsize=9)
+    return fig
+
+
+def _nan(v) -> float:
+    return math.nan if v is None else float(v)
 
 
 def _title(ds, what: str) -> str:
