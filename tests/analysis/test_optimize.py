@@ -16,15 +16,21 @@ import pytest
 
 pytest.importorskip("pymoo")
 
-from labriform import flexure  # noqa: E402
-from labriform.cli import main  # noqa: E402
-from labriform.io import load_config  # noqa: E402
-from labriform.optimize import (Constraint, check_pick, optimize, parse_constraint,  # noqa: E402
-                                parse_objective, parse_variable)
-from labriform.optimize.front import hypervolume, non_dominated  # noqa: E402
-from labriform.optimize.problem import DesignSpace  # noqa: E402
-from labriform.params import ModelOptions, ParameterError, paper_fish  # noqa: E402
-from labriform.sweep import evaluate, evaluate_points  # noqa: E402
+from labriform import flexure
+from labriform.cli import main
+from labriform.io import load_config
+from labriform.optimize import (
+    Constraint,
+    check_pick,
+    optimize,
+    parse_constraint,
+    parse_objective,
+    parse_variable,
+)
+from labriform.optimize.front import hypervolume, non_dominated
+from labriform.optimize.problem import DesignSpace
+from labriform.params import ModelOptions, ParameterError, paper_fish
+from labriform.sweep import evaluate, evaluate_points
 
 KS_FREQ = ["K_S=1e-6:1e-3:log", "freq=0.5:3"]
 SPEED_COT = ["max:speed_m_s", "min:cost_of_transport"]
@@ -267,3 +273,86 @@ def test_front_vs_dense_200x200_grid(stopper, constraint):
     best = ds.speed_m_s.where(ok).max().item()
     r = optimize(KS_FREQ, ["max:speed_m_s"], cons, options=opts, budget=n * n // 10, seed=0)
     assert r.front.metrics["speed_m_s"][0] >= best * (1 - 2e-3)
+
+
+# ---------------------------------------------------------------- robust to the data
+def _joint_fit(seed, freqs=(0.5, 1.0, 1.5, 2.0, 2.5, 3.0), rel_std=0.02):
+    """K_S, K_D fitted to synthetic JF1 speeds made by the model at known values (+ noise)."""
+    from labriform import identify as idf
+    from labriform.measurements import Measurement, MeasurementSet
+    from labriform.params import FeatheringJoint
+    from labriform.uncertainty import ParameterUncertainty
+    truth = paper_fish(FeatheringJoint(K_S=1.8e-4, K_D=3.5e-5, name="JF1"))
+    empty = MeasurementSet(tuple(Measurement("forward", "JF1", f, 25.0, 1.0, "speed_m_s", 1.0,
+                                             1.0) for f in freqs), "synthetic")
+    exact = idf.MeasurementModel(empty, ["C_D"], fish=truth)([[truth.body.C_D]])[0]
+    std = rel_std * np.abs(exact)
+    noise = np.random.default_rng(seed).standard_normal(exact.size)
+    res = idf.identify(empty.with_values(exact + std * noise).with_stds(std), "K_S,K_D",
+                       fish=paper_fish("JF1"))
+    return truth, res, ParameterUncertainty.from_fit(res.fit)
+
+
+GAIT_VARS = ["freq=0.5:3", "amplitude=10:40"]
+
+
+def test_uncertainty_is_propagated_with_the_same_draws_for_every_design():
+    _, res, unc = _joint_fit(0)
+    r = optimize(GAIT_VARS, ["max:speed_m_s", "max:speed_m_s@q05"], fish=res.fish,
+                 uncertainty=unc, samples=64, budget=200, seed=3)
+    f = r.front
+    p = f.propagated["speed_m_s"]
+    assert np.all(p["q05"] <= p["mean"]) and np.all(p["mean"] <= p["q95"])
+    assert np.all(p["q95"] > p["q05"])
+    # two code paths: the optimised quantile and the quantile propagated afterwards use the
+    # same draws, so they agree exactly
+    assert np.array_equal(f.objectives["speed_m_s@q05"], p["q05"])
+    # and by hand: the draws of the same seed, one design
+    draws = unc.sample(64, 3)
+    k = 0
+    ds = evaluate_points({**{n: np.repeat(v[k], 64) for n, v in f.columns.items()}, **draws},
+                         fish=res.fish)
+    assert np.quantile(ds.speed_m_s.values, 0.05) == pytest.approx(p["q05"][k], rel=1e-12)
+    assert r.to_dict()["pareto"][0]["speed_m_s@q95"] == p["q95"][0]
+
+
+def test_an_undetermined_parameter_is_refused_not_drawn():
+    from labriform.uncertainty import ParameterUncertainty
+    unc = ParameterUncertainty(("C_L",), np.array([4.2]), (True,), np.array([[1e9]]))
+    with pytest.raises(ParameterError, match="undetermined"):
+        optimize(["freq=0.5:3"], ["max:speed_m_s"], uncertainty=unc, budget=10)
+
+
+def test_identify_out_feeds_optimize_uncertainty(tmp_path, capsys):
+    from labriform.measurements import bundled_path
+    fitted = tmp_path / "fitted.toml"
+    assert main(["identify", str(bundled_path()), "--joint", "JF1", "--select",
+                 "experiment=forward", "--fit", "K_S,K_D", "--out", str(fitted)]) == 0
+    capsys.readouterr()
+    rc = main(["optimize", "--var", "freq=0.5:3", "--objective", "max:speed_m_s",
+               "--objective", "min:cost_of_transport", "--uncertainty", str(fitted),
+               "--samples", "32", "--budget", "150", "--json"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    d = json.loads(cap.out)
+    assert all(p["speed_m_s@q05"] <= p["speed_m_s@q95"] for p in d["pareto"])
+
+
+@pytest.mark.slow
+def test_the_band_covers_the_true_speed_for_most_but_not_all_pareto_designs():
+    """Must show 3: synthetic speeds from known K_S, K_D (2 % noise, six frequencies), 20 noise
+    seeds; the 5-95 % band of every Pareto design's speed against the true model's speed."""
+    covered, widths = [], []
+    for seed in range(20):
+        truth, res, unc = _joint_fit(seed)
+        r = optimize(GAIT_VARS, ["max:speed_m_s", "min:cost_of_transport"], fish=res.fish,
+                     uncertainty=unc, samples=200, budget=300, seed=seed)
+        f = r.front
+        true_speed = evaluate_points(f.columns, fish=truth).speed_m_s.values
+        lo, hi = f.propagated["speed_m_s"]["q05"], f.propagated["speed_m_s"]["q95"]
+        covered.append((true_speed >= lo) & (true_speed <= hi))
+        widths.append((hi - lo) / f.metrics["speed_m_s"])
+    rate = float(np.concatenate(covered).mean())
+    print(f"pooled coverage {rate:.3f}, median relative band width "
+          f"{np.median(np.concatenate(widths)):.4f}")
+    assert 0.80 <= rate <= 0.98

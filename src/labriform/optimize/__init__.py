@@ -20,11 +20,36 @@ designs, batched evaluation, archive), :mod:`.front` (non-dominated set, hypervo
 :mod:`.search` (the optimiser and the result).
 """
 
-from .search import (DEFAULT_POP_SIZE, MAX_BUDGET, Front, OptimizationResult, check_pick,
-                     optimize, parse_across)
-from .specs import (Constraint, Objective, Variable, parse_constraint, parse_objective,
-                    parse_variable)
+from .search import (
+                     DEFAULT_POP_SIZE,
+                     MAX_BUDGET,
+                     Front,
+                     OptimizationResult,
+                     check_pick,
+                     optimize,
+                     parse_across,
+)
+from .specs import (
+                     Constraint,
+                     Objective,
+                     Variable,
+                     parse_constraint,
+                     parse_objective,
+                     parse_variable,
+)
 
-__all__ = ["optimize", "OptimizationResult", "Front", "Variable", "Objective", "Constraint",
-           "parse_variable", "parse_objective", "parse_constraint", "parse_across", "check_pick",
-           "MAX_BUDGET", "DEFAULT_POP_SIZE"]
+__all__ = [
+                     "DEFAULT_POP_SIZE",
+                     "MAX_BUDGET",
+                     "Constraint",
+                     "Front",
+                     "Objective",
+                     "OptimizationResult",
+                     "Variable",
+                     "check_pick",
+                     "optimize",
+                     "parse_across",
+                     "parse_constraint",
+                     "parse_objective",
+                     "parse_variable",
+]

@@ -15,7 +15,7 @@ import numpy as np
 
 from .specs import Objective
 
-__all__ = ["non_dominated", "hypervolume", "default_reference", "knee_index"]
+__all__ = ["default_reference", "hypervolume", "knee_index", "non_dominated"]
 
 
 def non_dominated(F: np.ndarray) -> np.ndarray:

@@ -23,7 +23,7 @@ from ..designspace import EXPERIMENTS, STATUS_CODES
 from ..params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 from .specs import FLEXURE_BOUNDS, Constraint, Objective, Variable
 
-__all__ = ["DesignSpace", "Evaluator", "Evaluation"]
+__all__ = ["DesignSpace", "Evaluation", "Evaluator"]
 
 _OK = STATUS_CODES["ok"]
 _GEOMETRY = ("depth_mm", "width_mm", "thickness_mm", "material")
@@ -180,7 +180,7 @@ class Evaluation:
     def feasible(self) -> np.ndarray:
         return self.violation <= 0.0
 
-    def take(self, idx) -> "Evaluation":
+    def take(self, idx) -> Evaluation:
         """The rows ``idx`` of this evaluation."""
         idx = np.asarray(idx, dtype=int)
         return Evaluation(X=self.X[idx], F=self.F[idx], G=self.G[idx],
@@ -189,7 +189,7 @@ class Evaluation:
                           status=self.status[idx])
 
     @staticmethod
-    def concat(parts: Sequence["Evaluation"]) -> "Evaluation":
+    def concat(parts: Sequence[Evaluation]) -> Evaluation:
         return Evaluation(
             X=np.concatenate([p.X for p in parts]), F=np.concatenate([p.F for p in parts]),
             G=np.concatenate([p.G for p in parts]),

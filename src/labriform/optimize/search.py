@@ -11,6 +11,7 @@ undefined is infeasible) and it meets every constraint.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -20,11 +21,27 @@ from ..designspace import EXPERIMENTS, STATUS
 from ..params import Fish, Gait, ModelOptions, ParameterError, paper_fish
 from .front import default_reference, hypervolume, knee_index, non_dominated, oriented
 from .problem import DesignSpace, Evaluation, Evaluator
-from .specs import (MAX_CONSTRAINTS, MAX_OBJECTIVES, MAX_VARIABLES, Constraint, Objective,
-                    Variable, parse_constraint, parse_objective, parse_variable)
+from .specs import (
+    MAX_CONSTRAINTS,
+    MAX_OBJECTIVES,
+    MAX_VARIABLES,
+    Constraint,
+    Objective,
+    Variable,
+    parse_constraint,
+    parse_objective,
+    parse_variable,
+)
 
-__all__ = ["optimize", "Front", "OptimizationResult", "MAX_BUDGET", "DEFAULT_POP_SIZE",
-           "parse_across", "check_pick"]
+__all__ = [
+    "DEFAULT_POP_SIZE",
+    "MAX_BUDGET",
+    "Front",
+    "OptimizationResult",
+    "check_pick",
+    "optimize",
+    "parse_across",
+]
 
 #: the largest budget (designs) a run accepts: 10^7 designs is hours on two cores
 MAX_BUDGET = 10_000_000
@@ -412,7 +429,7 @@ def optimize(variables: Sequence[str | Variable], objectives: Sequence[str | Obj
     draws = None
     samples = _count("--samples", samples, 2, MAX_SAMPLES)
     if uncertainty is not None:
-        draws = uncertainty.sample(samples, seed)
+        draws = _checked_draws(uncertainty, samples, seed)
     elif any(o.statistic for o in objectives):
         raise ParameterError(f"--objective {next(o for o in objectives if o.statistic).text()} "
                              "needs --uncertainty FITTED.toml (an identification's output)")
@@ -447,6 +464,28 @@ def optimize(variables: Sequence[str | Variable], objectives: Sequence[str | Obj
                               time.perf_counter() - t0)
 
 
+def _checked_draws(uncertainty, samples: int, seed: int) -> dict:
+    """The parameter draws, refused when a parameter the fit leaves undetermined would be
+    drawn outside its valid range (a huge variance in its fit coordinates)."""
+    import warnings
+
+    from ..designspace import bound
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # exp overflow: reported below
+        draws = uncertainty.sample(samples, seed)
+    for name, v in draws.items():
+        out = int(np.count_nonzero(~bound(name).mask(v)))
+        if out:
+            j = list(uncertainty.names).index(name)
+            sd = math.sqrt(max(float(uncertainty.covariance[j, j]), 0.0))
+            raise ParameterError(
+                f"--uncertainty: {out} of {samples} draws of {name} fall outside its valid "
+                f"range {bound(name).range_text()} (std of {'ln ' if uncertainty.log[j] else ''}"
+                f"{name} = {sd:.3g}): the fit leaves {name} undetermined; refit with data that "
+                "constrain it, or fix it")
+    return draws
+
+
 def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, tick,
             explore: float) -> None:
     """Explore, then evolve; at most ``budget`` designs.
@@ -460,10 +499,10 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
     (``n_obj >= 2``) or GA, which spends the rest of the budget in generations of
     ``pop_size``.
     """
-    from scipy.stats import qmc
     from pymoo.core.callback import Callback
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
+    from scipy.stats import qmc
     xl, xu = ev.space.bounds
     pop = min(pop_size, budget)
     n0 = min(budget, max(pop, int(round(explore * budget))))

@@ -26,9 +26,19 @@ from .. import flexure
 from ..designspace import EXPERIMENTS, GAIT_NAMES, UNITS, Bound, bound, canonical_name
 from ..params import PARAMETER_NAMES, ParameterError
 
-__all__ = ["Variable", "Objective", "Constraint", "FLEXURE_BOUNDS", "parse_variable",
-           "parse_objective", "parse_constraint", "metric_unit", "MAX_VARIABLES",
-           "MAX_OBJECTIVES", "MAX_CONSTRAINTS"]
+__all__ = [
+    "FLEXURE_BOUNDS",
+    "MAX_CONSTRAINTS",
+    "MAX_OBJECTIVES",
+    "MAX_VARIABLES",
+    "Constraint",
+    "Objective",
+    "Variable",
+    "metric_unit",
+    "parse_constraint",
+    "parse_objective",
+    "parse_variable",
+]
 
 #: a problem has at most this many variables / objectives / constraints (a typo guard)
 MAX_VARIABLES, MAX_OBJECTIVES, MAX_CONSTRAINTS = 32, 4, 32
