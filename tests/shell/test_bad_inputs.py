@@ -237,6 +237,35 @@ for id, argv, needles in (
 add("optimize-var-missing", ["optimize", "--objective", "max:speed_m_s"], "--var")
 add("optimize-objective-missing", ["optimize", "--var", "freq=1:2"], "--objective")
 
+# ---------------------------------------------------------------- sensitivity (issue 12)
+SEN = ["sensitivity", "--var", "freq=0.5:3", "--metric", "speed_m_s"]
+for id, argv, needles in (
+        ("unknown-var", ["--var", "K_Z=1:2"], ("'K_Z'",)),
+        ("var-lo-hi", ["--var", "K_S=1e-3:1e-6"], ("below",)),
+        ("var-twice", ["--var", "freq=1:2"], ("freq", "twice")),
+        ("metric", ["--metric", "speed"], ("'speed'",)),
+        ("metric-of-other-experiment", ["--experiment", "turn"], ("speed_m_s",)),
+        ("samples-not-power", ["--samples", "1000"], ("--samples", "power of 2")),
+        ("samples-text", ["--samples", "lots"], ("--samples",)),
+        ("seed-negative", ["--seed", "-1"], ("--seed",)),
+        ("second-order-value", ["--second-order=1"], ("--second-order",)),
+        ("confidence", ["--confidence", "1.5"], ("--confidence",)),
+        ("max-failed", ["--max-failed", "2"], ("--max-failed",)),
+        ("experiment", ["--experiment", "fly"], ("--experiment", "'fly'")),
+        ("plot-suffix", ["--plot", "{d}/s.txt"], ("--plot", "'.txt'")),
+        ("out-nofolder", ["--out", "{d}/no/s.nc"], ("--out", "does not exist")),
+        ("progress-value", ["--progress=1"], ("--progress",)),
+        ("json-value", ["--json=1"], ("--json",)),
+        ("freq-flag", ["--freq", "-1"], ("--freq -1",)),
+        ("amplitude-flag", ["--amplitude", "100"], ("--amplitude 100",)),
+        ("pr-flag", ["--pr", "0"], ("--pr 0",)),
+        ("joint-flag", ["--joint", "JF0"], ("--joint JF0",)),
+        ("option-flag", ["--option", "aoa=2d"], ("aoa",)),
+        ("config-flag", ["--config", "{d}"], ("config file",))):
+    add(f"sensitivity-{id}", SEN + list(argv), *needles)
+add("sensitivity-var-missing", ["sensitivity", "--metric", "speed_m_s"], "--var")
+add("sensitivity-metric-missing", ["sensitivity", "--var", "freq=1:2"], "--metric")
+
 # ---------------------------------------------------------------- reproduce
 add("reproduce-out-missing", ["reproduce"], "--out")
 add("reproduce-out-file", ["reproduce", "--quick", "--out", "{ok.toml}"], "--out", "is a file",
