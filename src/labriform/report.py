@@ -3,8 +3,9 @@ URIs, no scripts, no network), readable in any browser.
 
 Sections: the run's provenance; the paper's findings beside what the model gives, marked
 reproduced / not reproduced with the physical reason; every figure with its caption; Table 2;
-what the model options change; a closing note listing, finding by finding, what the model
-reproduces and what it does not.
+what the model options change; the paper's design question answered (speed–efficiency Pareto
+fronts of the joint, what they say about the optimal joint, the knee design as a config file); a
+closing note listing, finding by finding, what the model reproduces and what it does not.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ border-left:4px solid #3b6fb6;padding:.6rem 1rem}
 .reason{color:#4a3a10;font-size:.82rem}
 nav a{margin-right:.8rem;font-size:.88rem}
 .scroll{overflow-x:auto;max-width:100%}
+pre.toml{background:#fff;border:1px solid #e2e8f0;padding:.6rem;font-size:.78rem;
+overflow-x:auto}details{margin:.4rem 0}
 table.findings{width:100%}table.findings td:nth-child(3){width:26%}
 table.matrix td{font-size:.8rem;min-width:9rem}
 """
@@ -189,6 +192,126 @@ def _figure(key: str, r, files, pngs) -> str:
             f"<figcaption>{_e(r.caption)}</figcaption>{links}</figure>")
 
 
+def _verdict_cell(holds) -> str:
+    if holds is True:
+        return '<td class="ok">holds</td>'
+    if holds is False:
+        return '<td class="no">does not hold</td>'
+    return '<td class="na">not evaluated</td>'
+
+
+def _design_findings_table(findings) -> str:
+    rows = []
+    for f in findings:
+        reason = f'<div class="reason"><b>Why:</b> {_e(f.reason)}</div>' if f.reason else ""
+        where = "beyond the paper" if f.section == "beyond" else f"§{_e(f.section)}"
+        rows.append(f"<tr><td>{_e(f.key)}</td><td>{where}</td><td>{_e(f.paper)}</td>"
+                    f"<td><i>{_e(f.check)}</i><br>{_e(f.model)}{reason}</td>"
+                    f"{_verdict_cell(f.reproduced)}</tr>")
+    return ('<div class="scroll"><table class="findings"><thead><tr><th>#</th><th>where</th>'
+            "<th>the statement</th><th>the check, and what the fronts give</th>"
+            "<th>verdict</th></tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>")
+
+
+def _design_row_text(d, problem: str) -> str:
+    geo = (f"depth {_fmt(d['depth_mm'])} mm" if problem == "depth" else
+           f"{_e(d['material'].values)} {_fmt(d['depth_mm'])} × {_fmt(d['width_mm'])} × "
+           f"{_fmt(d['thickness_mm'])} mm")
+    return (f"{geo}, K_S {_fmt(d['K_S'])}, {_fmt(d['freq'])} Hz<br>"
+            f"{_fmt(d['speed_m_s'], 100)} cm/s, η {_fmt(d['efficiency'], 100)} %")
+
+
+def _design_fronts(result) -> str:
+    """Per problem and reading: the front's size, its fastest, most efficient and knee designs,
+    and how many designs are robust."""
+    import numpy as np
+    ds = result.data
+    rows = []
+    for problem in dict.fromkeys(str(p) for p in ds["problem"].values):
+        for reading in ds["mark_reading"].values:
+            sel = [i for i in range(ds.sizes["design"])
+                   if ds["problem"].values[i] == problem and ds["reading"].values[i] == reading]
+            if not sel:
+                rows.append(f"<tr><td>{_e(problem)}</td><td>{_e(reading)}</td>"
+                            '<td colspan="5">no feasible design</td></tr>')
+                continue
+            f = ds.isel(design=sel)
+            iv = int(np.argmax(f["speed_m_s"].values))
+            ie = int(np.argmax(f["efficiency"].values))
+            ik = int(np.argmax(f["knee"].values))
+            rows.append(
+                f"<tr><td>{_e(problem)}</td><td>{_e(reading)}</td>"
+                f'<td class="num">{len(sel)}</td>'
+                f"<td>{_design_row_text(f.isel(design=iv), problem)}</td>"
+                f"<td>{_design_row_text(f.isel(design=ie), problem)}</td>"
+                f"<td>{_design_row_text(f.isel(design=ik), problem)}</td>"
+                f'<td class="num">{int(f["robust"].sum())}</td></tr>')
+    return ('<div class="scroll"><table><thead><tr><th>problem</th><th>reading</th>'
+            "<th>designs on the front</th><th>fastest</th><th>most efficient</th>"
+            "<th>knee</th><th>robust</th></tr></thead><tbody>" + "".join(rows)
+            + "</tbody></table></div>")
+
+
+def _design_marks(result) -> str:
+    """JF1–JF3: the gap to each reading's depth front at the frequency nearest it."""
+    ds = result.data
+    readings = list(ds["mark_reading"].values)
+    head = "".join(f"<th>{_e(r)}</th>" for r in readings)
+    rows = []
+    for j in ds["joint"].values:
+        cells = []
+        for r in readings:
+            d = ds.sel(mark_reading=r, joint=j)
+            g = d["mark_gap"].values
+            if not any(math.isfinite(x) for x in g):
+                cells.append("<td>does not swim forward at Table 2's frequencies</td>")
+                continue
+            k = min((x, i) for i, x in enumerate(g) if math.isfinite(x))[1]
+            cells.append(f"<td>{_fmt(d['mark_freq'].values[k])} Hz: gap "
+                         f"{_fmt(g[k], 100)} % (geometry front "
+                         f"{_fmt(d['mark_gap_geometry'].values[k], 100)} %)<br>"
+                         f"{_fmt(d['mark_speed_m_s'].values[k], 100)} cm/s, η "
+                         f"{_fmt(d['mark_efficiency'].values[k], 100)} %</td>")
+        rows.append(f"<tr><td>{_e(j)} (depth {_fmt(ds['joint_depth_mm'].sel(joint=j))} mm, "
+                    f"K_S {_fmt(ds['joint_K_S'].sel(joint=j))})</td>{''.join(cells)}</tr>")
+    return ('<div class="scroll"><table><thead><tr><th>joint</th>' + head
+            + "</tr></thead><tbody>" + "".join(rows) + "</tbody></table></div>")
+
+
+def _design_section(run, files, pngs) -> str:
+    if "design" not in run.results:
+        why = getattr(run, "skipped", {}).get("design", "")
+        return f"<p>(not run{': ' + _e(why) if why else ''})</p>"
+    r = run.results["design"]
+    out = [
+        "<p>The paper closes its section 6 with joint design as “an interesting, "
+        "multi-objective design problem that involves consideration of the joint stiffness, "
+        "dimension, and the frequency of fin operation”. Here the model answers it: the Pareto "
+        "front of forward speed and mechanical efficiency (both maximised) over the FLX980 "
+        "joint's depth x frequency (the family JF1–JF3 belong to), and over the whole joint "
+        "geometry and material x frequency, each computed under both readings of the stopper. "
+        "A design is <i>robust</i> when it is Pareto-optimal under both. The statements below "
+        "are checked on the fronts; the verdict is the check's.</p>",
+        _design_findings_table(run.design_findings),
+        _figure("design", r, files, pngs),
+        "<h3>The fronts</h3>", _design_fronts(r),
+        "<h3>The paper's joints beside the fronts</h3>",
+        "<p>The gap is the factor by which a joint's speed and efficiency would both have to "
+        "grow, minus one, for no design of the front to dominate it (0 or below: on the "
+        "front), at the one of Table 2's frequencies where it is smallest.</p>",
+        _design_marks(r)]
+    tomls = r.extra.get("knee_toml", {})
+    if tomls:
+        out.append("<h3>The knee design as a config file</h3><p>The knee of each reading's "
+                   "front over the full geometry (the design nearest the ideal point, objectives "
+                   "scaled over the front), as <code>labriform swim --config</code> reads it:</p>")
+        for k, (reading, text) in enumerate(tomls.items()):
+            open_ = " open" if k == 0 else ""
+            out.append(f"<details{open_}><summary>{_e(reading)}</summary>"
+                       f'<pre class="toml">{_e(text)}</pre></details>')
+    return "".join(out)
+
+
 def _closing(run) -> str:
     yes = [f for f in run.findings if f.reproduced is True]
     no = [f for f in run.findings if f.reproduced is False]
@@ -223,7 +346,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
     """
     from .studies.common import options_text
 
-    figs = [k for k in run.results if k not in ("options",)]
+    figs = [k for k in run.results if k not in ("options", "design")]
     nav = "".join(f'<a href="#{_e(k)}">{_e(k)}</a>' for k in figs)
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items() if k != "total")
     wall = run.timings.get("total", float("nan")) + run.timings.get("write", 0.0)
@@ -242,6 +365,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
         f"<p class=\"meta\">Model options of every study (except the option comparison): "
         f"{_e(options_text(run.options))}.</p>",
         f"<nav>{nav}<a href=\"#findings\">findings</a><a href=\"#options\">model options</a>"
+        f"<a href=\"#design-question\">the optimal joint</a>"
         f"<a href=\"#closing\">closing note</a></nav>",
         f"<p class=\"summary\">The model reproduces <b>{run.n_reproduced} of "
         f"{run.n_evaluated}</b> qualitative findings of the paper's sections 4.3–6 "
@@ -275,7 +399,9 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
         parts.append(_figure("options", r, files, pngs))
     else:
         parts.append("<p>(not run)</p>")
-    parts.append("<h2 id=\"closing\">4. Closing note: what the model reproduces</h2>")
+    parts.append("<h2 id=\"design-question\">4. The paper's question: the optimal joint</h2>")
+    parts.append(_design_section(run, files, pngs))
+    parts.append("<h2 id=\"closing\">5. Closing note: what the model reproduces</h2>")
     parts.append(_closing(run))
     parts.append("</main></body></html>")
     return "\n".join(parts)

@@ -18,7 +18,7 @@ import xarray as xr
 import labriform as lf
 from labriform import designspace, report, sweep
 from labriform.params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
-from labriform.studies import common, findings, rigid
+from labriform.studies import common, design, findings, rigid
 from labriform.studies.common import QUICK, Resolution, forward_by_joint
 from labriform.studies.efficiency import efficiency_map_summary
 
@@ -65,14 +65,15 @@ def fake_evaluate_points(points, *, fish=None, gait=None, options=None, experime
         if progress:
             progress(i + 1, n)
     ds = xr.Dataset({k: ("design", v, {"units": designspace.UNITS[k]}) for k, v in out.items()},
-                    coords={"design": np.arange(n), **{k: ("design", v) for k, v in cols.items()}})
+                    coords={"design": np.arange(n), **{k: ("design", v) for k, v in cols.items()},
+                            "status": ("design", np.zeros(n, dtype=np.int8))})
     ds.attrs.update({"engine": "stand-in", **common.options_attrs(options)})
     return ds
 
 
 @pytest.fixture
 def fake_engine(monkeypatch):
-    for mod in (sweep, common, rigid):
+    for mod in (sweep, common, rigid, design):
         monkeypatch.setattr(mod, "evaluate_points", fake_evaluate_points)
     return fake_metrics
 
@@ -205,9 +206,10 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     stages = []
     run = lf.studies.run_all(TINY, progress=lambda s, i, n: stages.append(s))
     assert list(run.results) == ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14",
-                                 "fig15", "fig16", "table2", "options"]
+                                 "fig15", "fig16", "table2", "options", "design"]
     assert set(stages) == set(lf.studies.reproduce.STAGES)
     assert len(run.findings) == len(findings.ORDER)
+    assert [f.key for f in run.design_findings] == [c.key for c in findings.DESIGN_CLAIMS]
     assert set(run.option_findings) == set(lf.studies.options.OPTION_SETS)
     written = lf.studies.write_outputs(run, tmp_path)
     for k in range(8, 17):
@@ -227,7 +229,26 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     want = fake_metrics(*_fg(joint, float(f)), "forward")
     assert float(eff) == pytest.approx(want["efficiency"])
     report.write_report(run, tmp_path / "index.html", files=written.files, pngs=written.pngs)
-    assert (tmp_path / "index.html").read_text().count("data:image/png;base64,") == 11
+    page = (tmp_path / "index.html").read_text()
+    assert page.count("data:image/png;base64,") == 12
+    # the design section: its findings, the knee designs as config files (also written beside)
+    assert 'id="design-question"' in page and "D5" in page and "[joint]" in page
+    assert {"design_knee_reset.toml", "design_knee_contact.toml"} <= set(written.files["design"])
+    assert "K_S = " in (tmp_path / "design_knee_reset.toml").read_text()
+
+
+def test_design_stage_without_the_optimiser_is_skipped_not_fatal(fake_engine, monkeypatch):
+    """pymoo is an optional extra: without it reproduce still runs, and says why the design
+    section is missing."""
+    import importlib.util
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "pymoo" else real(name, *a))
+    run = lf.studies.run_all(TINY, stages=("fig09", "design"))
+    assert "design" not in run.results and run.design_findings == []
+    assert "labriform[optimize]" in run.skipped["design"]
+    page = report.render_report(run)
+    assert "(not run: needs pymoo" in page
 
 
 # ---------------------------------------------------------------------------- findings

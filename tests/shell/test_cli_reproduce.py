@@ -30,18 +30,22 @@ def test_reproduce_quick_writes_everything(quick_out):
     for k in range(8, 17):
         for ext in ("png", "svg", "nc"):
             assert (out / f"fig{k:02d}.{ext}").stat().st_size > 1000, (k, ext)
-    for name in ("table2.csv", "table2.nc", "options.png", "options.nc", "findings.json",
-                 "index.html"):
+    for name in ("table2.csv", "table2.nc", "options.png", "options.nc", "design.png",
+                 "design.nc", "design_knee_reset.toml", "design_knee_contact.toml",
+                 "findings.json", "index.html"):
         assert (out / name).stat().st_size > 0, name
     # progress on stderr: every stage announced and finished
-    for stage in ("fig08", "joints", "fig09", "turn", "fig16", "options"):
+    for stage in ("fig08", "joints", "fig09", "turn", "fig16", "options", "design"):
         assert f"] {stage}: " in stderr
     assert "reproduces" in stderr
     page = (out / "index.html").read_text()
-    assert page.count("data:image/png;base64,") == 11
+    assert page.count("data:image/png;base64,") == 12
     assert "labriform reproduce --out" in page and "--quick" in page
     f = json.loads((out / "findings.json").read_text())
     assert f["resolution"] == "quick" and len(f["findings"]) == 23
+    assert [x["key"] for x in f["design_findings"]] == ["D1", "D2", "D3", "D4", "D5"]
+    assert {x["status"] for x in f["design_findings"]} <= {"holds", "does not hold",
+                                                            "not evaluated"}
     assert {x["status"] for x in f["findings"]} <= {"reproduced", "not reproduced",
                                                      "not evaluated"}
 

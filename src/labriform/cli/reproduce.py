@@ -1,8 +1,8 @@
 """``labriform reproduce``: every study of the paper into a report.
 
 ``reproduce --out DIR`` runs every study of the paper (figs 8–16, Table 2, the model-option
-comparison) and writes figures, data, ``table2.csv`` and the HTML report ``DIR/index.html``;
-progress goes to stderr.
+comparison, the design question's Pareto fronts) and writes figures, data, ``table2.csv``, the
+knee designs and the HTML report ``DIR/index.html``; progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -22,8 +22,10 @@ def register(subparsers) -> None:
         "reproduce", help="regenerate every result of the paper (figs 8-16, Table 2) and an "
                           "HTML report of which findings the model reproduces",
         description="Run all of the paper's studies with the fast engine and write DIR/fig08.png "
-                    "... fig16.png (and .svg), each study's data as netCDF, DIR/table2.csv, "
-                    "DIR/findings.json and the report DIR/index.html.")
+                    "... fig16.png, options.png, design.png (and .svg), each study's data as "
+                    "netCDF, DIR/table2.csv, the design study's knee designs "
+                    "(DIR/design_knee_*.toml), DIR/findings.json and the report "
+                    "DIR/index.html.")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--quick", action="store_true",
                    help="coarse grids (a preview in seconds; findings on few points)")

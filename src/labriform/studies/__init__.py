@@ -11,6 +11,7 @@ a :class:`StudyResult` — a labelled Dataset, a figure and a caption:
 :func:`fig15`, `fig16`     mechanical efficiency; efficiency over frequency x K_S (section 6)
 :func:`table2`             efficiency and Strouhal number of JF1–JF3
 :func:`options_study`      what the stopper and flow readings change
+:func:`design_study`       the design question: speed–efficiency Pareto fronts
 =========================  =======================================================
 
 :func:`run_all` runs them all and checks the paper's findings (:mod:`.findings`: each figure's
@@ -20,6 +21,7 @@ checks sit beside its study); :func:`write_outputs` writes the figures and data,
 """
 
 from .common import FULL, QUICK, RESOLUTIONS, Resolution, StudyResult, forward_by_joint
+from .design import design_study
 from .efficiency import fig15, fig16, table2
 from .checks import Claim
 from .findings import CLAIMS, Finding, evaluate_findings
@@ -31,5 +33,5 @@ from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
 __all__ = ["FULL", "QUICK", "RESOLUTIONS", "Resolution", "StudyResult", "forward_by_joint",
            "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16",
-           "table2", "options_study", "turn_sweep", "Finding", "Claim", "CLAIMS",
+           "table2", "options_study", "design_study", "turn_sweep", "Finding", "Claim", "CLAIMS",
            "evaluate_findings", "ReproduceRun", "Outputs", "run_all", "write_outputs"]

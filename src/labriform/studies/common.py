@@ -68,6 +68,9 @@ class Resolution:
     map_freqs, map_ks : the efficiency map of fig 16 (frequency x K_S)
     option_freqs : frequencies of the model-option comparison
     table_freqs : Table 2's frequencies (added to ``freqs``)
+    design_budget, geometry_budget : designs the optimiser evaluates per stopper reading in the
+        design study, over depth x frequency and over the full joint geometry
+    design_pop : its population per generation
     """
 
     name: str
@@ -79,6 +82,9 @@ class Resolution:
     map_ks: tuple[float, ...]
     option_freqs: tuple[float, ...]
     table_freqs: tuple[float, ...] = TABLE2_FREQS
+    design_budget: int = 120
+    geometry_budget: int = 120
+    design_pop: int = 20
 
     def joint_freqs(self) -> tuple[float, ...]:
         """``freqs`` with Table 2's and the validation frequencies merged in, sorted."""
@@ -94,6 +100,9 @@ FULL = Resolution(
     map_freqs=frange(0.5, 3.0, 0.0625),
     map_ks=tuple(float(k) for k in np.geomspace(1e-7, 1e-2, 61)),
     option_freqs=frange(0.5, 3.0, 0.125),
+    design_budget=600,
+    geometry_budget=1000,
+    design_pop=40,
 )
 
 QUICK = Resolution(

@@ -12,19 +12,22 @@ efficiencies, Strouhal numbers), stated for the options the studies ran with.
 Each check lives beside the study that makes its data, as a :class:`~.checks.Claim` in that
 module's ``CLAIMS`` (fig 8 in :mod:`.rigid`, figs 9–12 in :mod:`.validation`, 13–14 in
 :mod:`.joints`, 15–16 and Table 2 in :mod:`.efficiency`); :data:`CLAIMS` here is the registry,
-in the report's order, and the functions below evaluate it.
+in the report's order, and the functions below evaluate it. The design study's statements about
+the optimal joint (:mod:`.design`) are a registry of their own, :data:`DESIGN_CLAIMS`: they answer
+the paper's design question rather than reproduce a finding, and are not counted with these.
 """
 
 from __future__ import annotations
 
 import xarray as xr
 
-from . import efficiency, joints, rigid, validation
+from . import design, efficiency, joints, rigid, validation
 from .checks import STATUS, Claim, Finding, Results
 from .options import option_findings
 
-__all__ = ["Finding", "Claim", "STATUS", "CLAIMS", "JOINT_CLAIMS", "ORDER", "evaluate_findings",
-           "evaluate_joint_findings", "evaluate_option_findings"]
+__all__ = ["Finding", "Claim", "STATUS", "CLAIMS", "JOINT_CLAIMS", "DESIGN_CLAIMS", "ORDER",
+           "evaluate_findings", "evaluate_joint_findings", "evaluate_option_findings",
+           "evaluate_design_findings"]
 
 #: every finding of the paper that the model is checked against, in the report's order
 CLAIMS: tuple[Claim, ...] = (*rigid.CLAIMS, *validation.CLAIMS, *joints.CLAIMS,
@@ -34,6 +37,9 @@ CLAIMS: tuple[Claim, ...] = (*rigid.CLAIMS, *validation.CLAIMS, *joints.CLAIMS,
 JOINT_CLAIMS: tuple[Claim, ...] = tuple(c for c in CLAIMS if c.on_dataset)
 #: the keys of :data:`CLAIMS`, in order
 ORDER: tuple[str, ...] = tuple(c.key for c in CLAIMS)
+#: what the design study's Pareto fronts say about the optimal joint (:mod:`.design`): the
+#: paper's design question answered, kept apart from the findings the model reproduces or not
+DESIGN_CLAIMS: tuple[Claim, ...] = tuple(design.CLAIMS)
 
 
 def evaluate_findings(results: Results) -> list[Finding]:
@@ -57,3 +63,11 @@ def evaluate_option_findings(results: Results) -> dict[str, list[Finding]]:
     if "options" not in results:
         return {}
     return option_findings(results["options"], JOINT_CLAIMS)
+
+
+def evaluate_design_findings(results: Results) -> list[Finding]:
+    """The design findings (:data:`DESIGN_CLAIMS`) on the design study; empty when it was not
+    run."""
+    if "design" not in results:
+        return []
+    return [c.evaluate(results) for c in DESIGN_CLAIMS]

@@ -1,8 +1,9 @@
-"""Run every study of the paper (figs 8–16, Table 2, the model-option comparison), check the
-paper's findings, and write figures and data to a folder.
+"""Run every study of the paper (figs 8–16, Table 2, the model-option comparison, the design
+fronts), check the paper's findings, and write figures and data to a folder.
 
 :func:`run_all` computes (no files); :func:`write_outputs` writes ``figNN.png/.svg``,
-``figNN.nc``, ``table2.csv`` and ``findings.json``, and returns what the HTML report
+``figNN.nc``, ``table2.csv``, the design study's knee designs (``design_knee_*.toml``) and
+``findings.json``, and returns what the HTML report
 (:func:`labriform.report.write_report`, the shell's) embeds and links. Shared sweeps are
 computed once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table 2, the turning
 sweep figs 11 and 12.
@@ -23,20 +24,22 @@ from ..io import write_netcdf
 from ..params import ModelOptions
 from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,
                      options_text)
+from .design import design_study
 from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
 from .figures import save
-from .findings import Finding, evaluate_findings, evaluate_option_findings
+from .findings import (Finding, evaluate_design_findings, evaluate_findings,
+                       evaluate_option_findings)
 from .joints import fig13, fig14
 from .options import options_study
 from .rigid import fig08
 from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
 __all__ = ["ReproduceRun", "Outputs", "run_all", "write_outputs", "write_table2", "STAGES",
-           "FIGURE_ORDER"]
+           "FIGURE_ORDER", "design_verdict"]
 
 #: report order of the studies
 FIGURE_ORDER = ("fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15",
-                "fig16", "table2", "options")
+                "fig16", "table2", "options", "design")
 #: the computing stages, in run order: name -> what it computes
 STAGES = {
     "fig08": "rigid joint P/R = 1..5 vs. JF1",
@@ -45,6 +48,7 @@ STAGES = {
     "turn": "turning sweep (figs 11, 12)",
     "fig16": "efficiency map frequency x K_S (fig 16)",
     "options": "model-option comparison",
+    "design": "speed–efficiency Pareto fronts of the joint, both stopper readings",
 }
 
 #: progress callback of a whole run: (stage name, designs done, designs in the stage)
@@ -63,10 +67,14 @@ class ReproduceRun:
         The paper's findings on the default-option studies.
     option_findings : dict
         Option-set label -> the joint findings evaluated on the option study's data.
+    design_findings : list of Finding
+        What the design study's fronts say about the optimal joint (:data:`.design.CLAIMS`).
     resolution, options, engine
         What the run used.
     timings : dict
         Stage -> wall time [s]; ``"total"`` for the whole run.
+    skipped : dict
+        Stage -> why it was not run (the design stage needs pymoo, the ``optimize`` extra).
     """
 
     results: dict[str, StudyResult]
@@ -78,6 +86,8 @@ class ReproduceRun:
     timings: dict[str, float] = field(default_factory=dict)
     version: str = __version__
     started: str = ""
+    design_findings: list[Finding] = field(default_factory=list)
+    skipped: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_reproduced(self) -> int:
@@ -155,15 +165,28 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
     def s_options():
         res["options"] = options_study(resolution, progress=prog("options"), **kw)
 
+    skipped: dict[str, str] = {}
+
+    def s_design():
+        import importlib.util
+        if importlib.util.find_spec("pymoo") is None:   # the optimiser is an optional extra
+            skipped["design"] = ("needs pymoo (the optimiser): pip install "
+                                 "'labriform[optimize]'")
+            return
+        res["design"] = design_study(resolution, progress=prog("design"), **kw)
+
     for name, fn in (("fig08", s_fig08), ("joints", s_joints), ("fig09", s_fig09),
-                     ("turn", s_turn), ("fig16", s_fig16), ("options", s_options)):
+                     ("turn", s_turn), ("fig16", s_fig16), ("options", s_options),
+                     ("design", s_design)):
         timed(name, fn)
     findings = evaluate_findings(res)
     option_findings = evaluate_option_findings(res)
+    design_findings = evaluate_design_findings(res)
     timings["total"] = time.perf_counter() - t_all
     ordered = {k: res[k] for k in FIGURE_ORDER if k in res}
     return ReproduceRun(ordered, findings, option_findings, resolution, options, engine,
-                        timings, started=started)
+                        timings, started=started, design_findings=design_findings,
+                        skipped=skipped)
 
 
 def write_table2(result: StudyResult, path: Path) -> None:
@@ -173,6 +196,14 @@ def write_table2(result: StudyResult, path: Path) -> None:
         w.writerow(TABLE2_COLUMNS)
         for joint, f, eff, st, v in result.extra["rows"]:
             w.writerow([joint, f"{f:g}", _num(eff), _num(st), _num(v)])
+
+
+def design_verdict(f: Finding) -> dict:
+    """A design finding as a dict: its statement is the model's to hold, so the verdict reads
+    holds / does not hold (not reproduced)."""
+    d = f.as_dict()
+    d["status"] = {True: "holds", False: "does not hold", None: "not evaluated"}[f.reproduced]
+    return d
 
 
 def _num(v: float) -> str:
@@ -218,6 +249,10 @@ def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
         if key == "table2":
             write_table2(r, out / "table2.csv")
             written.append("table2.csv")
+        for reading, text in r.extra.get("knee_toml", {}).items():
+            name = f"{key}_knee_{reading.partition('=')[2] or 'default'}.toml"
+            (out / name).write_text(text, encoding="utf-8")
+            written.append(name)
         files[key] = written
     run.timings["write"] = time.perf_counter() - t0
     (out / "findings.json").write_text(json.dumps({
@@ -225,5 +260,6 @@ def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
         "engine": run.engine, "options": options_text(run.options),
         "findings": [f.as_dict() for f in run.findings],
         "option_findings": {k: [f.as_dict() for f in v] for k, v in run.option_findings.items()},
-        "timings_s": run.timings}, indent=2, ensure_ascii=False))
+        "design_findings": [design_verdict(f) for f in run.design_findings],
+        "skipped": run.skipped, "timings_s": run.timings}, indent=2, ensure_ascii=False))
     return Outputs(out, files, pngs)
