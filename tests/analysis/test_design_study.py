@@ -195,7 +195,7 @@ def test_statements_follow_the_data(study):
         v = f[m].values
         return np.ptp(v) / np.max(np.abs(v))
     trade = f.sizes["design"] > 1 and min(spread("speed_m_s"), spread("efficiency")) > TRADE_OFF
-    assert got["D1"].reproduced is trade
+    assert got["D1"].reproduced is bool(trade)
     if not trade:
         assert got["D3"].reproduced is None and "peak at the same design" in got["D1"].reason
     assert got["D4"].reproduced is bool(f["robust"].values.any())

@@ -106,7 +106,7 @@ def test_conflicting_variables_are_refused():
 @pytest.mark.parametrize("budget,pop", [(1, 100), (57, 20), (250, 100), (333, 50)])
 def test_the_budget_is_never_exceeded(budget, pop):
     r = optimize(KS_FREQ, SPEED_COT, budget=budget, pop_size=pop, seed=3)
-    assert 1 <= r.n_evaluations <= budget
+    assert r.n_evaluations == budget          # spent whole, never exceeded
     assert r.front.n_evaluations == r.n_evaluations
 
 

@@ -19,15 +19,18 @@ __all__ = ["default_reference", "hypervolume", "knee_index", "non_dominated"]
 
 
 def non_dominated(F: np.ndarray) -> np.ndarray:
-    """Indices of the non-dominated rows of ``F`` (minimised), duplicates kept once, sorted by
-    the first objective."""
+    """Indices of the non-dominated rows of ``F`` (minimised), duplicates (to 1e-9 of each
+    objective's magnitude) kept once, sorted by the first objective."""
     from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
     F = np.atleast_2d(np.asarray(F, dtype=float))
     if F.shape[0] == 0:
         return np.zeros(0, dtype=int)
     idx = NonDominatedSorting().do(F, only_non_dominated_front=True)
     idx = np.asarray(idx, dtype=int)
-    _, first = np.unique(F[idx].round(14), axis=0, return_index=True)
+    # designs a rounding apart (an optimum on a bound reached twice) are one point: keyed to
+    # 1e-9 of each objective's magnitude
+    scale = np.maximum(np.abs(F[idx]).max(axis=0), 1e-300)
+    _, first = np.unique((F[idx] / scale).round(9), axis=0, return_index=True)
     idx = idx[np.sort(first)]
     return idx[np.argsort(F[idx, 0], kind="stable")]
 

@@ -49,6 +49,8 @@ MAX_BUDGET = 10_000_000
 DEFAULT_POP_SIZE = 100
 #: the largest number of parameter draws per design
 MAX_SAMPLES = 10_000
+#: a front whose designs differ by at most this (relative) in every objective is one point
+SINGLE_POINT_RTOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -510,7 +512,9 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
     X0 = qmc.scale(qmc.LatinHypercube(d=ev.space.n_var, seed=rng).random(n0), xl, xu)
     first = ev(X0)
     tick(ev.n_evaluations)
-    n_gen = (budget - n0) // pop
+    # the last generation may be partly run: its surplus rows are not evaluated (below), so
+    # a run spends its whole budget
+    n_gen = -(-(budget - n0) // pop)
     if n_gen == 0:
         return
     n_constr = 1 + len(ev.constraints)
@@ -606,9 +610,12 @@ def _front(ev: Evaluator, label: str, opts: ModelOptions, objectives, reference)
     hv = hypervolume(F, ref)
     X = a.X[pick]
     note = ""
-    if n_obj >= 2 and pick.size == 1:
+    spread = np.ptp(a.F[pick], axis=0) / np.maximum(np.abs(a.F[pick]).max(axis=0), 1e-300)
+    if n_obj >= 2 and (pick.size == 1 or np.all(spread <= SINGLE_POINT_RTOL)):
         note = ("the objectives peak at the same design: the front is a single point "
-                "(no trade-off between them over these variables)")
+                "(no trade-off between them over these variables)"
+                + ("" if pick.size == 1 else f"; its {pick.size} designs differ by at most "
+                   f"{100 * SINGLE_POINT_RTOL:g} % in every objective"))
     return Front(
         reading=label, options=opts, X=X, values=ev.space.labelled(X),
         columns=ev.space.columns(X), metrics={k: v[pick] for k, v in a.metrics.items()},
