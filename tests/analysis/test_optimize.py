@@ -174,14 +174,20 @@ def _grid_front(n, constraint=None, options=None):
 
 
 @pytest.mark.parametrize("constraint", [None, 30.0])
-def test_front_reaches_the_grid_hypervolume_with_a_tenth_of_its_evaluations(constraint):
-    n = 120
+def test_front_reaches_the_dense_grid_hypervolume_with_a_tenth_of_its_evaluations(constraint):
+    """Must show 1 under the default (reset) reading: >= 99 % of the hypervolume of a dense
+    200 x 200 grid's non-dominated set, reference (speed 0, 1.05 x the grid's largest
+    feasible cost of transport), with 10 % of the grid's evaluations, for seeds 0-4."""
+    n = 200
     _, hv_grid, ref = _grid_front(n, constraint)
     cons = [f"max_feathering_deg<={constraint:g}"] if constraint else []
-    r = optimize(KS_FREQ, SPEED_COT, cons, budget=n * n // 10, seed=0,
-                 reference={"speed_m_s": 0.0, "cost_of_transport": float(ref[1])})
-    assert r.n_evaluations <= n * n // 10
-    assert r.front.hypervolume >= 0.99 * hv_grid
+    for seed in range(5):
+        r = optimize(KS_FREQ, SPEED_COT, cons, budget=n * n // 10, seed=seed,
+                     reference={"speed_m_s": 0.0, "cost_of_transport": float(ref[1])})
+        assert r.n_evaluations <= n * n // 10
+        assert r.front.hypervolume >= 0.99 * hv_grid, (seed, r.front.hypervolume / hv_grid)
+        if constraint:
+            assert np.all(r.front.metrics["max_feathering_deg"] <= constraint)
 
 
 def test_single_objective_finds_the_grid_optimum_within_its_resolution():
@@ -261,22 +267,23 @@ def test_fronts_across_readings_and_their_agreement():
 # ---------------------------------------------------------------- the issue's check, full size
 @pytest.mark.slow
 @pytest.mark.parametrize("stopper,constraint", [
-    ("reset", None), ("reset", 30.0), ("contact", None),
+    ("contact", None),
     # Known failure (issue 12, left open): under the contact reading the feasible designs with
     # max_feathering_deg <= 30 above ~2 Hz form a band of K_S only ~0.06 decades wide (softer:
-    # the feathering exceeds 30 deg; stiffer: the fish swims backward); the front's fast end
-    # lies in it. The exploration finds it for some seeds and not others (HV ratio 0.55-1.02
-    # over seeds 0-4), so the issue's 99 % does not hold for every seed yet.
+    # the feathering exceeds 30 deg; stiffer: the fish swims backward), and the front's fast
+    # end lies in it. The search keeps near-feasible designs as objectives and so finds it
+    # for most seeds (HV ratio >= 0.99 for 9 of seeds 0-9), not all (seed 1: 0.979).
     pytest.param("contact", 30.0, marks=pytest.mark.xfail(
         strict=True, reason="narrow feasible band under stopper=contact, see comment"))])
 def test_front_vs_dense_200x200_grid(stopper, constraint):
-    """Must show 1: >= 99 % of the 200 x 200 grid's hypervolume with <= 10 % of its
-    evaluations; the single-objective optimum within the grid's resolution."""
+    """Must show 1 under the contact reading (the reset reading: the default-suite test
+    above): >= 99 % of the 200 x 200 grid's hypervolume with <= 10 % of its evaluations, for
+    seeds 0-4; the single-objective optimum within the grid's resolution."""
     opts = ModelOptions(stopper=stopper)
     n = 200
     ds, hv_grid, ref = _grid_front(n, constraint, opts)
     cons = [f"max_feathering_deg<={constraint:g}"] if constraint else []
-    for seed in (0, 1):
+    for seed in range(5):
         r = optimize(KS_FREQ, SPEED_COT, cons, options=opts, budget=n * n // 10, seed=seed,
                      reference={"speed_m_s": 0.0, "cost_of_transport": float(ref[1])})
         assert r.n_evaluations <= n * n // 10

@@ -51,6 +51,12 @@ DEFAULT_POP_SIZE = 100
 MAX_SAMPLES = 10_000
 #: a front whose designs differ by at most this (relative) in every objective is one point
 SINGLE_POINT_RTOL = 1e-3
+#: what the search sees for an undefined objective (minimised): worse than any metric
+_UNDEFINED = 1e12
+#: with constraints, the share of the evolution's generations spent refining the feasible
+#: front under plain constraint domination, after the search with the violation as an
+#: objective (see :func:`_search`)
+REFINE_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -493,13 +499,20 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
     """Explore, then evolve; at most ``budget`` designs.
 
     First a Latin hypercube of ``explore x budget`` designs (at least one population) covers
-    the whole space: a narrow feasible region (a band of joint stiffness where the
-    feathering stays within its bound and the fish still swims forward) is found by sampling,
-    seldom by evolution from elsewhere, because constraint domination lets a feasible
-    population ignore what lies beyond its infeasible surroundings. The best of it (feasible
-    designs by non-dominated rank, then the least violating) seeds pymoo's NSGA-II
-    (``n_obj >= 2``) or GA, which spends the rest of the budget in generations of
-    ``pop_size``.
+    the whole space; the rest of the budget goes to pymoo's NSGA-II (or, with one objective
+    and no constraint, GA) in generations of ``pop_size``, seeded with the best of the
+    hypercube.
+
+    With constraints, the total violation is one more objective of the search (pymoo's
+    ``ConstraintsAsObjective``), and the seeds are the non-dominated designs in (violation,
+    objectives). Why: a feasible region can be a narrow band (under ``stopper=contact`` with
+    ``max_feathering_deg<=30``, above 2 Hz only ~0.06 decades of K_S, with the fastest
+    designs of the front in it); under plain constraint domination a feasible population
+    drops the near-feasible fast designs beside the band and seldom reaches it, while as
+    objectives they stay in the running until their offspring cross into it. The last
+    :data:`REFINE_FRACTION` of the generations then refine the feasible front under plain
+    constraint domination (NSGA-II or GA), seeded with the best feasible designs found. Only
+    feasible designs enter the front, whatever the search kept.
     """
     from pymoo.core.callback import Callback
     from pymoo.core.problem import Problem
@@ -535,22 +548,40 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
             if m:
                 e = ev(x[:m])
                 F[:m], G[:m] = e.F, e.G
+                # undefined objectives (status not ok): the worst, so that as objectives
+                # (with constraints) they never look good; ranked by violation otherwise
+                F[:m][G[:m, 0] > 0] = _UNDEFINED
             out["F"], out["G"] = F, G
 
     class _Tick(Callback):
         def notify(self, algorithm):
             tick(ev.n_evaluations)
 
-    seeds = X0[_best(first, pop)]
-    if n_obj >= 2:
+    relax = bool(ev.constraints)
+    seeds = X0[_best(first, pop, with_violation=relax)]
+    problem = _Problem()
+    if n_obj >= 2 or relax:
         from pymoo.algorithms.moo.nsga2 import NSGA2
         algo = NSGA2(pop_size=pop, sampling=seeds, eliminate_duplicates=True)
     else:
         from pymoo.algorithms.soo.nonconvex.ga import GA
         algo = GA(pop_size=pop, sampling=seeds, eliminate_duplicates=True)
+    n_ref = int(round(REFINE_FRACTION * n_gen)) if relax else 0
+    if relax:
+        from pymoo.constraints.as_obj import ConstraintsAsObjective
+        problem = ConstraintsAsObjective(problem)
     # generation 1 is the seeds (already evaluated: looked up, not rerun)
-    minimize(_Problem(), algo, ("n_gen", n_gen + 1), seed=seed, verbose=False,
-             callback=_Tick(), copy_algorithm=True)
+    if n_gen - n_ref > 0:
+        minimize(problem, algo, ("n_gen", n_gen - n_ref + 1), seed=seed, verbose=False,
+                 callback=_Tick(), copy_algorithm=True)
+    if n_ref > 0:
+        from pymoo.algorithms.moo.nsga2 import NSGA2
+        from pymoo.algorithms.soo.nonconvex.ga import GA
+        a = ev.archive
+        cls = NSGA2 if n_obj >= 2 else GA
+        algo = cls(pop_size=pop, sampling=a.X[_best(a, pop)], eliminate_duplicates=True)
+        minimize(_Problem(), algo, ("n_gen", n_ref + 1), seed=seed + 1, verbose=False,
+                 callback=_Tick(), copy_algorithm=True)
 
 
 def _rows_within(x: np.ndarray, ev: Evaluator, left: int) -> int:
@@ -564,23 +595,25 @@ def _rows_within(x: np.ndarray, ev: Evaluator, left: int) -> int:
     return x.shape[0]
 
 
-def _best(e: Evaluation, k: int) -> np.ndarray:
-    """Indices of the ``k`` best designs of ``e``: feasible ones by non-dominated rank (then
-    by their order), then infeasible ones by total violation."""
+def _best(e: Evaluation, k: int, with_violation: bool = False) -> np.ndarray:
+    """Indices of the ``k`` best designs of ``e``: by non-dominated rank of the objectives
+    among the feasible designs (``with_violation``: of (violation, objectives) among the
+    designs whose status is ok), then the rest by total violation."""
     from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-    feas = np.flatnonzero(e.feasible)
+    pool = np.flatnonzero(e.G[:, 0] <= 0 if with_violation else e.feasible)
+    A = np.column_stack([e.violation[pool], e.F[pool]]) if with_violation else e.F[pool]
     order = []
-    if feas.size:
-        if e.F.shape[1] == 1:
-            order = list(feas[np.argsort(e.F[feas, 0], kind="stable")])
+    if pool.size:
+        if A.shape[1] == 1:
+            order = list(pool[np.argsort(A[:, 0], kind="stable")])
         else:
-            for front in NonDominatedSorting().do(e.F[feas]):
-                order += list(feas[np.sort(front)])
+            for front in NonDominatedSorting().do(A):
+                order += list(pool[np.sort(front)])
                 if len(order) >= k:
                     break
     if len(order) < k:
-        infeas = np.flatnonzero(~e.feasible)
-        order += list(infeas[np.argsort(e.violation[infeas], kind="stable")])
+        rest = np.setdiff1d(np.arange(e.X.shape[0]), pool)
+        order += list(rest[np.argsort(e.violation[rest], kind="stable")])
     return np.asarray(order[:k], dtype=int)
 
 
