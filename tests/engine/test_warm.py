@@ -22,7 +22,7 @@ _CODE = ("import json, numpy as np, labriform as lf\n"
 def test_the_kernels_are_compiled_once_for_the_current_sources():
     table.evaluate_points({"freq": np.array([1.0])}, 1, fish=table.Fish(), gait=table.Gait(),
                           options=table.ModelOptions(), experiment="forward")
-    stamp = warm._stamp("serial")
+    stamp = warm.stamp_path("serial")
     assert stamp.is_file() and stamp.read_text() == jit.source_digest()
     # with the stamp current, nothing is compiled again
     warm._done.clear()

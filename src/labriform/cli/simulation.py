@@ -4,8 +4,11 @@ only in the experiment they run (:data:`labriform.designspace.EXPERIMENTS`).
 The fast engine is the default (it covers every option; agreement with the reference path is
 stated and tested in :mod:`labriform.engine.fast`); ``--engine reference`` runs the scipy
 path, ``--check`` runs both and prints their difference, and ``--plot`` draws the reference
-path's time series whatever the engine. A compile of the fast engine's kernels (a fresh
-install, or an edited source) is announced on stderr, never silent.
+path's time series whatever the engine. On a fresh install (the fast engine's kernels not yet
+in numba's cache) the default answers at once from the reference path's quick setting
+(:data:`labriform.engine.reference.QUICK`) while the kernels compile in a background process
+for the next command, and says so on stderr; ``--engine fast`` waits for the compile, which
+is announced, never silent.
 """
 
 from __future__ import annotations
@@ -62,6 +65,20 @@ def _announce_compile():
     return stop
 
 
+def _fast_ready() -> bool:
+    """True if the fast engine can answer without compiling (or must compile here: no
+    writable cache); False if its kernels are not compiled yet (a fresh install)."""
+    from ..engine import kernel_cache as kc   # light: numba is not imported for this
+    return kc.is_compiled("serial") or not kc.cache_writable("serial")
+
+
+def _compile_for_next_time() -> None:
+    """Start the background compile of the fast engine's kernels, unless one is running."""
+    from ..engine import kernel_cache as kc
+    if not kc.is_compiled("serial") and not kc.compiling_elsewhere("serial"):
+        kc.compile_in_background("serial")
+
+
 def _fast(fish, gait, options, experiment):
     """Metrics and status name of one design on the fast engine (ParameterError if refused)."""
     import numpy as np
@@ -99,7 +116,25 @@ def _simulate(args, experiment: str):
     command, experiment = experiment, experiment_spec(experiment).name
     fish, gait, options = design_from_args(args)
     res = None
-    if args.engine == "reference":
+    engine = args.engine
+    if engine is None:        # default: the fast engine, unless its kernels are not compiled
+        engine = "fast" if (args.check or _fast_ready()) else "quick"
+    if engine == "quick":
+        # a fresh install: answer now from the reference path's quick setting while the fast
+        # engine's kernels compile in the background, for the next command
+        from ..engine.reference import QUICK
+        print("labriform: note: the fast engine's kernels are not compiled yet: they compile "
+              "in the background after this answer (once per install, ~30 s); this answer is "
+              "from the reference path "
+              f"({QUICK['method']}, rtol {QUICK['rtol']:g}), within the engines' agreement",
+              file=sys.stderr)
+        res = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot), **QUICK)
+        metrics = res.metrics()
+        from ..designspace import metric_status
+        import numpy as np
+        code = int(metric_status(experiment, {k: np.array([v]) for k, v in metrics.items()})[0])
+        status = STATUS[code][0]
+    elif engine == "reference":
         res = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot))
         metrics = res.metrics()
         status = "ok"
@@ -111,7 +146,7 @@ def _simulate(args, experiment: str):
         metrics, status = _fast(fish, gait, options, experiment)
     extra = None
     if args.check:
-        if args.engine == "fast":
+        if engine == "fast":
             ref = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot))
             res = ref
             other = ref.metrics()
@@ -138,6 +173,8 @@ def _simulate(args, experiment: str):
             res = ex.run(experiment, fish, gait, options)
         res.plot().savefig(args.plot, dpi=120)
         print(f"figure written to {args.plot}", file=sys.stderr)
+    if engine == "quick":   # after the answer, so that the compile does not slow it down
+        _compile_for_next_time()
     return 0
 
 
@@ -146,9 +183,12 @@ def add_simulation_command(sub, name: str) -> None:
     help_ = experiment_spec(name).description
     p = sub.add_parser(name, help=help_, description=help_)
     add_design_arguments(p)
-    p.add_argument("--engine", choices=("fast", "reference"), default="fast",
-                   help="fast: the compiled batched kernel (default; agrees with the reference "
-                        "within 0.2 %% on speed); reference: scipy solve_ivp with events")
+    p.add_argument("--engine", choices=("fast", "reference"), default=None,
+                   help="fast: the compiled batched kernel (the default; agrees with the "
+                        "reference within 0.2 %% on speed; on a fresh install, until its "
+                        "kernels are compiled in the background, the default answers from the "
+                        "reference path's quick setting instead, and says so); reference: "
+                        "scipy solve_ivp with events")
     p.add_argument("--check", action="store_true",
                    help="also run the other engine and print the difference")
     p.add_argument("--plot", metavar="FILE.png",

@@ -428,6 +428,17 @@ def _finish(m: _March) -> ReferenceRun:
     return run
 
 
+#: the reference path's quick setting, for a first answer while the fast engine's kernels
+#: compile (a fresh install): LSODA (it switches between stiff and non-stiff itself, so JF4's
+#: stiff joint needs no special case) at rtol 1e-5. Measured against the default setting on a
+#: sample of designs (tests/engine/test_reference_quick.py: forward, turning, anchored; JF1
+#: under both stopper readings, JF4, rigid): within 1e-3 relative on every metric (of the
+#: metric's typical magnitude where it is near zero) and 0.05 deg on angles, inside the fast
+#: engine's stated agreement (0.2 % on speed), in about a third of the default's time (JF1
+#: forward at 2 Hz: 2.2 s against 7-30 s, by the machine's load).
+QUICK = {"method": "LSODA", "rtol": 1e-5, "atol": 1e-8}
+
+
 def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
              sample_times: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-11,
              method: str = "auto", y0: np.ndarray | None = None) -> ReferenceRun:

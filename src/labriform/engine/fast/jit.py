@@ -18,7 +18,6 @@ from __future__ import annotations
 import functools
 import types
 
-import hashlib
 from pathlib import Path
 
 import numba
@@ -28,6 +27,7 @@ from ... import body as _body
 from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
+from ..kernel_cache import PHYSICS_MODULES, source_digest  # one digest, shared with the CLI
 
 __all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_cache", "jit", "kernel",
            "stroke_servo", "fin_frame", "frame_derivatives",
@@ -39,23 +39,6 @@ __all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_
 CACHE = True
 #: lets LLVM vectorise the blade-element quadrature sums (deterministic for a given build)
 FASTMATH = {"reassoc", "contract", "nsz"}
-
-
-#: the physics modules compiled into the kernels (their cache lives in labriform/__pycache__)
-PHYSICS_MODULES = ("kinematics", "hydro", "joint", "body")
-
-
-def source_digest() -> str:
-    """sha256 of every source the kernels are compiled from (this package and
-    :data:`PHYSICS_MODULES`)."""
-    here = Path(__file__).resolve().parent
-    core = here.parents[1]
-    sources = sorted(here.glob("*.py")) + [core / f"{m}.py" for m in PHYSICS_MODULES]
-    h = hashlib.sha256()
-    for path in sources:
-        h.update(path.name.encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()
 
 
 def drop_stale_cache() -> bool:

@@ -21,19 +21,17 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numba
 
-from .jit import source_digest
+from ..kernel_cache import (STAMP_NAME, Lock, cache_writable, compile_in_background,
+                            compiling_elsewhere, is_compiled, source_digest,
+                            stamp_path)
+from ..kernel_cache import CHILD_ENV as _CHILD
 
-__all__ = ["ensure_compiled", "STAMP_NAME"]
+__all__ = ["ensure_compiled", "is_compiled", "cache_writable", "compile_in_background",
+           "compiling_elsewhere", "STAMP_NAME"]
 
-#: the stamp (beside numba's cache) holding the digest of the sources last compiled, per entry
-#: point (``{}`` is ``serial`` or ``parallel``)
-STAMP_NAME = "kernels-compiled-{}.sha256"
-#: set in the child's environment so that it compiles for itself
-_CHILD = "LABRIFORM_COMPILING_KERNELS"
 #: entry points compiled (or found compiled) in this process already
 _done: set[str] = set()
 
@@ -51,10 +49,6 @@ _CHILD_CODE = {
 }
 
 
-def _stamp(entry: str = "serial") -> Path:
-    return Path(__file__).resolve().parent / "__pycache__" / STAMP_NAME.format(entry)
-
-
 def ensure_compiled(entry: str = "serial") -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"`` or
     ``"parallel"``) for the current sources; True if it compiled it.
@@ -66,7 +60,7 @@ def ensure_compiled(entry: str = "serial") -> bool:
     if os.environ.get(_CHILD) or numba.config.DISABLE_JIT or numba.config.CACHE_DIR:
         _done.add(entry)
         return False
-    stamp = _stamp(entry)
+    stamp = stamp_path(entry)
     digest = source_digest()
     try:
         if stamp.is_file() and stamp.read_text() == digest:
@@ -79,12 +73,16 @@ def ensure_compiled(entry: str = "serial") -> bool:
     except OSError:          # no writable cache beside the sources: compile in-process
         _done.add(entry)
         return False
-    env = dict(os.environ, **{_CHILD: "1"})
-    r = subprocess.run([sys.executable, "-c", _CHILD_CODE[entry]], env=env, capture_output=True,
-                       text=True)
-    if r.returncode != 0:
-        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
-        raise RuntimeError(f"compiling the fast engine's kernels failed: {last}")
-    stamp.write_text(digest)
+    with Lock(entry):       # one compile at a time (a background compile may be running)
+        if stamp.is_file() and stamp.read_text() == digest:   # it finished meanwhile
+            _done.add(entry)
+            return False
+        env = dict(os.environ, **{_CHILD: "1"})
+        r = subprocess.run([sys.executable, "-c", _CHILD_CODE[entry]], env=env,
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            last = (r.stderr.strip().splitlines() or ["no output"])[-1]
+            raise RuntimeError(f"compiling the fast engine's kernels failed: {last}")
+        stamp.write_text(digest)
     _done.add(entry)
     return True
