@@ -137,8 +137,14 @@ class Constraint:
         return f"{self.metric}{self.op}{self.value:g}"
 
 
-def _experiment_metrics(experiment: str) -> tuple[str, ...]:
-    return EXPERIMENTS[experiment].metrics
+def _metric(name: str, experiment: str, where: str) -> str:
+    """``name`` if it is a metric of ``experiment``; else a one-line error naming the valid
+    ones."""
+    metrics = EXPERIMENTS[experiment].metrics
+    if name not in metrics:
+        raise ParameterError(f"{where}: unknown metric {name!r} of the {experiment} "
+                             f"experiment; valid metrics: {', '.join(metrics)}")
+    return name
 
 
 def _number(text: str, where: str) -> float:
@@ -215,11 +221,7 @@ def parse_objective(spec: str | Objective, experiment: str, *,
     if m is None:
         raise ParameterError(f"{where} is invalid: expected max:METRIC or min:METRIC, "
                              "optionally @qNN (a quantile in percent) or @mean")
-    sense, metric, stat = m.group(1), m.group(2), m.group(3) or ""
-    metrics = _experiment_metrics(experiment)
-    if metric not in metrics:
-        raise ParameterError(f"{where}: unknown metric {metric!r} of the {experiment} "
-                             f"experiment; valid metrics: {', '.join(metrics)}")
+    sense, metric, stat = m.group(1), _metric(m.group(2), experiment, where), m.group(3) or ""
     if stat.startswith("q") and not 1.0 <= float(stat[1:]) <= 99.0:
         raise ParameterError(f"{where} is invalid: the quantile must be in [1, 99] percent")
     return Objective(sense, metric, stat)
@@ -235,12 +237,8 @@ def parse_constraint(spec: str | Constraint, experiment: str, *,
     if m is None:
         raise ParameterError(f"{where} is invalid: expected METRIC<=VALUE or METRIC>=VALUE "
                              "(e.g. \"max_feathering_deg<=45\")")
-    metric, op, value = m.group(1), m.group(2), _number(m.group(3), where)
-    metrics = _experiment_metrics(experiment)
-    if metric not in metrics:
-        raise ParameterError(f"{where}: unknown metric {metric!r} of the {experiment} "
-                             f"experiment; valid metrics: {', '.join(metrics)}")
-    return Constraint(metric, op, value)
+    metric, op = _metric(m.group(1), experiment, where), m.group(2)
+    return Constraint(metric, op, _number(m.group(3), where))
 
 
 def metric_unit(name: str) -> str:
