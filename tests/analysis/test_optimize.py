@@ -271,19 +271,20 @@ def test_fronts_across_readings_and_their_agreement():
     # Known failure (issue 12, left open): under the contact reading the feasible designs with
     # max_feathering_deg <= 30 above ~2 Hz form a band of K_S only ~0.06 decades wide (softer:
     # the feathering exceeds 30 deg; stiffer: the fish swims backward), and the front's fast
-    # end lies in it. The search keeps near-feasible designs as objectives and so finds it
-    # for most seeds (HV ratio >= 0.99 for 9 of seeds 0-9), not all (seed 1: 0.979).
+    # end lies in it. The Sobol' exploration and the violation kept as an objective find it
+    # for most seeds: HV ratio >= 0.99 for 18 of seeds 0-19 (seed 8: 0.979, seed 12: 0.958).
     pytest.param("contact", 30.0, marks=pytest.mark.xfail(
         strict=True, reason="narrow feasible band under stopper=contact, see comment"))])
 def test_front_vs_dense_200x200_grid(stopper, constraint):
     """Must show 1 under the contact reading (the reset reading: the default-suite test
     above): >= 99 % of the 200 x 200 grid's hypervolume with <= 10 % of its evaluations, for
-    seeds 0-4; the single-objective optimum within the grid's resolution."""
+    seeds 0-4 (0-19 with the constraint); the single-objective optimum within the grid's
+    resolution."""
     opts = ModelOptions(stopper=stopper)
     n = 200
     ds, hv_grid, ref = _grid_front(n, constraint, opts)
     cons = [f"max_feathering_deg<={constraint:g}"] if constraint else []
-    for seed in range(5):
+    for seed in range(20 if constraint else 5):
         r = optimize(KS_FREQ, SPEED_COT, cons, options=opts, budget=n * n // 10, seed=seed,
                      reference={"speed_m_s": 0.0, "cost_of_transport": float(ref[1])})
         assert r.n_evaluations <= n * n // 10
