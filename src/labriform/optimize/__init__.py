@@ -17,7 +17,7 @@ Example::
 
 Modules: :mod:`.specs` (the text forms and their checks), :mod:`.problem` (population <->
 designs, batched evaluation, archive), :mod:`.front` (non-dominated set, hypervolume, knee),
-:mod:`.search` (the optimiser and the result).
+:mod:`.search` (the optimiser), :mod:`.result` (fronts, picks, outputs).
 """
 
 from .search import (
