@@ -17,7 +17,7 @@ import xarray as xr
 
 from labriform.io import load_config, write_netcdf
 from labriform.params import JOINTS, Gait, ModelOptions, paper_fish
-from labriform.studies import QUICK, design
+from labriform.studies import QUICK, design, design_checks
 from labriform.studies.design import (MARK_FREQS, TRADE_OFF, design_study, front_gap,
                                       non_dominated_mask)
 from labriform.sweep import evaluate_points
@@ -186,7 +186,7 @@ def test_front_gap():
 
 def test_statements_follow_the_data(study):
     ds = study.data
-    got = {c.key: c.evaluate({"design": study}) for c in design.CLAIMS}
+    got = {c.key: c.evaluate({"design": study}) for c in design_checks.CLAIMS}
     assert list(got) == ["D1", "D2", "D3", "D4", "D5"]
     own = _readings(ds)[0]
     f = _front(ds, "depth", own)
@@ -200,7 +200,7 @@ def test_statements_follow_the_data(study):
         assert got["D3"].reproduced is None and "peak at the same design" in got["D1"].reason
     assert got["D4"].reproduced is bool(f["robust"].values.any())
     g = ds["mark_gap"].sel(mark_reading=own, joint="JF1").values
-    assert got["D5"].reproduced is bool(np.nanmin(g) <= design.NEAR_FRONT)
+    assert got["D5"].reproduced is bool(np.nanmin(g) <= design_checks.NEAR_FRONT)
     for x in got.values():
         assert x.model and (x.reproduced is not False or x.reason), x.key
 
@@ -213,9 +213,9 @@ def test_no_trade_off_front_is_one_design_in_effect():
         return xr.Dataset({"speed_m_s": ("design", speeds), "efficiency": ("design", effs)},
                           coords={"freq": ("design", np.linspace(1, 2, n)),
                                   "K_S": ("design", np.linspace(1e-5, 1e-4, n))})
-    assert design._single_point(fake([0.04, 0.03999, 0.039995], [0.03, 0.0301, 0.03005]))
-    assert design._single_point(fake([0.04], [0.03]))
-    assert not design._single_point(fake([0.04, 0.02], [0.01, 0.03]))
+    assert design_checks._single_point(fake([0.04, 0.03999, 0.039995], [0.03, 0.0301, 0.03005]))
+    assert design_checks._single_point(fake([0.04], [0.03]))
+    assert not design_checks._single_point(fake([0.04, 0.02], [0.01, 0.03]))
 
 
 # ---------------------------------------------------------------------------- outputs

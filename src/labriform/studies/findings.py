@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import xarray as xr
 
-from . import design, efficiency, joints, rigid, validation
+from . import design_checks, efficiency, joints, rigid, validation
 from .checks import STATUS, Claim, Finding, Results
 from .options import option_findings
 
@@ -39,7 +39,7 @@ JOINT_CLAIMS: tuple[Claim, ...] = tuple(c for c in CLAIMS if c.on_dataset)
 ORDER: tuple[str, ...] = tuple(c.key for c in CLAIMS)
 #: what the design study's Pareto fronts say about the optimal joint (:mod:`.design`): the
 #: paper's design question answered, kept apart from the findings the model reproduces or not
-DESIGN_CLAIMS: tuple[Claim, ...] = tuple(design.CLAIMS)
+DESIGN_CLAIMS: tuple[Claim, ...] = tuple(design_checks.CLAIMS)
 
 
 def evaluate_findings(results: Results) -> list[Finding]:

@@ -68,7 +68,7 @@ class ReproduceRun:
     option_findings : dict
         Option-set label -> the joint findings evaluated on the option study's data.
     design_findings : list of Finding
-        What the design study's fronts say about the optimal joint (:data:`.design.CLAIMS`).
+        What the design study's fronts say about the optimal joint (:data:`.design_checks.CLAIMS`).
     resolution, options, engine
         What the run used.
     timings : dict
