@@ -11,7 +11,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from ..designspace import STATUS, STATUS_CODES, bound, check_value
+from ..designspace import EXPERIMENTS, STATUS, STATUS_CODES, bound, check_value
 from ..io import Config, apply_option, load_config
 from ..params import JOINTS, Gait, ModelOptions, ParameterError, joint_preset, paper_fish
 
@@ -21,6 +21,11 @@ __all__ = ["UsageError", "add_design_arguments", "design_from_args", "print_metr
 
 class UsageError(Exception):
     """A command-line usage error (exit 2)."""
+
+
+#: --experiment choices (sweep, optimize, sensitivity): every registered experiment and its
+#: aliases
+EXPERIMENT_CHOICES = sorted({n for e in EXPERIMENTS.values() for n in (e.name, *e.aliases)})
 
 
 def add_design_arguments(p: argparse.ArgumentParser, *, gait: bool = True) -> None:

@@ -21,11 +21,10 @@ import json
 import math
 import sys
 
-from ..designspace import EXPERIMENTS
+from .common import EXPERIMENT_CHOICES
 
 __all__ = ["register", "run"]
 
-_EXPERIMENTS = sorted({n for e in EXPERIMENTS.values() for n in (e.name, *e.aliases)})
 #: at most this many front designs are printed in the table (evenly spaced along the front)
 MAX_TABLE_ROWS = 15
 
@@ -52,7 +51,7 @@ def register(subparsers) -> None:
                    help="a constraint METRIC<=V or METRIC>=V in the metric's unit, e.g. "
                         "\"max_feathering_deg<=45\" (repeatable); designs whose status is not ok "
                         "are always infeasible")
-    p.add_argument("--experiment", choices=_EXPERIMENTS, default="forward",
+    p.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default="forward",
                    help="whose metrics are scored: forward (default), turning, anchored")
     p.add_argument("--across", metavar="OPTION=V1,V2",
                    help="one front per value of a model option, e.g. stopper=reset,contact; "

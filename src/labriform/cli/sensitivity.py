@@ -20,11 +20,10 @@ import math
 import sys
 
 from ..designspace import EXPERIMENTS
+from .common import EXPERIMENT_CHOICES
 
 __all__ = ["register", "run"]
 
-#: --experiment choices: every registered experiment and its aliases
-_EXPERIMENTS = sorted({n for e in EXPERIMENTS.values() for n in (e.name, *e.aliases)})
 #: the metrics of every experiment, for the help
 _METRICS = ", ".join(f"{e.name}: {' '.join(e.metrics)}" for e in EXPERIMENTS.values())
 
@@ -50,7 +49,7 @@ def register(subparsers) -> None:
                         "material=FLX980,DM9850 (repeatable)")
     p.add_argument("--metric", required=True, metavar="METRIC",
                    help=f"the metric analysed, one of the experiment's ({_METRICS})")
-    p.add_argument("--experiment", choices=_EXPERIMENTS, default="forward",
+    p.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default="forward",
                    help="forward swimming (default), turning, or anchored body")
     p.add_argument("--samples", default=str(DEFAULT_N_BASE), metavar="N",
                    help=f"base samples, a power of 2 in [{MIN_N_BASE}, {MAX_N_BASE}] (default "

@@ -24,13 +24,11 @@ import time
 
 import numpy as np
 
-from ..designspace import EXPERIMENTS
+from .common import EXPERIMENT_CHOICES
 from ..designspace import experiment as experiment_spec
 
 __all__ = ["register", "run", "ProgressBar", "summary"]
 
-#: --experiment choices: every registered experiment and its aliases
-_EXPERIMENTS = sorted({n for e in EXPERIMENTS.values() for n in (e.name, *e.aliases)})
 
 
 def register(subparsers) -> None:
@@ -44,7 +42,7 @@ def register(subparsers) -> None:
                    help="a grid axis: NAME=start:stop:num[:log] or NAME=v1,v2,... ; NAME is any "
                         "parameter (SI units, e.g. K_S, K_D, C_D) or freq [Hz], amplitude [deg], "
                         "pr (repeatable; one dimension each)")
-    p.add_argument("--experiment", choices=_EXPERIMENTS, default="forward",
+    p.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default="forward",
                    help="forward swimming (default), turning, or anchored body")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast",
                    help="fast: batched numba kernel (default); reference: scipy, ~5 s a design")

@@ -256,8 +256,11 @@ class Evaluator:
         (nor counted again)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         keys = [row.tobytes() for row in X]
-        new = [i for i, k in enumerate(keys) if k not in self._seen]
-        new = [i for j, i in enumerate(new) if keys[i] not in {keys[m] for m in new[:j]}]
+        first: dict[bytes, int] = {}        # each design not seen before, once, in order
+        for i, k in enumerate(keys):
+            if k not in self._seen:
+                first.setdefault(k, i)
+        new = list(first.values())
         if new:
             Xn = X[new]
             metrics, status = self._run(self.space.columns(Xn))

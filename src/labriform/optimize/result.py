@@ -131,10 +131,10 @@ class OptimizationResult:
         i = int(np.nanargmax(v) if sense == "max" else np.nanargmin(v))
         return f.row(i)
 
-    def picked_fish_gait(self, picked: Mapping, front: Front | None = None) -> tuple[Fish, Gait]:
-        """The fish and gait of a picked design (for :func:`labriform.io.dump_config`)."""
+    def picked_fish_gait(self, picked: Mapping) -> tuple[Fish, Gait]:
+        """The fish and gait of a picked design (for :func:`labriform.io.dump_config`; every
+        reading shares the variables and the base design)."""
         from ..designspace import design_fish_gait
-        del front  # every reading shares the variables and the base design
         space = DesignSpace(self.variables, self.fish)
         X = space.encode({v.name: [picked[v.name]] for v in self.variables})
         cols = {k: float(v[0]) for k, v in space.columns(X).items()}

@@ -193,8 +193,7 @@ def optimize(variables: Sequence[str | Variable], objectives: Sequence[str | Obj
         raise ParameterError(f"--objective {next(o for o in objectives if o.statistic).text()} "
                              "needs --uncertainty FITTED.toml (an identification's output)")
     if reference is not None:
-        unknown = sorted(set(reference) - {o.name for o in objectives})
-        if unknown or set(reference) != {o.name for o in objectives}:
+        if set(reference) != {o.name for o in objectives}:
             raise ParameterError(f"--reference needs one value per objective "
                                  f"({', '.join(o.name for o in objectives)}); got "
                                  f"{', '.join(sorted(reference)) or 'none'}")
