@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from .params import Gait
+from .servo import ServoSchedule
 
 __all__ = [
     "POWER",
@@ -157,6 +158,8 @@ def in_power_stroke(t: float, gait: Gait | None) -> bool:
     """True while the servo sweeps the fin backward (gamma increasing). A resting fin never is."""
     if gait is None:
         return False
+    if isinstance(gait, ServoSchedule):   # a commanded fin (DESIGN §7 item 6)
+        return gait.in_power_stroke(t)
     return phase(t, gait) < gait.T_p
 
 
@@ -164,12 +167,15 @@ def servo_angle(t: float, gait: Gait | None) -> tuple[float, float, float]:
     """Servo angle, rate and acceleration ``(gamma, gamma_dot, gamma_ddot)`` at time t.
 
     Eq 32 for ``P/R = 1``; half-cosine strokes otherwise (DESIGN §3 item 14). ``gait=None``
-    is a fin resting at 90 deg (the idle fin of the turning experiment, section 4.2).
+    is a fin resting at 90 deg (the idle fin of the turning experiment, section 4.2); a
+    :class:`labriform.servo.ServoSchedule` is a commanded fin (DESIGN §7 item 6).
 
     Returns rad, rad/s, rad/s^2.
     """
     if gait is None:
         return HALF_PI, 0.0, 0.0
+    if isinstance(gait, ServoSchedule):   # a commanded fin (DESIGN §7 item 6)
+        return gait.servo_angle(t)
     T_p, T_R = gait.T_p, gait.T_R
     tau = phase(t, gait)
     if tau < T_p:
@@ -181,6 +187,8 @@ def stroke_boundaries(gait: Gait | None, t0: float, t1: float) -> list[tuple[flo
     """Stroke changes in ``(t0, t1]`` as ``(time, "power" | "recovery")``, in time order."""
     if gait is None:
         return []
+    if isinstance(gait, ServoSchedule):   # a commanded fin: its piece starts
+        return gait.stroke_boundaries(t0, t1)
     T0 = gait.period
     out = []
     k0 = math.floor(t0 / T0) - 1

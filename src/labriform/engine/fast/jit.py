@@ -27,13 +27,15 @@ from ... import body as _body
 from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
+from ... import servo as _servo
 from ..kernel_cache import PHYSICS_MODULES, source_digest  # one digest, shared with the CLI
 
 __all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_cache", "jit", "kernel",
            "stroke_servo", "fin_frame", "frame_derivatives",
            "velocity_coefficients", "point_position", "fin_centre", "gauss_node", "gauss_weight",
            "span_moments_of", "locked_terms", "held", "feathering_moment", "drag_loads", "inertial_rates",
-           "world_velocity"]
+           "world_velocity", "piece_servo", "half_stroke", "rest_state", "wake", "reversal",
+           "piece_end"]
 
 #: numba's on-disk cache for every kernel
 CACHE = True
@@ -105,6 +107,17 @@ frame_derivatives = jit(_kin.frame_derivatives)
 velocity_coefficients = jit(_kin.velocity_coefficients, frame_derivatives)
 point_position = jit(_kin.point_position)
 fin_centre = jit(_kin.fin_centre, point_position)
+# commanded servo schedules (DESIGN §7 item 6; the stepping kernel)
+piece_servo = jit(_servo.piece_servo)
+half_stroke = jit(_servo.half_stroke)
+_set_piece = jit(_servo._set_piece)
+rest_state = jit(_servo.rest_state, _set_piece)
+_take_pending = jit(_servo._take_pending)
+_start_beat = jit(_servo._start_beat, _set_piece)
+wake = jit(_servo.wake, _take_pending, _start_beat)
+piece_end = jit(_servo.piece_end)
+reversal = jit(_servo.reversal, piece_end, _take_pending, _start_beat, rest_state, half_stroke,
+               _set_piece)
 # hydro (quadrature, eqs 4-7)
 gauss_node = jit(_hydro.gauss_node)
 gauss_weight = jit(_hydro.gauss_weight)

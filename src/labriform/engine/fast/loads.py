@@ -26,17 +26,27 @@ import numpy as np
 
 from ...joint import AT_LIMIT, FREE
 from .jit import (FASTMATH, feathering_moment, fin_frame, gauss_node, gauss_weight, kernel,
-                  locked_terms, span_moments_of, stroke_servo, velocity_coefficients)
+                  locked_terms, piece_servo, span_moments_of, stroke_servo,
+                  velocity_coefficients)
 from .jit import fin_centre as fin_centre_
 from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX,
                      F_WY, J_G, J_GD, J_L, J_LD, K_CG, K_CL, K_SG, K_SL, L_FEATHER, L_FX, L_FY,
                      L_MCM, L_POWER, MOMENT_FULL, N_CH, N_LOADS, O_AOA, O_MOMENT, P_AMP, P_C,
                      P_CN, P_CP, P_IP, P_JZ, P_KD, P_KS, P_L1, P_LMAX, P_MP, P_MX, P_MY, P_RHO,
-                     P_S, P_TP, P_TR, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC, S_RR, S_V2, T_GD,
-                     T_KIN, T_LOADS, T_TRIG)
+                     P_S, P_TP, P_TR, P_UX, P_UY, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC, S_RR, S_V2, T_GD,
+                     T_KIN, T_LOADS, T_TRIG, N_TMP)
 
 __all__ = ["quad_nodes", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
-           "store_fin_kin", "stop_moment"]
+           "store_fin_kin", "stop_moment", "fin_servo", "T_SERVO", "N_SERVO"]
+
+#: the stepped simulation's hook (:mod:`.stepping`, DESIGN §7 item 6): a scratch ``tmp`` longer
+#: than :data:`N_TMP` carries each fin's current servo piece at ``tmp[T_SERVO + N_SERVO i + k]``,
+#: k = (t0, mid, amp, T, ph) (:func:`labriform.servo.piece_servo`), and then :func:`fin_servo`
+#: follows it instead of the design row's gait, and :func:`stage` integrates each fin's servo
+#: power in the channels ``F_PW`` (left fin) and ``F_TH`` (right fin). Every other kernel's
+#: ``tmp`` is exactly ``N_TMP`` long: its numbers are unchanged.
+T_SERVO = N_TMP
+N_SERVO = 5
 
 
 @kernel
@@ -207,6 +217,17 @@ def trig(lam):
 
 
 @kernel(_nrt=False)
+def fin_servo(prm, stroke, i, tau, tmp):
+    """``(gamma, gamma_dot, gamma_ddot)`` of fin ``i`` at ``tau`` [s]: the design row's gait
+    (:func:`labriform.kinematics.stroke_servo`, ``tau`` into stroke ``stroke``) or, in a
+    stepped simulation, the fin's servo piece (``tau`` the fish's time; :data:`T_SERVO`)."""
+    if tmp.shape[0] > N_TMP:
+        o = T_SERVO + N_SERVO * i
+        return piece_servo(tau - tmp[o], tmp[o + 1], tmp[o + 2], tmp[o + 3], tmp[o + 4])
+    return stroke_servo(stroke, tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+
+
+@kernel(_nrt=False)
 def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     """Evaluate all fins at one stage: forcing channels ``F[r]``, hydro terms ``Nn[r] = M/I_p``.
 
@@ -223,12 +244,12 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     mp = prm[P_MP]
     cp = prm[P_CP]
     full = opts[O_MOMENT] == MOMENT_FULL
-    A = prm[P_AMP]
+    sched = tmp.shape[0] > N_TMP
     for j in range(N_CH):
         F[r, j] = 0.0
     # fin-centre kinematics first: the body velocity needs them
     for i in range(nf):
-        g, gd, _ = stroke_servo(strokes[i], tau, A, prm[P_TP], prm[P_TR])
+        g, gd, _ = fin_servo(prm, strokes[i], i, tau, tmp)
         cg = math.cos(g)
         sg = math.sin(g)
         cL, sL = trig(lam[i])
@@ -252,10 +273,16 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     om = 0.0
     moving = False
     if relative and coupled:
+        # the body's momenta are relative to the water (an ambient current is in them already)
         Vx = (Y[B_PX] - F[r, F_WX]) / prm[P_MX]
         Vy = (Y[B_PY] - F[r, F_WY]) / prm[P_MY]
         om = (Y[B_H] - F[r, F_WH]) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    elif relative:
+        # a held body (heading 0) in an ambient current: it moves at -U relative to the water
+        Vx = -prm[P_UX]
+        Vy = -prm[P_UY]
+        moving = Vx != 0.0 or Vy != 0.0
     for i in range(nf):
         sgn = 1.0 if i == 0 else -1.0
         ssign = -1.0 if strokes[i] == POWER else 1.0
@@ -266,8 +293,13 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
         Fx = tmp[T_LOADS + L_FX]
         Nn[r, i] = tmp[T_LOADS + L_FEATHER] / prm[P_IP]
         F[r, F_FX] += mult * Fx
-        F[r, F_PW] += mult * max(0.0, tmp[T_LOADS + L_POWER])
-        F[r, F_TH] += mult * Fx
+        if sched:
+            # the servo's power on fin i, -gamma_dot tau_z (labriform.hydro.fin_loads), with
+            # tau_z = moment_cm + c_p F_x about the servo axis
+            F[r, F_PW if i == 0 else F_TH] += -tmp[T_GD + i] * (tmp[T_LOADS + L_MCM] + cp * Fx)
+        else:
+            F[r, F_PW] += mult * max(0.0, tmp[T_LOADS + L_POWER])
+            F[r, F_TH] += mult * Fx
         if sym:
             continue
         F[r, F_FY] += sgn * tmp[T_LOADS + L_FY]
@@ -281,7 +313,7 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
 def store_fin_kin(prm, strokes, tau, fy, modes, nf, tmp):
     """Store each fin's (gamma, gamma_dot, Lambda, Lambda_dot) at ``tau`` in ``tmp[T_KIN:]``."""
     for k in range(nf):
-        g, gd, _ = stroke_servo(strokes[k], tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+        g, gd, _ = fin_servo(prm, strokes[k], k, tau, tmp)
         f = T_KIN + 4 * k
         tmp[f + J_G] = g
         tmp[f + J_GD] = gd
@@ -301,7 +333,7 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
     other fins as stored by :func:`store_fin_kin`.
     """
     lam_s = prm[P_LMAX] if mode == AT_LIMIT else 0.0
-    g, gd, _ = stroke_servo(stroke, tau, prm[P_AMP], prm[P_TP], prm[P_TR])
+    g, gd, _ = fin_servo(prm, stroke, i, tau, tmp)
     cg = math.cos(g)
     sg = math.sin(g)
     cL, sL = trig(lam_s)
@@ -338,6 +370,10 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
         Vy = (Y[B_PY] - wy) / prm[P_MY]
         om = (Y[B_H] - wh) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    elif relative:
+        Vx = -prm[P_UX]           # a held body in an ambient current (as in stage)
+        Vy = -prm[P_UY]
+        moving = Vx != 0.0 or Vy != 0.0
     sgn = 1.0 if i == 0 else -1.0
     fin_loads(cg, sg, gd, cL, sL, 0.0, lam_s == 0.0, Vx, sgn * Vy, sgn * om, moving,
               -1.0 if stroke == POWER else 1.0, prm, Q, opts[O_AOA], tmp, T_LOADS)

@@ -1,0 +1,202 @@
+"""The stepped simulation's kernel: many fish advanced by a control period under commands.
+
+DESIGN §7 item 6. Each fish keeps its whole state between calls; :func:`advance_batch`
+advances every fish of a batch by ``duration`` [s] in one call, a ``prange`` over fish with
+no work shared between them (a fish's result is bitwise the same whatever the batch). Inside a
+fish, the interval is cut at each fin's stroke reversals (the two fins follow independent
+servo schedules, :mod:`labriform.servo`, whose rules the kernel calls compiled from the same
+source), every piece between two cuts is split into equal steps no longer than the finer of
+the two fins' steps (:func:`piece_step`: the resolution of ``table.STEP_SETTINGS``), and each
+step is :func:`.step.advance` (ETDRK4 fins, RK4 body in momentum form, stopper events).
+
+State layout, per fish ``f`` (arrays of the caller, :class:`labriform.control.Simulation`):
+
+``sv[f, i, :]``
+    fin i's servo state (:data:`labriform.servo.SV_NAMES`: current piece, gait, pending
+    command, rate-limit record); ``i = 0`` left, ``1`` right.
+``fy[f, i, :]``, ``modes[f, i]``
+    (Lambda [rad], Lambda_dot [rad/s]) of a free fin, and its contact mode
+    (:data:`labriform.joint.FREE`, ``AT_STOP``, ``AT_LIMIT``).
+``Y[f, :]``
+    the momentum-form body state of :mod:`.step` (``B_PX, B_PY, B_H`` [kg m/s, kg m^2/s],
+    ``B_X, B_Y`` [m], ``B_PSI`` [rad]) and running integrals, where in this kernel
+    ``B_WORK`` and ``B_THRUST`` hold the left and right servo's work on its fin [J]
+    (:data:`.loads.T_SERVO`), ``B_ARC`` the path length [m], ``B_PSIINT`` int psi dt [rad s].
+``time[f]``, ``fresh[f]``
+    time since the fish's reset [s]; 1 until its first advance (a fin started then starts as
+    the experiments do at t = 0: body at rest, fins moving, :func:`.step.start_momenta`'s
+    convention; any later start conserves momentum: the body takes ``-m_p Δv_c``).
+``nreset[f, i]``
+    stopper resets of fin i (cumulative).
+``obs[f, :]``
+    after each call: ``V_x, V_y`` [m/s], omega [rad/s], gamma_L, gamma_R [rad], gamma_dot_L,
+    gamma_dot_R [rad/s] at the fish's time (each fin's angle in its own, mirrored, convention).
+
+The scratch ``W*`` arrays (one slice per fish, allocated once by the caller) are
+:func:`.step.new_work`'s, with ``tmp`` extended by the servo block of :data:`.loads.T_SERVO`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from ...joint import AT_LIMIT, AT_STOP, FREE
+from .etd import etd_coefficients
+from .jit import kernel, piece_end, reversal, wake
+from .layout import (B_H, B_PX, B_PY, F_WH, F_WX, F_WY, N_TAB, O_FLOW, O_STOPPER,
+                     FLOW_RELATIVE, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, POWER,
+                     RECOVERY, STOPPER_RESET)
+from .loads import N_SERVO, T_SERVO, fin_servo, stage
+from .step import advance, reset_fin
+
+__all__ = ["advance_batch", "piece_step", "N_OBS", "O_VX", "O_VY", "O_OM", "O_G", "O_GD"]
+
+#: the observation row (``obs[f]``): velocity, the fins' angles and rates
+O_VX, O_VY, O_OM, O_G, O_GD = 0, 1, 2, 3, 5
+N_OBS = 7
+
+# servo-state offsets (labriform.servo.SV_NAMES), read as compile-time constants
+_SV_T0, _SV_MID, _SV_AMP, _SV_T, _SV_PH, _SV_KIND = 0, 2, 3, 4, 5, 6
+
+
+@kernel(_nrt=False)
+def piece_step(kind, T, n_power, n_recovery, max_step):
+    """The regular step [s] of a piece of half-period ``T`` [s]: ``table.STEP_SETTINGS``'s
+    resolution (a power stroke of ``T`` in ``max(n_power, 2 ceil(T / (2 max_step)))`` steps,
+    made even; a recovery in ``max(n_recovery, ceil(T / max_step))``; ``max_step`` at rest)."""
+    if kind == POWER:
+        n = max(n_power, 2.0 * math.ceil(T / (2.0 * max_step)))
+        n = 2.0 * math.ceil(n / 2.0)
+        return T / n
+    if kind == RECOVERY:
+        return T / max(n_recovery, math.ceil(T / max_step))
+    return max_step
+
+
+@kernel(_nrt=False)
+def _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, start):
+    """Fin ``i``'s current piece: the servo block of ``tmp``, its stroke code, whether the
+    stopper holds it and, where the piece ``start``s now, the reset stopper's reset at a power
+    stroke's start (DESIGN §3 item 6; the body's momentum is continuous across it)."""
+    o = T_SERVO + N_SERVO * i
+    tmp[o] = sv[i, _SV_T0]
+    tmp[o + 1] = sv[i, _SV_MID]
+    tmp[o + 2] = sv[i, _SV_AMP]
+    tmp[o + 3] = sv[i, _SV_T]
+    tmp[o + 4] = sv[i, _SV_PH]
+    kind = int(sv[i, _SV_KIND])
+    strokes[i] = kind
+    forced[i] = (reset and kind == POWER) or not flex
+    if start and reset and kind == POWER and modes[i] != AT_STOP:
+        reset_fin(fy, modes, i)
+        nreset[i] += 1.0
+
+
+@kernel
+def _observe(ctx, opts, prm, Q, strokes, t, fy, modes, Y, w, obs):
+    """``obs`` at time ``t``: the body velocity ``V = (P - w) / m`` (the fins' momenta ``w`` of
+    one stage evaluation) and each fin's servo angle and rate."""
+    F = w[2]
+    tmp = w[4][0]
+    lam = np.zeros(2)
+    ld = np.zeros(2)
+    for i in range(2):
+        if modes[i] == FREE:
+            lam[i] = fy[i, 0]
+            ld[i] = fy[i, 1]
+        elif modes[i] == AT_LIMIT:
+            lam[i] = prm[P_LMAX]
+    stage(ctx, opts, prm, Q, strokes, t, lam, ld, Y, False, F, w[3], 0, tmp)
+    obs[0] = (Y[B_PX] - F[0, F_WX]) / prm[P_MX]
+    obs[1] = (Y[B_PY] - F[0, F_WY]) / prm[P_MY]
+    obs[2] = (Y[B_H] - F[0, F_WH]) / prm[P_JZ]
+    for i in range(2):
+        g, gd, _ = fin_servo(prm, strokes[i], i, t, tmp)
+        obs[O_G + i] = g
+        obs[O_GD + i] = gd
+
+
+@kernel
+def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+                 obs, w, coef, lastH):
+    """Advance one fish by ``duration`` [s] (module notes); ``w`` its scratch tuple, ``coef``
+    its regular-step ETD coefficients, valid for the step ``lastH[0]``."""
+    relative = opts[O_FLOW] == FLOW_RELATIVE
+    reset = opts[O_STOPPER] == STOPPER_RESET
+    flex = prm[P_FLEX] != 0.0
+    ctx = np.array([2.0, 1.0, 1.0 if relative else 0.0])
+    strokes = np.zeros(2, dtype=np.int64)
+    forced = np.zeros(2, dtype=np.bool_)
+    track = np.zeros(2)
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    tmp = w[4][0]
+    t = time[0]
+    t_end = t + duration
+    started = False
+    for i in range(2):
+        woke = wake(sv[i], t)
+        started = started or woke
+        _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, woke)
+    if started and fresh[0] != 0:
+        # the experiments' start (DESIGN §2): body at rest with the fins moving, P = w
+        lam0 = np.zeros(2)
+        stage(ctx, opts, prm, Q, strokes, t, lam0, lam0, Y, False, w[2], w[3], 0, tmp)
+        Y[B_PX] = w[2][0, F_WX]
+        Y[B_PY] = w[2][0, F_WY]
+        Y[B_H] = w[2][0, F_WH]
+    fresh[0] = 0
+    a21 = -prm[P_KS] / prm[P_IP]
+    a22 = -prm[P_KD] / prm[P_IP]
+    tol = 1e-12 * max(1.0, abs(t_end))
+    while True:
+        b = t_end
+        for i in range(2):
+            e = piece_end(sv[i])
+            if e < b:
+                b = e
+        if b > t:
+            h = steps[2]
+            for i in range(2):
+                hi = piece_step(strokes[i], sv[i, _SV_T], steps[0], steps[1], steps[2])
+                if hi < h:
+                    h = hi
+            m = max(1, int(math.ceil((b - t) / h - 1e-9)))
+            H = (b - t) / m
+            if H != lastH[0]:
+                etd_coefficients(a21, a22, H, coef, w[7])
+                lastH[0] = H
+            for j in range(m):
+                advance(ctx, opts, prm, Q, strokes, forced, t + j * H, H, coef, fy, modes, Y,
+                        True, track, w, notab, ntab)
+            t = b
+        for i in range(2):
+            e = piece_end(sv[i])
+            if e <= b + tol:
+                reversal(sv[i], limit)
+                _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, True)
+        if t >= t_end - tol:
+            break
+    time[0] = t_end
+    _observe(ctx, opts, prm, Q, strokes, t_end, fy, modes, Y, w, obs)
+
+
+@kernel(parallel=True)
+def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+                  obs, FY, YN, FST, NST, TMP, GST, COEFW, EXPM, COEF, LASTH):
+    """Advance every fish of the batch by ``duration`` [s], in parallel (module notes).
+
+    ``prm`` the design row shared by all fish (``table.design_table``), ``opts`` its option
+    vector, ``Q`` its quadrature table; ``limit`` the servo rate limit [rad/s] (0: none);
+    ``steps = (n_power, n_recovery, max_step)``. The upper-case arrays are the fish's scratch
+    (first index the fish): :func:`.step.new_work`'s parts, ``COEF[f]`` the regular-step
+    coefficients and ``LASTH[f]`` the step they are for.
+    """
+    for f in prange(sv.shape[0]):
+        w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
+        advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
+                     time[f:f + 1], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
+                     LASTH[f:f + 1])
