@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     import xarray as xr
 
 __all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "plot_sensitivity",
-           "new_figure"]
+           "plot_episode", "new_figure"]
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):
@@ -216,3 +216,60 @@ def plot_front(curves: dict, ax=None, marks: dict | None = None):
         ax.legend()
     ax.set_title("Pareto front" + ("s" if len(curves["fronts"]) > 1 else ""))
     return ax.figure
+
+
+def plot_episode(ep, fig=None):
+    """A closed-loop episode (:class:`labriform.control.evaluate.Episode`): the track in the
+    tank with the targets, the heading and its target, the fins' amplitudes over time."""
+    from matplotlib.patches import Circle, Rectangle
+
+    L, W = ep.tank
+    if fig is None:
+        fig = plt.figure(figsize=(8.0, 8.0), layout="constrained")
+    gs = fig.add_gridspec(3, 1, height_ratios=[1.6, 1, 1])
+    ax = fig.add_subplot(gs[0])
+    ax.add_patch(Rectangle((0, 0), L, W, fill=False, lw=1.5, color="0.3"))
+    x, y = ep.pose[:, 0], ep.pose[:, 1]
+    ax.plot(x, y, lw=1.0, color="C0", label="track")
+    ax.plot(x[:1], y[:1], "o", color="C0", ms=5, label="start")
+    ax.plot(x[-1:], y[-1:], "s", color="C3", ms=5, label="end")
+    if ep.task == "waypoint":
+        for k, (wx, wy) in enumerate(ep.targets):
+            done = k < ep.waypoints_reached
+            ax.add_patch(Circle((wx, wy), 0.05, fill=False, lw=1.2, color="C2" if done else "C1"))
+            ax.annotate(str(k + 1), (wx, wy), ha="center", va="center", fontsize=8)
+    elif ep.task == "station":
+        ax.add_patch(Circle(tuple(ep.targets), 0.05, fill=False, lw=1.2, color="C1"))
+        ax.plot(*ep.targets, "+", color="C1", ms=10, label="station")
+    ax.set_xlim(-0.05 * L, 1.05 * L)
+    ax.set_ylim(-0.05 * W, 1.05 * W)
+    ax.set_aspect("equal")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    status = "success" if ep.success else ("left the tank" if ep.left_tank else "time out")
+    extra = (f", {ep.waypoints_reached}/{ep.waypoints_total} waypoints"
+             if ep.task == "waypoint" else "")
+    ax.set_title(f"{ep.task}, seed {ep.seed}: {status} at {ep.t[-1]:.1f} s{extra}, "
+                 f"path {ep.path_length_m:.2f} m, servo work {ep.energy_j:.2f} J", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+
+    ax2 = fig.add_subplot(gs[1])
+    ax2.plot(ep.t, np.degrees(np.unwrap(ep.pose[:, 2])), color="C0", lw=1, label="heading psi")
+    ax2.plot(ep.t, np.degrees(np.unwrap(ep.pose[:, 2]) + ep.heading_error), color="C1", lw=1,
+             ls="--", label="target (psi + heading error)")
+    ax2.set_ylabel("heading [deg]")
+    ax2.legend(fontsize=7, loc="best")
+
+    ax3 = fig.add_subplot(gs[2], sharex=ax2)
+    ts = ep.t[1:]
+    for fin, (name, c) in enumerate((("left", "C0"), ("right", "C3"))):
+        amp = np.where(ep.rest[:, fin], 0.0, np.degrees(ep.amplitude[:, fin]))
+        ax3.step(ts, amp, where="pre", color=c, lw=1, label=f"{name} fin amplitude (0: rests)")
+    ax3.set_ylabel("amplitude [deg]")
+    ax3.set_xlabel("t [s]")
+    f = np.where(ep.rest, np.nan, ep.frequency)
+    if np.isfinite(f).any():
+        ax3.set_title(f"fin-beat frequency {np.nanmin(f):.2f}-{np.nanmax(f):.2f} Hz; control "
+                      "period 0.5 s", fontsize=8)
+    ax3.legend(fontsize=7, loc="best")
+    return fig

@@ -2,12 +2,12 @@
 
 One module per command, each with ``register(subparsers)``: ``swim``, ``turn``, ``anchored``
 (:mod:`.swim`, :mod:`.turn`, :mod:`.anchored`, sharing :func:`.simulation.add_simulation_command`),
-``sweep``, ``reproduce``, ``design``, ``identify``, ``optimize`` and ``sensitivity``. Any user
-error prints one line on stderr and exits with status 2, without a traceback; Ctrl-C at any
-moment (the imports included: this module imports nothing of labriform until :func:`main` runs,
-inside its guard) prints one line and exits 130; a closed output pipe
-(``labriform swim | head -1``) ends quietly with 141 (128 + SIGPIPE), as the shell's own tools
-do.
+``sweep``, ``reproduce``, ``design``, ``identify``, ``optimize``, ``sensitivity`` and
+``control``. Any user error prints one line on stderr and exits with status 2, without a
+traceback; Ctrl-C at any moment (the imports included: this module imports nothing of
+labriform until :func:`main` runs, inside its guard) prints one line and exits 130; a closed
+output pipe (``labriform swim | head -1``) ends quietly with 141 (128 + SIGPIPE), as the
+shell's own tools do.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "EXIT_INTERRUPT", "
 
 #: the command modules, in help order
 COMMANDS = ("swim", "turn", "anchored", "sweep", "reproduce", "design", "identify", "optimize",
-            "sensitivity")
+            "sensitivity", "control")
 #: exit statuses: a user error, Ctrl-C (128 + SIGINT), a closed output pipe (128 + SIGPIPE)
 EXIT_USAGE, EXIT_INTERRUPT, EXIT_PIPE = 2, 130, 141
 
