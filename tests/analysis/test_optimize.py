@@ -268,13 +268,12 @@ def test_fronts_across_readings_and_their_agreement():
 @pytest.mark.slow
 @pytest.mark.parametrize("stopper,constraint", [
     ("contact", None),
-    # Known failure (issue 12, left open): under the contact reading the feasible designs with
-    # max_feathering_deg <= 30 above ~2 Hz form a band of K_S only ~0.06 decades wide (softer:
-    # the feathering exceeds 30 deg; stiffer: the fish swims backward), and the front's fast
-    # end lies in it. The Sobol' exploration and the violation kept as an objective find it
-    # for most seeds: HV ratio >= 0.99 for 18 of seeds 0-19 (seed 8: 0.979, seed 12: 0.958).
-    pytest.param("contact", 30.0, marks=pytest.mark.xfail(
-        strict=True, reason="narrow feasible band under stopper=contact, see comment"))])
+    # The hard case: under the contact reading the feasible designs with max_feathering_deg
+    # <= 30 above ~2 Hz form a band of K_S only ~0.06 decades wide (softer: the feathering
+    # exceeds 30 deg; stiffer: the fish swims backward), and the front's fast end lies in it,
+    # at the 3-Hz bound. Without the local search around the front (optimize/polish.py) 18 of
+    # seeds 0-19 reached 0.99 (seed 8: 0.979, seed 12: 0.958); with it all 20 (lowest 0.993).
+    ("contact", 30.0)])
 def test_front_vs_dense_200x200_grid(stopper, constraint):
     """Must show 1 under the contact reading (the reset reading: the default-suite test
     above): >= 99 % of the 200 x 200 grid's hypervolume with <= 10 % of its evaluations, for

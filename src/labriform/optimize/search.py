@@ -21,6 +21,7 @@ import numpy as np
 from ..designspace import EXPERIMENTS, STATUS
 from ..params import Fish, Gait, ModelOptions, ParameterError, paper_fish
 from .front import default_reference, hypervolume, non_dominated, oriented
+from .polish import POLISH_FRACTION, polish
 from .problem import DesignSpace, Evaluation, Evaluator
 from .result import Front, OptimizationResult, _scalar
 from .specs import (
@@ -282,8 +283,12 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
     tick(ev.n_evaluations)
     # the last generation may be partly run: its surplus rows are not evaluated (below), so
     # a run spends its whole budget
-    n_gen = -(-(budget - n0) // pop)
+    # the end of the budget goes to the local search around the front (:mod:`.polish`)
+    n_polish = int(round(POLISH_FRACTION * (budget - n0)))
+    evo_budget = budget - n_polish
+    n_gen = -(-(evo_budget - n0) // pop)
     if n_gen == 0:
+        polish(ev, budget - ev.n_evaluations, pop, seed, tick)
         return
     n_constr = 1 + len(ev.constraints)
 
@@ -296,7 +301,7 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
             # the generation count keeps a run within the budget; should pymoo still ask for
             # more new designs, the surplus rows are not run (infeasible, not archived)
             new = sum(1 for r in x if r.tobytes() not in ev._seen)
-            left = budget - ev.n_evaluations
+            left = evo_budget - ev.n_evaluations
             F = np.zeros((x.shape[0], n_obj))
             G = np.ones((x.shape[0], n_constr))
             m = x.shape[0] if new <= left else _rows_within(x, ev, left)
@@ -337,6 +342,7 @@ def _search(ev: Evaluator, budget: int, pop_size: int, seed: int, n_obj: int, ti
         algo = cls(pop_size=pop, sampling=a.X[_best(a, pop)], eliminate_duplicates=True)
         minimize(_Problem(), algo, ("n_gen", n_ref + 1), seed=seed + 1, verbose=False,
                  callback=_Tick(), copy_algorithm=True)
+    polish(ev, budget - ev.n_evaluations, pop, seed, tick)
 
 
 def _rows_within(x: np.ndarray, ev: Evaluator, left: int) -> int:
