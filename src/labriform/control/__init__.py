@@ -2,6 +2,7 @@
 the ``control`` extra, Gymnasium environments and baseline controllers."""
 
 from .commands import Commands
+from .replay import Command, Trajectory, replay
 from .sim import ENGINES, Simulation, StepInfo
 
-__all__ = ["Simulation", "Commands", "StepInfo", "ENGINES"]
+__all__ = ["Simulation", "Commands", "StepInfo", "ENGINES", "replay", "Command", "Trajectory"]

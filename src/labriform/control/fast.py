@@ -12,22 +12,30 @@ import numpy as np
 
 from ..engine.fast import layout as K
 from ..engine.fast import stepping as S
-from ..engine.fast.etd import EXPM_SCRATCH, N_COEF
-from ..engine.fast.loads import N_SERVO, T_SERVO, quad_nodes
+from ..engine.fast.loads import quad_nodes
 from ..engine.fast.table import STEP_SETTINGS, _leggauss, design_table
+from ..engine.fast.warm import ensure_compiled
 from ..joint import AT_LIMIT, AT_STOP, FREE
 from ..params import Fish, Gait, ModelOptions
 
-__all__ = ["FastBackend"]
+__all__ = ["FastBackend", "SERIAL_MAX"]
+
+#: batches up to this many fish run on the calling thread (a parallel launch costs more than
+#: it saves there); the same compiled per-fish code, the same numbers (tested)
+SERIAL_MAX = 8
 
 
 class FastBackend:
     """State of ``n`` fish for :func:`labriform.engine.fast.stepping.advance_batch`."""
 
     def __init__(self, fish: Fish, options: ModelOptions, n: int):
+        # every process runs numba's cached code (engine.fast.warm: bitwise across processes)
+        ensure_compiled("stepping")
         P, opts = design_table({}, 1, fish=fish, gait=Gait(), options=options,
                                experiment="forward")
         self.prm = np.ascontiguousarray(P[0])
+        fl = fish.fluid
+        self.U = (float(getattr(fl, "current_x", 0.0)), float(getattr(fl, "current_y", 0.0)))
         self.opts = opts
         xs, ws = _leggauss(int(opts[K.O_NSPAN]))
         xc, wc = _leggauss(int(opts[K.O_NCHORD]))
@@ -44,31 +52,40 @@ class FastBackend:
         self.fresh = np.ones(n, dtype=np.int64)
         self.nreset = np.zeros((n, 2))
         self.obs = np.zeros((n, S.N_OBS))
-        # scratch, one slice per fish (engine.fast.step.new_work's parts; tmp + the servo block)
-        self.W = (np.zeros((n, 2, 2)), np.zeros((n, 1, K.N_BODY)), np.zeros((n, 4, K.N_CH)),
-                  np.zeros((n, 4, 2)), np.zeros((n, 1, T_SERVO + 2 * N_SERVO)),
-                  np.zeros((n, 4, K.N_BODY)), np.zeros((n, 1, N_COEF)),
-                  np.zeros((n,) + EXPM_SCRATCH))
-        self.coef = np.zeros((n, N_COEF))
-        self.lastH = np.zeros(n)
+        # scratch, one slice per fish (engine.fast.step.new_work's parts, tmp + the servo block)
+        self.W = S.new_scratch(n)
 
-    def reset(self, idx: np.ndarray, pose: np.ndarray) -> None:
+    def _current_in_body(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ambient current in the body frame, ``R(psi)^T U`` [m/s] (DESIGN §7 item 5)."""
+        c, s = np.cos(psi), np.sin(psi)
+        return self.U[0] * c + self.U[1] * s, -self.U[0] * s + self.U[1] * c
+
+    def reset(self, idx: np.ndarray, pose: np.ndarray, ground: bool = True) -> None:
         self.fy[idx] = 0.0
         self.modes[idx] = AT_STOP
         self.Y[idx] = 0.0
+        self.obs[idx, S.O_VX:S.O_VY + 1] = 0.0
         self.Y[idx, K.B_X] = pose[:, 0]
         self.Y[idx, K.B_Y] = pose[:, 1]
         self.Y[idx, K.B_PSI] = pose[:, 2]
+        if ground and (self.U[0] != 0.0 or self.U[1] != 0.0):
+            # at rest over ground in a current: v_r = -R(psi)^T U, momenta m v_r
+            ubx, uby = self._current_in_body(pose[:, 2])
+            self.Y[idx, K.B_PX] = -self.prm[K.P_MX] * ubx
+            self.Y[idx, K.B_PY] = -self.prm[K.P_MY] * uby
+            self.obs[idx, S.O_VX] = -ubx
+            self.obs[idx, S.O_VY] = -uby
         self.t[idx] = 0.0
         self.fresh[idx] = 1
         self.nreset[idx] = 0.0
-        self.obs[idx] = 0.0
+        self.obs[idx, S.O_OM:] = 0.0
         self.obs[idx, S.O_G:S.O_G + 2] = 0.5 * np.pi
 
     def advance(self, sv: np.ndarray, duration: float) -> None:
-        S.advance_batch(self.prm, self.opts, self.Q, float(duration), self.limit, self.steps,
+        run = S.advance_serial if self.n <= SERIAL_MAX else S.advance_batch
+        run(self.prm, self.opts, self.Q, float(duration), self.limit, self.steps,
                         sv, self.fy, self.modes, self.Y, self.t, self.fresh, self.nreset,
-                        self.obs, *self.W, self.coef, self.lastH)
+                        self.obs, *self.W)
 
     # state, SI copies
     def time(self) -> np.ndarray:
@@ -78,7 +95,15 @@ class FastBackend:
         return self.Y[:, [K.B_X, K.B_Y, K.B_PSI]].copy()
 
     def velocity(self) -> np.ndarray:
-        return self.obs[:, S.O_VX:S.O_OM + 1].copy()
+        v = self.obs[:, S.O_VX:S.O_OM + 1].copy()
+        if self.U[0] != 0.0 or self.U[1] != 0.0:
+            ubx, uby = self._current_in_body(self.Y[:, K.B_PSI])   # over ground: v_r + R^T U
+            v[:, 0] += ubx
+            v[:, 1] += uby
+        return v
+
+    def path_length(self) -> np.ndarray:
+        return self.Y[:, K.B_ARC].copy()
 
     def gamma(self) -> tuple[np.ndarray, np.ndarray]:
         return self.obs[:, S.O_G:S.O_G + 2].copy(), self.obs[:, S.O_GD:S.O_GD + 2].copy()
@@ -92,3 +117,4 @@ class FastBackend:
 
     def resets(self) -> np.ndarray:
         return self.nreset.copy()
+

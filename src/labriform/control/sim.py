@@ -121,10 +121,17 @@ class Simulation:
                                  f"[0, {self.n - 1}]")
         return idx.astype(np.int64)
 
-    def reset(self, pose=None, index=None) -> None:
+    def reset(self, pose=None, index=None, *, at_rest: str = "ground") -> None:
         """Put the fish of ``index`` (default: all) at rest at ``pose`` ((k, 3) [X m, Y m, psi
         rad], default 0), fins resting at 90 deg on their stoppers, time and accumulators 0,
-        pending commands dropped. Other fish are untouched."""
+        pending commands dropped. Other fish are untouched.
+
+        ``at_rest``: in an ambient current (DESIGN §7 item 5), ``"ground"`` (default) starts
+        the fish at rest over ground, ``"water"`` at rest relative to the water (drifting with
+        the current); the same in still water."""
+        if at_rest not in ("ground", "water"):
+            raise ParameterError(f"at_rest = {at_rest!r} is invalid: valid choices are ground, "
+                                 "water")
         idx = self._index(index)
         k = idx.size
         if pose is None:
@@ -142,24 +149,32 @@ class Simulation:
                 s = self._sv[f, i]
                 s[:] = 0.0
                 sv_mod.rest_state(s, 0.0)
-        self._be.reset(idx, p)
+        self._be.reset(idx, p, at_rest == "ground")
 
-    def command(self, frequency, amplitude, pr=1.0, rest=False, index=None) -> Commands:
+    def command(self, frequency, amplitude, pr=1.0, rest=False, index=None, *,
+                fins=None) -> Commands:
         """Command the fins of the fish in ``index`` (default: all); arrays broadcastable to
         ``(k, 2)`` (column 0 the left fin). Validated (:class:`Commands`); takes effect at each
         fin's next stroke reversal (a resting fin told to beat starts at the next advance, as at
-        t = 0). Returns the validated command."""
-        if isinstance(frequency, Commands):
-            raise ParameterError("command: pass frequency, amplitude, pr, rest arrays")
+        t = 0). ``fins`` (0, 1 or None for both) commands one fin only: the other keeps its
+        command (its column is still validated). Returns the validated command."""
         idx = self._index(index)
         c = Commands.of(frequency, amplitude, pr, rest, k=idx.size, options=self.options,
                         index=idx)
+        if fins is None:
+            cols = [0, 1]
+        elif fins in (0, 1) and not isinstance(fins, bool):
+            cols = [int(fins)]
+        else:
+            raise ParameterError(f"fins = {fins!r} is invalid: must be 0 (left), 1 (right) "
+                                 "or None (both)")
         s = self._sv
-        s[idx, :, SV_PEND] = 1.0
-        s[idx, :, SV_PREST] = c.rest
-        s[idx, :, SV_PA] = np.where(c.rest, 0.0, c.amplitude)
-        s[idx, :, SV_PTP] = np.where(c.rest, 1.0, c.T_p)
-        s[idx, :, SV_PTR] = np.where(c.rest, 1.0, c.T_R)
+        for i in cols:
+            s[idx, i, SV_PEND] = 1.0
+            s[idx, i, SV_PREST] = c.rest[:, i]
+            s[idx, i, SV_PA] = np.where(c.rest[:, i], 0.0, c.amplitude[:, i])
+            s[idx, i, SV_PTP] = np.where(c.rest[:, i], 1.0, c.T_p[:, i])
+            s[idx, i, SV_PTR] = np.where(c.rest[:, i], 1.0, c.T_R[:, i])
         return c
 
     def advance(self, duration: float | None = None) -> StepInfo:
@@ -215,6 +230,11 @@ class Simulation:
     def servo_work(self) -> np.ndarray:
         """(n, 2) each servo's work on its fin since the reset [J] (see :class:`StepInfo`)."""
         return self._be.servo_work()
+
+    @property
+    def path_length(self) -> np.ndarray:
+        """(n,) path length over ground since the reset [m] (``int |V| dt``)."""
+        return self._be.path_length()
 
     @property
     def beating(self) -> np.ndarray:

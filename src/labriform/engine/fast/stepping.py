@@ -25,11 +25,15 @@ State layout, per fish ``f`` (arrays of the caller, :class:`labriform.control.Si
 ``time[f]``, ``fresh[f]``
     time since the fish's reset [s]; 1 until its first advance (a fin started then starts as
     the experiments do at t = 0: body at rest, fins moving, :func:`.step.start_momenta`'s
-    convention; any later start conserves momentum: the body takes ``-m_p Δv_c``).
+    convention; any later start conserves momentum: the body takes ``-m_p Δv_c``). With an
+    ambient current the momenta are those of the velocity relative to the water (``v_r``,
+    :mod:`.layout`); the caller sets them at a reset (a body at rest over ground has
+    ``v_r = -R(psi)^T U``) and adds the current back to the observed velocity.
 ``nreset[f, i]``
     stopper resets of fin i (cumulative).
 ``obs[f, :]``
-    after each call: ``V_x, V_y`` [m/s], omega [rad/s], gamma_L, gamma_R [rad], gamma_dot_L,
+    after each call: ``V_x, V_y`` [m/s] (relative to the water), omega [rad/s], gamma_L,
+    gamma_R [rad], gamma_dot_L,
     gamma_dot_R [rad/s] at the fish's time (each fin's angle in its own, mirrored, convention).
 
 The scratch ``W*`` arrays (one slice per fish, allocated once by the caller) are
@@ -44,15 +48,17 @@ import numpy as np
 from numba import prange
 
 from ...joint import AT_LIMIT, AT_STOP, FREE
-from .etd import etd_coefficients
+from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel, piece_end, reversal, wake
-from .layout import (B_H, B_PX, B_PY, F_WH, F_WX, F_WY, N_TAB, O_FLOW, O_STOPPER,
+from .layout import (B_H, B_PX, B_PY, F_WH, F_WX, F_WY, N_BODY, N_CH, N_TAB, O_FLOW, O_NCHORD,
+                     O_NSPAN, O_STOPPER,
                      FLOW_RELATIVE, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, POWER,
                      RECOVERY, STOPPER_RESET)
 from .loads import N_SERVO, T_SERVO, fin_servo, stage
 from .step import advance, reset_fin
 
-__all__ = ["advance_batch", "piece_step", "N_OBS", "O_VX", "O_VY", "O_OM", "O_G", "O_GD"]
+__all__ = ["advance_batch", "advance_serial", "piece_step", "new_scratch", "warmup", "N_OBS",
+           "O_VX", "O_VY", "O_OM", "O_G", "O_GD"]
 
 #: the observation row (``obs[f]``): velocity, the fins' angles and rates
 O_VX, O_VY, O_OM, O_G, O_GD = 0, 1, 2, 3, 5
@@ -142,12 +148,13 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, f
         started = started or woke
         _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, woke)
     if started and fresh[0] != 0:
-        # the experiments' start (DESIGN §2): body at rest with the fins moving, P = w
+        # the experiments' start (DESIGN §2): the body keeps its velocity (at rest) with the
+        # fins moving, P += w (the resting fins carried no momentum before)
         lam0 = np.zeros(2)
         stage(ctx, opts, prm, Q, strokes, t, lam0, lam0, Y, False, w[2], w[3], 0, tmp)
-        Y[B_PX] = w[2][0, F_WX]
-        Y[B_PY] = w[2][0, F_WY]
-        Y[B_H] = w[2][0, F_WH]
+        Y[B_PX] += w[2][0, F_WX]
+        Y[B_PY] += w[2][0, F_WY]
+        Y[B_H] += w[2][0, F_WH]
     fresh[0] = 0
     a21 = -prm[P_KS] / prm[P_IP]
     a22 = -prm[P_KD] / prm[P_IP]
@@ -200,3 +207,47 @@ def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, 
         advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
                      time[f:f + 1], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
                      LASTH[f:f + 1])
+
+
+@kernel
+def advance_serial(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+                   obs, FY, YN, FST, NST, TMP, GST, COEFW, EXPM, COEF, LASTH):
+    """:func:`advance_batch` on the calling thread (small batches: no thread start-up cost;
+    the same numbers)."""
+    for f in range(sv.shape[0]):
+        w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
+        advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
+                     time[f:f + 1], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
+                     LASTH[f:f + 1])
+
+
+def new_scratch(n: int) -> tuple[np.ndarray, ...]:
+    """The scratch of ``n`` fish for :func:`advance_batch`: ``(FY, YN, FST, NST, TMP, GST,
+    COEFW, EXPM, COEF, LASTH)`` (module notes), allocated once per batch."""
+    return (np.zeros((n, 2, 2)), np.zeros((n, 1, N_BODY)), np.zeros((n, 4, N_CH)),
+            np.zeros((n, 4, 2)), np.zeros((n, 1, T_SERVO + 2 * N_SERVO)),
+            np.zeros((n, 4, N_BODY)), np.zeros((n, 1, N_COEF)), np.zeros((n,) + EXPM_SCRATCH),
+            np.zeros((n, N_COEF)), np.zeros(n))
+
+
+def warmup() -> None:
+    """Compile (or load) both entry points: one short advance of one fish at rest on each
+    (:mod:`.warm` runs this in a child process, entry ``"stepping"``)."""
+    from ...params import Fish, Gait, ModelOptions
+    from ...servo import N_SV, rest_state
+    from .loads import quad_nodes
+    from .table import _leggauss, design_table
+    P, opts = design_table({}, 1, fish=Fish(), gait=Gait(), options=ModelOptions(),
+                           experiment="forward")
+    prm = np.ascontiguousarray(P[0])
+    xs, ws = _leggauss(int(opts[O_NSPAN]))
+    xc, wc = _leggauss(int(opts[O_NCHORD]))
+    Q = quad_nodes(prm, xs, ws, xc, wc)
+    for run in (advance_serial, advance_batch):
+        sv = np.zeros((1, 2, N_SV))
+        rest_state(sv[0, 0], 0.0)
+        rest_state(sv[0, 1], 0.0)
+        run(prm, opts, Q, 0.01, 0.0, np.array([24.0, 48.0, 0.01]), sv, np.zeros((1, 2, 2)),
+            np.full((1, 2), AT_STOP, dtype=np.int64), np.zeros((1, N_BODY)), np.zeros(1),
+            np.ones(1, dtype=np.int64), np.zeros((1, 2)), np.zeros((1, N_OBS)),
+            *new_scratch(1))

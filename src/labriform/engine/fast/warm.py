@@ -46,12 +46,16 @@ _CHILD_CODE = {
         "table.evaluate_points({'freq': np.linspace(1.0, 2.0, n)}, n, fish=table.Fish(),\n"
         "                      gait=table.Gait(), options=table.ModelOptions(),\n"
         "                      experiment='forward')\n"),
+    # the stepped simulation's kernels (labriform.control): serial and parallel batch
+    "stepping": (
+        "from labriform.engine.fast import stepping\n"
+        "stepping.warmup()\n"),
 }
 
 
 def ensure_compiled(entry: str = "serial") -> bool:
-    """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"`` or
-    ``"parallel"``) for the current sources; True if it compiled it.
+    """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
+    ``"parallel"`` or ``"stepping"``) for the current sources; True if it compiled it.
 
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
