@@ -77,7 +77,7 @@ def check_actions(action, k: int, *, single: bool) -> np.ndarray:
     if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a.reshape(-1, ACTION_SIZE)))[0]
         where = f"action[{bad[1]}]" if single else f"action[{bad[0]}, {bad[1]}]"
-        raise ParameterError(f"{where} = {a.reshape(-1, ACTION_SIZE)[tuple(bad)]!r} is "
+        raise ParameterError(f"{where} = {float(a.reshape(-1, ACTION_SIZE)[tuple(bad)])!r} is "
                              "invalid: must be a finite number (values outside [-1, 1] are "
                              "clipped)")
     return a.reshape(k, ACTION_SIZE)
@@ -112,11 +112,13 @@ def to_commands(action: np.ndarray, options: ModelOptions) -> FinCommands:
 
 def from_commands(frequency, amplitude, rest=False) -> np.ndarray:
     """The normalised action (k, 4) that commands ``frequency`` [Hz] and ``amplitude`` [rad]
-    per fin (arrays broadcastable to (k, 2)), or rest where ``rest``: the inverse of
+    per fin (arrays broadcastable to (k, 2); scalars give one action (4,)), or rest where
+    ``rest``: the inverse of
     :func:`to_commands` (values outside the ranges come out outside [-1, 1] and get clipped).
     What the controllers use to speak the environments' language."""
-    f, a, r = np.broadcast_arrays(np.asarray(frequency, float), np.asarray(amplitude, float),
-                                  np.asarray(rest, bool))
+    shape = np.broadcast_shapes(np.shape(frequency), np.shape(amplitude), np.shape(rest), (2,))
+    f, a, r = (np.broadcast_to(np.asarray(v, dtype=d), shape) for v, d in
+               ((frequency, float), (amplitude, float), (rest, bool)))
     lo, hi = FREQ_RANGE_HZ
     xf = 2.0 * (f - lo) / (hi - lo) - 1.0
     lo, hi = AMPLITUDE_RANGE_DEG

@@ -35,7 +35,7 @@ SERVO_RATE_LIMIT_DEG_S = 200.0
 def task_model(task: type[Task], fish: Fish | None = None,
                options: ModelOptions | None = None) -> tuple[Fish, ModelOptions]:
     """The (fish, options) a task runs: see the module docstring. A task with a current puts
-    it on ``fish.fluid`` (the caller's fish too) and needs labriform's ambient current."""
+    it on ``fish.fluid`` (``current_x``, ``current_y``; the caller's fish too)."""
     fish = Fish() if fish is None else fish
     current = tuple(float(c) for c in task.current)
     if options is None:
@@ -44,11 +44,8 @@ def task_model(task: type[Task], fish: Fish | None = None,
             kw["body_lift"] = "crossflow"
         options = _options(**kw)
     if any(current):
-        if "current" not in {f.name for f in dataclasses.fields(fish.fluid)}:
-            raise ParameterError(f"the {task.name} task needs an ambient current "
-                                 "(labriform.params.Fluid.current), which this labriform "
-                                 "lacks")
-        fish = dataclasses.replace(fish, fluid=dataclasses.replace(fish.fluid, current=current))
+        fluid = dataclasses.replace(fish.fluid, current_x=current[0], current_y=current[1])
+        fish = dataclasses.replace(fish, fluid=fluid)
     return fish, options
 
 
@@ -101,10 +98,11 @@ class TaskBatch:
         self._state: FishState | None = None
 
     # ------------------------------------------------------------------ state
-    def _read(self, step_work: np.ndarray) -> FishState:
+    def _read(self, step_work: np.ndarray, omega_mean: np.ndarray) -> FishState:
         s = self.sim
         return FishState(t=s.t, pose=s.pose, velocity=s.velocity, gamma=s.gamma,
-                         gamma_dot=s.gamma_dot, feathering=s.feathering, step_work=step_work)
+                         gamma_dot=s.gamma_dot, feathering=s.feathering, step_work=step_work,
+                         omega_mean=omega_mean)
 
     @property
     def state(self) -> FishState:
@@ -124,7 +122,14 @@ class TaskBatch:
         self.left[index] = False
         rest = to_commands(np.full((len(index), 4), -1.0), self.options)
         self._set_last(index, rest)
-        st = self._read(np.zeros((self.n, 2)))
+        if self._state is None:
+            st = self._read(np.zeros((self.n, 2)), np.zeros(self.n))
+        else:  # the other fish keep their last step's figures
+            om = self._state.omega_mean.copy()
+            om[index] = 0.0
+            work = self._state.step_work.copy()
+            work[index] = 0.0
+            st = self._read(work, om)
         self.task.begin(st, index)
         self._state = st
         for i in index:
@@ -158,12 +163,14 @@ class TaskBatch:
             f, a, r = sub.frequency, sub.amplitude, sub.rest
         if index is None or len(index):
             self.sim.command(f, a, pr=1.0, rest=r, index=index)
-        before = self._state.pose[:, :2]
+        before = self._state.pose
         step = self.sim.advance()
-        st = self._read(np.asarray(step.servo_work, dtype=float))
+        pose = self.sim.pose   # psi is not wrapped: its change is the turn made in the step
+        st = self._read(np.asarray(step.servo_work, dtype=float),
+                        (pose[:, 2] - before[:, 2]) / CONTROL_PERIOD_S)
         self._state = st
         self.steps += 1
-        self.path += np.hypot(*(st.pose[:, :2] - before).T)
+        self.path += np.hypot(*(st.pose[:, :2] - before[:, :2]).T)
         task_reward, complete, tinfo = self.task.update(st)
         inside = self.task.tank.inside(st.pose[:, :2]) & np.isfinite(st.pose).all(axis=1)
         left_now = ~inside & ~self.left

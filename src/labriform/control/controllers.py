@@ -83,7 +83,7 @@ class HeadingPD:
 
     def __call__(self, obs) -> np.ndarray:
         single, (se, ce, om) = _cols(obs, self.obs_names, "sin_heading_error",
-                                     "cos_heading_error", "omega_rad_s")
+                                     "cos_heading_error", "omega_mean_rad_s")
         return _out(single, self.command(np.arctan2(se, ce), om))
 
 
@@ -108,7 +108,7 @@ class WaypointFollower:
     def __call__(self, obs) -> np.ndarray:
         single, (tx, ty, vx, vy, om) = _cols(obs, self.obs_names, "target_x_body_m",
                                              "target_y_body_m", "v_x_m_s", "v_y_m_s",
-                                             "omega_rad_s")
+                                             "omega_mean_rad_s")
         e = np.arctan2(ty, tx)
         d2 = np.maximum(tx * tx + ty * ty, 1e-6)
         los_rate = np.clip((ty * vx - tx * vy) / d2, -self.max_los_rate, self.max_los_rate)
@@ -133,14 +133,14 @@ class StationKeeper:
     heading: HeadingPD = field(default_factory=HeadingPD)
     upstream: float = 0.0
     s0: float | np.ndarray = 0.9
-    k_along: float | np.ndarray = 5.0
+    k_along: float | np.ndarray = 40.0
     k_speed: float | np.ndarray = 20.0
-    k_lateral: float | np.ndarray = 10.0
+    k_lateral: float | np.ndarray = 20.0
     obs_names: tuple[str, ...] = ()
 
     def __call__(self, obs) -> np.ndarray:
         single, (c, s, vx, vy, om, sx, sy) = _cols(
-            obs, self.obs_names, "cos_psi", "sin_psi", "v_x_m_s", "v_y_m_s", "omega_rad_s",
+            obs, self.obs_names, "cos_psi", "sin_psi", "v_x_m_s", "v_y_m_s", "omega_mean_rad_s",
             "station_x_body_m", "station_y_body_m")
         # station offset and ground velocity in the world frame, then along / across the
         # current (axis a points upstream, b 90 deg to its left)

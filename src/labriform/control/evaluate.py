@@ -166,13 +166,16 @@ def run_seeds(task: str, controller_for, seed0: int, n: int, **env_kw) -> SeedRe
         done |= term | trunc
     env.close()
     D = np.array(dists) if dists else np.full((1, n), np.nan)
-    half = D[len(D) // 2:]
-    with np.errstate(all="ignore"):
-        p95 = np.nanpercentile(half, 95, axis=0) if dists else np.full(n, np.nan)
+    p95, dmax = np.full(n, np.nan), np.full(n, np.nan)
+    for i in range(n):   # each fish over the second half of its own episode
+        d = D[np.isfinite(D[:, i]), i]
+        if len(d):
+            dmax[i] = d.max()
+            p95[i] = np.percentile(d[len(d) // 2:], 95)
     return SeedResults(seeds=np.arange(seed0, seed0 + n), success=final["is_success"] > 0,
                        time_s=final["t"], waypoints_reached=final["waypoints_reached"].astype(int),
                        energy_j=final["energy"], path_length_m=final["path_length"],
-                       left_tank=final["left_tank"] > 0, max_distance_m=np.nanmax(D, axis=0),
+                       left_tank=final["left_tank"] > 0, max_distance_m=dmax,
                        p95_distance_m=p95)
 
 
@@ -207,13 +210,15 @@ def heading_step_response(controller, step_deg: float = 90.0, *, lead_s: float =
     n_lead = round(lead_s / CONTROL_PERIOD_S)
     n = n_lead + round(duration_s / CONTROL_PERIOD_S)
     psi_unwrapped, ts = [], []
+    omega_mean = np.zeros(1)   # the environments' omega_mean_rad_s: the last step's turn / 0.5 s
     for k in range(n):
         target = step if k >= n_lead else 0.0
-        pose, vel = sim.pose, sim.velocity
+        pose = sim.pose
         e = wrap_angle(target - pose[:, 2])
-        cmd = to_commands(np.atleast_2d(controller.command(e, vel[:, 2])), options)
+        cmd = to_commands(np.atleast_2d(controller.command(e, omega_mean)), options)
         sim.command(cmd.frequency, cmd.amplitude, pr=1.0, rest=cmd.rest)
         sim.advance()
+        omega_mean = (sim.pose[:, 2] - pose[:, 2]) / CONTROL_PERIOD_S
         if k + 1 >= n_lead:
             ts.append((k + 1 - n_lead) * CONTROL_PERIOD_S)
             psi_unwrapped.append(float(sim.pose[0, 2]))

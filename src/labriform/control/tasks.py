@@ -13,6 +13,10 @@ Shared by every task (README "Closed loop" table):
   leaves the tank;
 - terminated: the fish's centre leaves the tank (or the task is complete: Waypoint);
 - truncated: the episode's simulated time (``episode_s``) is over;
+- the motion block of the observation, 4 numbers: V_x, V_y [m/s] (body frame, over ground),
+  omega [rad/s] (at the step's end), and the mean yaw rate over the last step [rad/s] (the
+  heading change / 0.5 s: what a rate gyro integrated over the control period reads; omega
+  itself oscillates with each fin stroke);
 - the fin block of the observation, 4 numbers: gamma - 90 deg of the left and right servo
   [rad], their rates gamma_dot [rad/s] (which stroke each fin is in: commands take effect at
   the next reversal, DESIGN §7 item 6).
@@ -37,6 +41,7 @@ ENERGY_WEIGHT = 100.0
 LEAVE_PENALTY = 10.0
 
 _FIN_OBS = ("gamma_left_rad", "gamma_right_rad", "gamma_dot_left_rad_s", "gamma_dot_right_rad_s")
+_MOTION_OBS = ("v_x_m_s", "v_y_m_s", "omega_rad_s", "omega_mean_rad_s")
 
 
 def wrap_angle(a):
@@ -62,7 +67,8 @@ class FishState:
     """The Simulation's state of n fish after a control period (SI, arrays (n, ...)):
     ``t`` (n,) s, ``pose`` (n, 3) X, Y [m], psi [rad], ``velocity`` (n, 3) V_x, V_y [m/s] body
     frame, omega [rad/s], ``gamma``, ``gamma_dot`` (n, 2) [rad, rad/s], ``feathering`` (n, 2)
-    [rad], ``step_work`` (n, 2) [J] servo work during the step."""
+    [rad], ``step_work`` (n, 2) [J] servo work during the step, ``omega_mean`` (n,) [rad/s] the
+    heading change over the step / its duration (0 at a reset)."""
 
     t: np.ndarray
     pose: np.ndarray
@@ -71,6 +77,7 @@ class FishState:
     gamma_dot: np.ndarray
     feathering: np.ndarray
     step_work: np.ndarray
+    omega_mean: np.ndarray
 
 
 def _to_body(pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -82,6 +89,10 @@ def _to_body(pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
 def _fin_block(st: FishState) -> np.ndarray:
     return np.concatenate([st.gamma - 0.5 * math.pi, st.gamma_dot], axis=1)
+
+
+def _motion_block(st: FishState) -> np.ndarray:
+    return np.concatenate([st.velocity, st.omega_mean[:, None]], axis=1)
 
 
 class Task:
@@ -163,8 +174,8 @@ class HeadingTask(Task):
     [-pi, pi); five targets, each the previous one (the start heading for the first) turned by
     30-180 deg either way. Reward per step: -|heading error| / pi in [-1, 0], the error taken
     against the target that held during the step. 300 s (600 steps).
-    Observation (10): sin and cos of the heading error (target - psi) [1], omega [rad/s],
-    V_x, V_y [m/s] (body frame, over ground), time to the next target change [s], the fin block.
+    Observation (11): sin and cos of the heading error (target - psi) [1], the motion block,
+    the time to the next target change [s], the fin block.
     """
 
     name = "heading"
@@ -172,8 +183,8 @@ class HeadingTask(Task):
     episode_s = 300.0
     hold_s = 60.0
     n_targets = 5
-    obs_names = ("sin_heading_error", "cos_heading_error", "omega_rad_s", "v_x_m_s", "v_y_m_s",
-                 "time_to_change_s") + _FIN_OBS
+    obs_names = ("sin_heading_error", "cos_heading_error") + _MOTION_OBS + (
+        "time_to_change_s",) + _FIN_OBS
 
     def __init__(self, n: int):
         super().__init__(n)
@@ -200,9 +211,8 @@ class HeadingTask(Task):
     def observe(self, st):
         e = wrap_angle(self._target(st.t) - st.pose[:, 2])
         to_change = self.hold_s - np.mod(st.t, self.hold_s)
-        return np.concatenate([np.stack([np.sin(e), np.cos(e), st.velocity[:, 2],
-                                         st.velocity[:, 0], st.velocity[:, 1], to_change], 1),
-                               _fin_block(st)], axis=1)
+        return np.concatenate([np.sin(e)[:, None], np.cos(e)[:, None], _motion_block(st),
+                               to_change[:, None], _fin_block(st)], axis=1)
 
     def measure(self, st, t=None):
         e = wrap_angle(self._target(st.t if t is None else t) - st.pose[:, 2])
@@ -223,8 +233,8 @@ class WaypointTask(Task):
     with a heading uniform in [-pi, pi). Reward per step: 100 per metre of progress toward the
     current waypoint, +10 per waypoint reached. Terminated when all four are reached (success)
     or the fish leaves the tank.
-    Observation (14): X, Y [m], cos psi, sin psi, V_x, V_y [m/s], omega [rad/s], the current
-    waypoint in the body frame (x ahead, y to the left) [m], waypoints left / 4, the fin block.
+    Observation (15): X, Y [m], cos psi, sin psi, the motion block, the current waypoint in the
+    body frame (x ahead, y to the left) [m], waypoints left / 4, the fin block.
     """
 
     name = "waypoint"
@@ -236,8 +246,8 @@ class WaypointTask(Task):
     reach_radius = 0.05
     progress_reward = 100.0   # per metre
     reach_reward = 10.0
-    obs_names = ("x_m", "y_m", "cos_psi", "sin_psi", "v_x_m_s", "v_y_m_s", "omega_rad_s",
-                 "target_x_body_m", "target_y_body_m", "waypoints_left_frac") + _FIN_OBS
+    obs_names = ("x_m", "y_m", "cos_psi", "sin_psi") + _MOTION_OBS + (
+        "target_x_body_m", "target_y_body_m", "waypoints_left_frac") + _FIN_OBS
 
     def __init__(self, n: int):
         super().__init__(n)
@@ -278,7 +288,7 @@ class WaypointTask(Task):
         tb = _to_body(st.pose, self.current_target())
         left = (self.n_waypoints - self.index) / self.n_waypoints
         return np.concatenate([st.pose[:, :2], np.cos(st.pose[:, 2:3]), np.sin(st.pose[:, 2:3]),
-                               st.velocity, tb, left[:, None], _fin_block(st)], axis=1)
+                               _motion_block(st), tb, left[:, None], _fin_block(st)], axis=1)
 
     def measure(self, st):
         target = self.current_target()
@@ -312,8 +322,8 @@ class StationTask(Task):
     is about 1.1 cm/s (1.5 Hz, 21 deg on both fins), barely above the current. Reward per
     step: -(distance to the station) / 0.1 m. 300 s (600 steps). The current acts on the body
     in Fossen's relative-velocity form (DESIGN §7 item 5) with ``body_lift = crossflow``.
-    Observation (13): X, Y [m], cos psi, sin psi, V_x, V_y [m/s] (over ground), omega [rad/s],
-    the station in the body frame [m], the fin block. The current is not observed.
+    Observation (14): X, Y [m], cos psi, sin psi, the motion block (over ground), the station
+    in the body frame [m], the fin block. The current is not observed.
     """
 
     name = "station"
@@ -322,8 +332,8 @@ class StationTask(Task):
     current = (-0.01, 0.0)
     start_radius = 0.05
     distance_scale = 0.1
-    obs_names = ("x_m", "y_m", "cos_psi", "sin_psi", "v_x_m_s", "v_y_m_s", "omega_rad_s",
-                 "station_x_body_m", "station_y_body_m") + _FIN_OBS
+    obs_names = ("x_m", "y_m", "cos_psi", "sin_psi") + _MOTION_OBS + (
+        "station_x_body_m", "station_y_body_m") + _FIN_OBS
 
     def __init__(self, n: int):
         super().__init__(n)
@@ -345,7 +355,7 @@ class StationTask(Task):
     def observe(self, st):
         sb = _to_body(st.pose, self.station)
         return np.concatenate([st.pose[:, :2], np.cos(st.pose[:, 2:3]), np.sin(st.pose[:, 2:3]),
-                               st.velocity, sb, _fin_block(st)], axis=1)
+                               _motion_block(st), sb, _fin_block(st)], axis=1)
 
     def measure(self, st):
         return {"heading_error": wrap_angle(self.upstream - st.pose[:, 2]),
