@@ -4,6 +4,17 @@ Each function takes the fish, the gait and the model options and returns a typed
 the scalar metrics, the time series as an :class:`xarray.Dataset` and a ``plot()`` method.
 These run on the reference path (:mod:`labriform.engine.reference`); for batches of designs use
 :func:`labriform.evaluate`, the fast engine.
+
+Ambient current (``Fluid.current_x, current_y``, DESIGN §7 item 5): every experiment accepts
+one. Speeds are over ground, as in still water: ``V_mean`` is the displacement over ground
+along the mean heading divided by the window's duration (so a current along the heading adds
+to it); a forward result also reports ``water_speed_m_s``, the same measure of the
+displacement relative to the water (ground displacement minus ``U`` times the duration); the
+turning radius is the path length over ground per heading change. The efficiencies and the
+Strouhal number use ``V_mean`` as in still water. Under the anchored flow (the default) the
+fins do not see the current (only the body's hydrodynamic terms act on the velocity relative
+to the water): :func:`current_caveat` says so, and the results' attributes record it with the
+resolved ``body_lift`` reading.
 """
 
 from __future__ import annotations
@@ -22,7 +33,7 @@ from .model import Model
 from .params import Fish, Gait, ModelOptions
 
 __all__ = ["SwimResult", "TurnResult", "AnchoredResult", "forward", "turn", "anchored",
-           "series_dataset", "terms_dataset", "RUNNERS", "run"]
+           "series_dataset", "terms_dataset", "current_caveat", "RUNNERS", "run"]
 
 _A = {name: k for k, name in enumerate(ACCUMULATORS)}
 
@@ -92,14 +103,36 @@ def terms_dataset(run: ReferenceRun) -> xr.Dataset:
                                     "fin": ["left", "right"]})
 
 
+def current_caveat(fish: Fish, options: ModelOptions) -> str | None:
+    """The caveat of a run with an ambient current under the anchored flow, or None.
+
+    Under ``flow="anchored"`` (the paper's assumption, DESIGN §3 item 12) the fins' element
+    velocities ignore the water's motion, so the fins do not see the current: only the body's
+    drag, lift and added-mass terms do (DESIGN §7 item 5).
+    """
+    if not fish.fluid.has_current or options.flow == "relative":
+        return None
+    return ("the fins do not see the ambient current under the anchored flow: only the body's "
+            "drag, lift and added-mass terms act on the velocity relative to the water "
+            "(option flow=relative makes the fins see it too)")
+
+
 def _attrs(model: Model) -> dict:
     j = model.fish.joint
     o = model.options
     g = [g for g in model.gaits if g is not None][0]
-    return {"joint": getattr(j, "name", "custom"), "K_S": getattr(j, "K_S", 0.0),
-            "K_D": getattr(j, "K_D", 0.0), "freq_hz": g.frequency,
-            "amplitude_deg": math.degrees(g.amplitude), "pr": g.pr, "stopper": o.stopper,
-            "aoa": o.aoa, "flow": o.flow, "body_moment": o.body_moment}
+    attrs = {"joint": getattr(j, "name", "custom"), "K_S": getattr(j, "K_S", 0.0),
+             "K_D": getattr(j, "K_D", 0.0), "freq_hz": g.frequency,
+             "amplitude_deg": math.degrees(g.amplitude), "pr": g.pr, "stopper": o.stopper,
+             "aoa": o.aoa, "flow": o.flow, "body_moment": o.body_moment}
+    fl = model.fish.fluid
+    # the current [m/s, world frame] and the body_lift reading it ran with ("auto" resolved)
+    attrs.update({"current_x": fl.current_x, "current_y": fl.current_y,
+                  "body_lift": model.body_lift})
+    caveat = current_caveat(model.fish, o)
+    if caveat:
+        attrs["caveat"] = caveat
+    return attrs
 
 
 def _max_feathering(run: ReferenceRun, t1: float, t2: float) -> float:
@@ -150,6 +183,8 @@ class SwimResult(_Result):
     max_feathering_deg : largest feathering angle in the window [deg]
     mean_thrust_n : mean forward hydrodynamic force of both fins [N]
     fin_work_per_cycle_j : W_T of eq 37 [J]; window : (t1, t2) [s]
+    water_speed_m_s : V_mean of the displacement relative to the water [m/s] (equal to
+    speed_m_s without an ambient current; not one of the CLI's metrics)
     """
 
     speed_m_s: float
@@ -165,6 +200,8 @@ class SwimResult(_Result):
     model: Model = field(repr=False)
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
+
+    water_speed_m_s: float = math.nan
 
     METRICS = dsp.EXPERIMENTS["forward"].metrics
 
@@ -237,7 +274,11 @@ def forward(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
     dur = t2 - t1
     d = run.acc[i2] - run.acc[i1]
     psi_mean = d[_A["heading_integral"]] / dur
-    V = mt.mean_speed(run.y[i2, 0] - run.y[i1, 0], run.y[i2, 1] - run.y[i1, 1], psi_mean, dur)
+    dX, dY = run.y[i2, 0] - run.y[i1, 0], run.y[i2, 1] - run.y[i1, 1]
+    V = mt.mean_speed(dX, dY, psi_mean, dur)
+    fl = fish.fluid
+    Vw = (mt.mean_speed(dX - fl.current_x * dur, dY - fl.current_y * dur, psi_mean, dur)
+          if fl.has_current else V)
     W_T = d[_A["fin_positive_work"]] / n_cycles
     b, fl = fish.body, fish.fluid
     thrust = d[_A["thrust_impulse"]] / dur
@@ -251,7 +292,7 @@ def forward(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
         max_feathering_deg=math.degrees(_max_feathering(run, t1, t2)),
         mean_thrust_n=thrust, fin_work_per_cycle_j=W_T, window=(t1, t2), model=model,
         series=series_dataset(run, _attrs(model)) if keep_series else None,
-        run=run if keep_series else None)
+        run=run if keep_series else None, water_speed_m_s=Vw)
 
 
 def turn(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,

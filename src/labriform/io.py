@@ -11,6 +11,10 @@ names its unit (``freq_hz``, ``amplitude_deg``, ``max_feathering_deg``,
     [fin]                    # any field of labriform.params.Fin
     S = 0.035
 
+    [fluid]                  # rho [kg/m^3]; an ambient current [U_x, U_y] [m/s], world frame
+    rho = 1000.0             # (DESIGN §7 item 5; Fluid.current_x, current_y)
+    current = [0.0, 0.0]
+
     [joint]                  # K_S [N m], K_D [N m s], max_feathering_deg [deg]
     preset = "JF1"           # start from a joint preset (JF1..JF4, rigid); or type = "rigid"
     K_S = 1.31e-4
@@ -47,7 +51,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .designspace import check_value, format_value
+from .designspace import bound, check_value, format_value
 from .params import (JOINTS, OPTION_CHOICES, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
                      ModelOptions, ParameterError, RigidJoint, joint_preset, paper_fish)
 from .uncertainty import ParameterUncertainty, UncertaintyError
@@ -81,6 +85,26 @@ def _field_names(cls) -> set[str]:
 def _number(where: str, key: str, value):
     """A TOML value that must be a number in the bounds table: never coerced or truncated."""
     return check_value(key, value, source=where, strict=True)
+
+
+#: ``[fluid] current = [U_x, U_y]`` stands for these two Fluid fields (m/s, world frame)
+_CURRENT_FIELDS = ("current_x", "current_y")
+
+
+def _current(where: str, value) -> dict[str, float]:
+    """``[fluid] current = [U_x, U_y]`` [m/s, world frame] as the two Fluid fields: an array of
+    exactly two numbers (never text or booleans), each in the bounds table's range."""
+    b = bound("current")
+    ok = (isinstance(value, list) and len(value) == 2
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+          and bool(np.all(b.mask([float(v) for v in value]))))
+    if not ok:
+        shown = ("[" + ", ".join(format_value(v) for v in value) + "]"
+                 if isinstance(value, list) and len(value) <= 4 else format_value(value))
+        raise ParameterError(f"{where}: current = {shown} in [fluid] is invalid: must be an "
+                             f"array of two numbers [U_x, U_y] (world frame), each "
+                             f"{b.range_text()}")
+    return dict(zip(_CURRENT_FIELDS, (float(v) for v in value)))
 
 
 def _is_none(value) -> bool:
@@ -220,12 +244,17 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
     for section, cls in (("body", Body), ("fin", Fin), ("fluid", Fluid)):
         sec = data.get(section, {})
         valid = _field_names(cls)
+        if section == "fluid":
+            valid = (valid - set(_CURRENT_FIELDS)) | {"current"}
         vals = {}
         for k, v in sec.items():
             if k not in valid:
                 raise ParameterError(f"{where}: unknown key {k!r} in [{section}]; valid keys: "
                                      f"{', '.join(sorted(valid))}")
-            vals[k] = _number(where, k, v)
+            if section == "fluid" and k == "current":
+                vals.update(_current(where, v))
+            else:
+                vals[k] = _number(where, k, v)
         if vals:
             fish = replace(fish, **{section: replace(getattr(fish, section), **vals)})
     if isinstance(jsec, dict):
@@ -338,7 +367,11 @@ def dump_config(fish: Fish, gait: Gait | None = None, options: ModelOptions | No
     for section in ("body", "fin", "fluid"):
         obj = getattr(fish, section)
         lines.append(f"\n[{section}]")
-        lines += [f"{f.name} = {_toml_value(getattr(obj, f.name))}" for f in fields(obj)]
+        lines += [f"{f.name} = {_toml_value(getattr(obj, f.name))}" for f in fields(obj)
+                  if f.name not in _CURRENT_FIELDS]
+        if section == "fluid":
+            lines.append(f"current = [{_toml_value(obj.current_x)}, "
+                         f"{_toml_value(obj.current_y)}]")
     j = fish.joint
     lines.append("\n[joint]")
     if isinstance(j, RigidJoint):

@@ -11,6 +11,12 @@ The right fin is the mirror image of the left in the body's x–z plane (DESIGN 
 are those of a left fin seeing the mirrored body motion ``(V_x, -V_y, -omega)``, mirrored back
 (``y`` components and z moments change sign).
 
+Ambient current (DESIGN §7 item 5): ``V_x, V_y`` in the state are the body-frame velocity over
+ground; the body's hydrodynamic terms and, under ``flow="relative"``, the fins take the velocity
+relative to the water ``v_r = V - R(psi)^T U`` (:func:`water_velocity`), eqs 23-25 hold for
+``v_r`` (derivation in :func:`labriform.body.current_transport`), and eqs 29-31 integrate
+``V``. Under the anchored flow (the default) the fins do not see the current.
+
 Which fins sit on a stop is a discrete mode that the integrator manages (events at stroke
 changes and stopper contact, see :mod:`labriform.engine.reference`); it is part of the
 parameters ``p`` (:attr:`Model.modes`), so ``rhs`` stays a pure function of ``(t, y, p)``.
@@ -30,7 +36,7 @@ from .kinematics import fin_point_kinematics, in_power_stroke, servo_angle
 from .params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 
 __all__ = ["Model", "FinTerms", "Terms", "rhs", "terms", "fin_terms", "moment_at_stop",
-           "fin_centre_velocity", "N_STATE", "initial_state"]
+           "fin_centre_velocity", "water_velocity", "N_STATE", "initial_state"]
 
 N_STATE = 10
 _LAM = (6, 8)  # index of Lambda for left, right fin
@@ -77,6 +83,18 @@ class Model:
     def quad(self) -> hydro.Quadrature:
         f = self.fish.fin
         return hydro.quadrature(f.S, f.C, self.options.n_span, self.options.n_chord)
+
+    @property
+    def body_lift(self) -> str:
+        """The resolved body-lift reading, ``"paper"`` or ``"crossflow"``
+        (:meth:`labriform.params.ModelOptions.resolved_body_lift`)."""
+        return self.options.resolved_body_lift(self.fish.fluid)
+
+    @property
+    def fins_see_current(self) -> bool:
+        """Whether the fins' element velocities include the ambient current: only under
+        ``flow="relative"`` (the anchored flow ignores the water's motion, DESIGN §3 item 12)."""
+        return self.options.flow == "relative" and self.fish.fluid.has_current
 
     def stop_angle(self, mode: int) -> float:
         """Lambda [rad] of a fin held in ``mode``."""
@@ -140,20 +158,33 @@ def _mirror(v: np.ndarray) -> np.ndarray:
     return np.array([v[0], -v[1], v[2]])
 
 
-def _left_frame_motion(y: np.ndarray, side: int, relative: bool) -> tuple[tuple[float, float], float]:
-    if not relative:
+def water_velocity(y: np.ndarray, p: Model) -> tuple[float, float]:
+    """``(v_rx, v_ry)`` [m/s]: the body-frame velocity relative to the water, ``V - R(psi)^T U``
+    (DESIGN §7 item 5); exactly ``(V_x, V_y)`` of the state without a current."""
+    Vx, Vy = float(y[3]), float(y[4])
+    fl = p.fish.fluid
+    if not fl.has_current:
+        return Vx, Vy
+    Ubx, Uby = body_mod.current_in_body(float(y[2]), fl.current_x, fl.current_y)
+    return Vx - Ubx, Vy - Uby
+
+
+def _left_frame_motion(y: np.ndarray, side: int, p: Model) -> tuple[tuple[float, float], float]:
+    # flow="relative": the body's motion relative to the water (a held body in a current sees
+    # the current alone); the anchored flow sees nothing
+    if p.options.flow != "relative" or (p.hold_body and not p.fish.fluid.has_current):
         return (0.0, 0.0), 0.0
+    vx, vy = water_velocity(y, p)
     if side == 0:
-        return (float(y[3]), float(y[4])), float(y[5])
-    return (float(y[3]), -float(y[4])), -float(y[5])
+        return (vx, vy), float(y[5])
+    return (vx, -vy), -float(y[5])
 
 
 def _hydro_loads(t: float, gamma: float, gdot: float, Lam: float, Ldot: float, y: np.ndarray,
                  p: Model, side: int) -> hydro.FinLoads:
     """Loads on fin ``side`` expressed in its own (left-equivalent) frame."""
     fish, opt = p.fish, p.options
-    relative = opt.flow == "relative" and not p.hold_body
-    base, yaw = _left_frame_motion(y, side, relative)
+    base, yaw = _left_frame_motion(y, side, p)
     # on the stopper in still water alpha = 90 deg, where all three aoa readings agree
     if Lam == 0.0 and Ldot == 0.0 and base == (0.0, 0.0) and yaw == 0.0:
         return hydro.locked_loads(gamma, gdot, fish.fin, fish.fluid, fish.body.c_p)
@@ -222,10 +253,15 @@ def fin_terms(t: float, y: np.ndarray, p: Model, side: int) -> FinTerms:
 
 
 def terms(t: float, y: np.ndarray, p: Model) -> Terms:
-    """Every force term at ``(t, y)``: fins, body drag/lift/moment and their totals (eqs 18–28)."""
+    """Every force term at ``(t, y)``: fins, body drag/lift/moment and their totals (eqs 18–28).
+
+    The body's drag, lift and yaw damping act on the velocity relative to the water
+    (:func:`water_velocity`, DESIGN §7 item 5), with the resolved ``body_lift`` reading."""
     fins = (fin_terms(t, y, p, 0), fin_terms(t, y, p, 1))
-    Vx, Vy, om = float(y[3]), float(y[4]), float(y[5])
-    dx, dy, md = body_mod.body_loads(Vx, Vy, om, p.fish.body, p.fish.fluid)
+    Vx, Vy = water_velocity(y, p)
+    om = float(y[5])
+    dx, dy, md = body_mod.body_loads(Vx, Vy, om, p.fish.body, p.fish.fluid,
+                                     p.body_lift == "crossflow")
     fx = fins[0].transmitted[0] + fins[1].transmitted[0] + dx  # eq 26
     fy = fins[0].transmitted[1] + fins[1].transmitted[1] + dy  # eq 27
     tau = fins[0].moment + fins[1].moment + md  # eq 28
@@ -233,13 +269,29 @@ def terms(t: float, y: np.ndarray, p: Model) -> Terms:
 
 
 def derivative(t: float, y: np.ndarray, p: Model, tm: Terms) -> np.ndarray:
-    """``dy/dt`` from precomputed terms (shared by :func:`rhs` and the reference engine)."""
+    """``dy/dt`` from precomputed terms (shared by :func:`rhs` and the reference engine).
+
+    With an ambient current (DESIGN §7 item 5) eqs 23-25 give ``dv_r/dt`` (the paper's
+    equations in the relative velocity, :func:`labriform.body.current_transport`), and the
+    state's ground velocity changes by ``dv_r/dt + d(R^T U)/dt``; eqs 29-31 add ``U`` to
+    ``R(psi) v_r``, i.e. integrate ``R(psi) V``."""
     dydt = np.zeros(N_STATE)
     if not p.hold_body:
         Vx, Vy, om, psi = float(y[3]), float(y[4]), float(y[5]), float(y[2])
-        dydt[0:3] = body_mod.world_velocity(Vx, Vy, om, psi)  # eqs 29-31
-        dydt[3:6] = body_mod.body_acceleration(Vx, Vy, om, tm.force[0], tm.force[1], tm.torque,
-                                               p.fish.body)  # eqs 23-25
+        fl = p.fish.fluid
+        if not fl.has_current:
+            dydt[0:3] = body_mod.world_velocity(Vx, Vy, om, psi)  # eqs 29-31
+            dydt[3:6] = body_mod.body_acceleration(Vx, Vy, om, tm.force[0], tm.force[1],
+                                                   tm.torque, p.fish.body)  # eqs 23-25
+        else:
+            Ubx, Uby = body_mod.current_in_body(psi, fl.current_x, fl.current_y)
+            vx, vy = Vx - Ubx, Vy - Uby
+            dX, dY, dpsi = body_mod.world_velocity(vx, vy, om, psi)
+            dydt[0:3] = dX + fl.current_x, dY + fl.current_y, dpsi  # eqs 29-31 over ground
+            ax, ay, aw = body_mod.body_acceleration(vx, vy, om, tm.force[0], tm.force[1],
+                                                    tm.torque, p.fish.body)  # eqs 23-25 in v_r
+            tx, ty = body_mod.current_transport(om, Ubx, Uby)
+            dydt[3:6] = ax + tx, ay + ty, aw
     for side in (0, 1):
         if p.flexible and p.modes[side] == FREE:
             i = _LAM[side]

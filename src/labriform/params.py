@@ -69,12 +69,32 @@ def _validate_positive(obj, names_units: dict[str, str]) -> None:
 
 @dataclass(frozen=True)
 class Fluid:
-    """The water."""
+    """The water: its density and an ambient current (DESIGN §7 item 5).
+
+    ``current_x, current_y`` are a constant, uniform current ``U`` [m/s] in the WORLD frame
+    (irrotational); default none, the paper's still water. The body's hydrodynamic terms act on
+    the velocity relative to the water (:mod:`labriform.body`); under ``flow="relative"`` the
+    fins see it too. Config files give it as ``[fluid] current = [U_x, U_y]``.
+    """
 
     rho: float = 1000.0  # kg m^-3 — water density, Table 1
+    current_x: float = 0.0  # m/s — ambient current, world X component (DESIGN §7 item 5)
+    current_y: float = 0.0  # m/s — ambient current, world Y component (DESIGN §7 item 5)
 
     def __post_init__(self) -> None:
         _validate_positive(self, {"rho": "kg m^-3"})
+        for name in ("current_x", "current_y"):
+            _check("Fluid", name, getattr(self, name), lo=None, unit="m/s, world frame")
+
+    @property
+    def current(self) -> tuple[float, float]:
+        """The ambient current ``(U_x, U_y)`` [m/s], world frame."""
+        return (float(self.current_x), float(self.current_y))
+
+    @property
+    def has_current(self) -> bool:
+        """Whether there is an ambient current (either component nonzero)."""
+        return self.current_x != 0.0 or self.current_y != 0.0
 
 
 @dataclass(frozen=True)
@@ -274,12 +294,14 @@ StopperMode = Literal["reset", "contact"]
 AoAMode = Literal["paper", "signed", "3d"]
 FlowMode = Literal["anchored", "relative"]
 MomentMode = Literal["paper", "full"]
+LiftMode = Literal["auto", "paper", "crossflow"]
 
 OPTION_CHOICES: dict[str, tuple[str, ...]] = {
     "stopper": ("reset", "contact"),
     "aoa": ("paper", "signed", "3d"),
     "flow": ("anchored", "relative"),
     "body_moment": ("paper", "full"),
+    "body_lift": ("auto", "paper", "crossflow"),
 }
 
 
@@ -301,6 +323,13 @@ class ModelOptions:
     body_moment
         ``"paper"``: ``M_h = (±c_p j) x F_A1`` (eq 19, item 8); ``"full"``: the moment of the
         fin loads about the centre of mass with their true lever arms.
+    body_lift
+        Eq 21's body lift (DESIGN §7 item 5): ``"paper"``, ``F_L = 1/2 rho V^2 S_A C_L beta``;
+        ``"crossflow"``, ``C_L sin(beta) cos(beta)`` in place of ``C_L beta`` (the same to first
+        order in beta, zero in pure cross-flow, beta = +-pi/2, where the paper's is largest);
+        ``"auto"`` (default) is ``"paper"`` in still water and ``"crossflow"`` with an ambient
+        current ("anything that runs with a current uses crossflow unless told otherwise"):
+        :meth:`resolved_body_lift`. Results record the resolved reading.
     servo_rate_limit
         ``None`` (default, as the paper's model runs) or the servo's rate limit [rad/s]; a gait
         whose peak rate exceeds it is rejected as infeasible (the paper's servos run "up to the
@@ -317,6 +346,14 @@ class ModelOptions:
     servo_rate_limit: float | None = None  # rad/s
     n_span: int = 8
     n_chord: int = 8
+    body_lift: LiftMode = "auto"
+
+    def resolved_body_lift(self, fluid: "Fluid") -> str:
+        """``"paper"`` or ``"crossflow"``: :attr:`body_lift` with ``"auto"`` resolved for this
+        water (``"crossflow"`` where ``fluid`` has a current, ``"paper"`` where not)."""
+        if self.body_lift != "auto":
+            return self.body_lift
+        return "crossflow" if fluid.has_current else "paper"
 
     @staticmethod
     def exceeds_rate_limit(peak_rate, limit: float | None):

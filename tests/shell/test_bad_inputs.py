@@ -95,7 +95,8 @@ for key, bad in (("stopper", "glue"), ("stopper", ""), ("aoa", "4d"), ("flow", "
                  ("n_span", "1e9"), ("n_chord", "-1"), ("n_chord", "x"),
                  ("servo_rate_limit_deg_s", "-5"), ("servo_rate_limit_deg_s", "0"),
                  ("servo_rate_limit_deg_s", "nan"), ("servo_rate_limit", "inf"),
-                 ("servo_rate_limit", "1e300")):
+                 ("servo_rate_limit", "1e300"), ("body_lift", "sideways"),
+                 ("body_lift", "Crossflow")):
         b = dsp.BOUNDS.get(key)
         add(f"swim-option-{key}={bad!r}", ["swim", "--option", f"{key}={bad}"],
             f"--option {key}={bad}", b.range_text() if b else "valid choices are")
@@ -334,9 +335,10 @@ add("identify-json-value", ID + ["--json=1"], "--json")
 add("identify-gait-flag", ID + ["--freq", "1"], "--freq")
 
 # ---------------------------------------------------------------- TOML files
+#: Fluid's current_x, current_y are one TOML key, [fluid] current = [U_x, U_y] (cases below)
 TOML_KEYS = {"body": [f.name for f in fields(Body)], "fin": [f.name for f in fields(Fin)],
-             "fluid": [f.name for f in fields(Fluid)], "joint": ["K_S", "K_D"],
-             "gait": ["freq_hz", "amplitude_deg", "pr"]}
+             "fluid": [f.name for f in fields(Fluid) if not f.name.startswith("current_")],
+             "joint": ["K_S", "K_D"], "gait": ["freq_hz", "amplitude_deg", "pr"]}
 
 
 def toml_case(id, text, *needles, cmd="swim"):
@@ -360,6 +362,19 @@ for value, shown in (("nan", "nan"), ("inf", "inf"), ("-inf", "-inf"), ("-0.0", 
                      ("1e400", "inf"), ("30", "30")):
     toml_case(f"gait-freq-{value}", f"[gait]\nfreq_hz = {value}\n", f"freq_hz = {shown}",
               rng("freq"))
+# the ambient current (DESIGN §7 item 5): an array of two numbers, each in the bounds' range
+for id, value, shown in (("big", "[2.0, 0.0]", "[2.0, 0.0]"), ("neg", "[0.0, -1.5]", "[0.0, -1.5]"),
+                         ("nan", "[nan, 0.0]", "[nan, 0.0]"), ("inf", "[0.0, inf]", "[0.0, inf]"),
+                         ("short", "[0.1]", "[0.1]"), ("long", "[0.1, 0.2, 0.3]", "[0.1, 0.2, 0.3]"),
+                         ("empty", "[]", "[]"), ("scalar", "0.1", "0.1"),
+                         ("text", '"0.1, 0"', "current = '0.1, 0'"),
+                         ("text-item", '["0.1", 0.0]', "['0.1', 0.0]"),
+                         ("bool", "[true, 0.0]", "[true, 0.0]"), ("table", "{ x = 0.1 }", "a table"),
+                         ("nested", "[[0.1], [0.0]]", "an array")):
+    toml_case(f"fluid-current-{id}", f"[fluid]\ncurrent = {value}\n", shown, "current",
+              "[fluid]", "two numbers", rng("current"))
+toml_case("fluid-current-xkey", "[fluid]\ncurrent_x = 0.1\n", "'current_x'", "[fluid]",
+          "current, rho")
 toml_case("joint-maxfeather", "[joint]\nmax_feathering_deg = 500\n",
           "max_feathering_deg = 500 in [joint] is invalid: must be a number in (0, 90] deg")
 toml_case("joint-maxfeather-zero", "[joint]\nmax_feathering_deg = 0\n", "max_feathering_deg = 0",
@@ -641,6 +656,7 @@ def test_coverage():
     toml_text = "\n".join(v for k, v in FILES.items() if k.endswith(".toml")
                           and isinstance(v, str))
     keys = {f"[{s}] {k}" for s, ks in TOML_KEYS.items() for k in ks}
+    keys |= {"[fluid] current"}
     keys |= {f"[joint] {k}" for k in ("max_feathering_deg", "name", "preset", "type")}
     keys |= {f"[options] {k}" for k in OPTION_KEYS}
     keys |= {f"[uncertainty] {k}" for k in UNCERTAINTY_KEYS}

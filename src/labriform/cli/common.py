@@ -46,9 +46,11 @@ def add_design_arguments(p: argparse.ArgumentParser, *, gait: bool = True) -> No
                                     f"{bound('pr').range_text()} (default 1)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="model option, e.g. stopper=contact, aoa=3d, flow=relative, "
-                        "body_moment=full, servo_rate_limit_deg_s=200, n_span=12 (repeatable)")
-    p.add_argument("--config", metavar="FILE", help="TOML file overriding any parameter "
-                                                    "(see examples/fish.toml)")
+                        "body_moment=full, body_lift=crossflow, servo_rate_limit_deg_s=200, "
+                        "n_span=12 (repeatable)")
+    p.add_argument("--config", metavar="FILE", help="TOML file overriding any parameter, "
+                                                    "e.g. an ambient current: [fluid] current "
+                                                    "= [U_x, U_y] in m/s (see examples/fish.toml)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 

@@ -32,9 +32,15 @@ def header(fish, gait, options, what: str) -> str:
     js = getattr(j, "name", "custom")
     if hasattr(j, "K_S"):
         js += f" (K_S = {j.K_S:.3g} N m, K_D = {j.K_D:.3g} N m s)"
-    return (f"{what}: joint {js}, f = {gait.frequency:g} Hz, amplitude = "
+    text = (f"{what}: joint {js}, f = {gait.frequency:g} Hz, amplitude = "
             f"{math.degrees(gait.amplitude):g} deg, P/R = {gait.pr:g}; stopper {options.stopper}, "
             f"aoa {options.aoa}, flow {options.flow}, body moment {options.body_moment}")
+    fl = fish.fluid
+    if fl.has_current or options.body_lift != "auto":
+        # the current in cm/s (an edge unit) and the body-lift reading it resolved to
+        text += (f"; current ({100 * fl.current_x:g}, {100 * fl.current_y:g}) cm/s, body lift "
+                 f"{options.resolved_body_lift(fl)}")
+    return text
 
 
 def _announce_compile():
@@ -115,6 +121,9 @@ def _simulate(args, experiment: str):
     from .. import experiments as ex
     command, experiment = experiment, experiment_spec(experiment).name
     fish, gait, options = design_from_args(args)
+    caveat = ex.current_caveat(fish, options)
+    if caveat:   # DESIGN §7 item 5: say it on every run it applies to
+        print(f"labriform: note: {caveat}", file=sys.stderr)
     res = None
     engine = args.engine
     if engine is None:        # default: the fast engine, unless its kernels are not compiled

@@ -118,6 +118,13 @@ BOUNDS: dict[str, Bound] = {b.name: b for b in (
     # fluid: liquids a robot fish swims in, light oils (~700) to dense brines (~1,300), with
     # margin; the added masses are given separately, so rho only scales the fin loads.
     _b("rho", 500.0, 2000.0, "kg/m^3", "[fluid]"),
+    # ambient current (DESIGN §7 item 5), each world component (config: current = [U_x, U_y]).
+    # The paper's robot swims at 1-3 cm/s; 1 m/s is fifty times that, a fast river. Beyond it
+    # the body's drag time scale m_x / (rho S_A C_D |U|) (~34 ms at 1 m/s for the paper's
+    # body) approaches the fast engine's 10-ms step, and the fish is a leaf in the stream.
+    _b("current", -1.0, 1.0, "m/s", "[fluid]"),
+    _b("current_x", -1.0, 1.0, "m/s", "[fluid]"),
+    _b("current_y", -1.0, 1.0, "m/s", "[fluid]"),
     # options. The servo limit is a comparison, not a dynamic: any positive rate is safe (1e6
     # deg/s caps typos; the paper's servo: 200 deg/s). Quadrature points 1-256: the cost is
     # n_span x n_chord per step (the default 8 x 8 is converged, tests/engine/test_convergence).

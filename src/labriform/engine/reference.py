@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 from ..joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL, held, impact_energy, joint_energy
 from ..kinematics import fin_point_kinematics, in_power_stroke, servo_angle, stroke_boundaries
 from ..model import (N_STATE, Model, derivative, fin_centre_velocity, initial_state,
-                     moment_at_stop, terms)
+                     moment_at_stop, terms, water_velocity)
 
 __all__ = ["ACCUMULATORS", "Jump", "ReferenceRun", "simulate"]
 
@@ -38,15 +38,18 @@ ACCUMULATORS = (
     "servo_work",         # J   — int sum_fins gamma_dot tau_servo dt
     "water_work",         # J   — int sum_fins P_water dt
     "damper_work",        # J   — int sum_fins K_D Lambda_dot^2 dt
-    "fin_body_work",      # J   — int (F_A1 . V + M_h omega) dt, work of the fin loads on the body
-    "drag_dissipation",   # J   — int -(f_drag . V + M_D omega) dt >= 0
+    "fin_body_work",      # J   — int (F_A1 . v_r + M_h omega) dt, work of the fin loads on the body
+    "drag_dissipation",   # J   — int -(f_drag . v_r + M_D omega) dt >= 0
     "thrust_impulse",     # N s — int sum_fins F_hp,x dt (hydrodynamic thrust, body frame)
-    "arc_length",         # m   — int |V| dt
-    "coriolis_work",      # J   — int (m_y - m_x) V_x V_y omega dt (exchange term of eqs 23-24)
+    "arc_length",         # m   — int |V| dt (path length over ground)
+    "coriolis_work",      # J   — int (m_y - m_x) v_rx v_ry omega dt (exchange term of eqs 23-24)
     "heading_integral",   # rad s — int psi dt
 )
 NA = len(ACCUMULATORS)
 _LAM = (6, 8)
+#: With an ambient current (DESIGN §7 item 5) the energy integrals are taken in the water's
+#: frame (``v_r``, :func:`labriform.model.water_velocity`): the body audit then balances the
+#: kinetic energy relative to the water, which eqs 23-25 in ``v_r`` conserve as in still water.
 
 
 @dataclass(frozen=True)
@@ -102,7 +105,9 @@ def _augmented(t, ya, p: Model):
     d = np.empty(N_STATE + NA)
     d[:N_STATE] = derivative(t, y, p, tm)
     f0, f1 = tm.fins
-    Vx, Vy, om = y[3], y[4], y[5]
+    # relative to the water (= y[3], y[4] in still water); a held body does no work
+    Vx, Vy = water_velocity(y, p) if not p.hold_body else (y[3], y[4])
+    om = y[5]
     body = p.fish.body
     d[N_STATE + 0] = max(0.0, f0.loads.water_power) + max(0.0, f1.loads.water_power)
     d[N_STATE + 1] = f0.loads.servo_power + f1.loads.servo_power
@@ -113,7 +118,7 @@ def _augmented(t, ya, p: Model):
                       + (f0.moment + f1.moment) * om)
     d[N_STATE + 5] = -(tm.drag[0] * Vx + tm.drag[1] * Vy + tm.drag_moment * om)
     d[N_STATE + 6] = f0.loads.force[0] + f1.loads.force[0]
-    d[N_STATE + 7] = math.hypot(Vx, Vy)
+    d[N_STATE + 7] = math.hypot(y[3], y[4])
     d[N_STATE + 8] = (body.m_y - body.m_x) * Vx * Vy * om
     d[N_STATE + 9] = y[2]
     return d
@@ -148,7 +153,8 @@ def _impulse(p: Model, t: float, side: int, before: tuple[float, float],
 
 
 def _apply_impulse(p: Model, y: np.ndarray, J: tuple[float, float, float]) -> float:
-    """Apply an impulse to the body velocities in place; return its work on the body [J]."""
+    """Apply an impulse to the body velocities in place; return its work on the body [J]
+    (in the water's frame with an ambient current, as the energy integrals)."""
     if p.hold_body:
         return 0.0
     b = p.fish.body
@@ -156,8 +162,12 @@ def _apply_impulse(p: Model, y: np.ndarray, J: tuple[float, float, float]) -> fl
     y[3] += J[0] / b.m_x
     y[4] += J[1] / b.m_y
     y[5] += J[2] / b.J_z
-    return float(J[0] * 0.5 * (V0[0] + y[3]) + J[1] * 0.5 * (V0[1] + y[4])
-                 + J[2] * 0.5 * (V0[2] + y[5]))
+    V1 = y[3:6].copy()
+    if p.fish.fluid.has_current:
+        V0[0], V0[1] = water_velocity(np.concatenate((y[:3], V0)), p)
+        V1[0], V1[1] = water_velocity(y, p)
+    return float(J[0] * 0.5 * (V0[0] + V1[0]) + J[1] * 0.5 * (V0[1] + V1[1])
+                 + J[2] * 0.5 * (V0[2] + V1[2]))
 
 
 def _auto_method(p: Model) -> str:

@@ -14,7 +14,8 @@ from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
 from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_AUTO, N_OUT,
                      O_EXPERIMENT, O_FLOW, O_METHOD, O_ORBIT_MAXCYC, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
-                     P_OK, P_TP, P_TR, PATH_INVALID, R_PATH, STOPPER_RESET)
+                     P_LIFT, P_OK, P_TP, P_TR, P_UX, P_UY, PATH_INVALID, R_PATH,
+                     STOPPER_RESET)
 from .loads import quad_nodes
 from .march import march
 from .orbit import contact_orbit
@@ -41,12 +42,22 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     etd_coefficients(a21, a22, 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2), coef_p, scratch)
     etd_coefficients(a21, a22, prm[P_TR] / int(prm[P_NR]), coef_r, scratch)
     exp = opts[O_EXPERIMENT]
-    periodic = (opts[O_METHOD] == METHOD_AUTO and opts[O_STOPPER] == STOPPER_RESET
+    # the shortcuts' body replays assume still water (straight-line symmetry from rest: a
+    # current across the heading drives sway and a transient of its own; a held body under the
+    # relative flow sees it) and the turning replay writes the paper's lift: with an ambient
+    # current, or the crossflow lift in a turn, the design is marched (exact, slower)
+    # (routing per design: the columns current_x, current_y, lift_crossflow of .layout)
+    current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
+    if exp == EXP_ANCHORED and opts[O_FLOW] == FLOW_ANCHORED:
+        current = False      # a held body with blind fins: the current changes nothing at all
+    shortcut = (opts[O_METHOD] == METHOD_AUTO and not current
+                and not (exp == EXP_TURN and prm[P_LIFT] != 0.0))
+    periodic = (shortcut and opts[O_STOPPER] == STOPPER_RESET
                 and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))
     if not periodic:
         # contact stopper, anchored flow: the fin's own periodic orbit where a march from rest
         # reaches one of the fin-beat period in time (.orbit), the whole protocol where not
-        if (opts[O_METHOD] == METHOD_AUTO and opts[O_FLOW] == FLOW_ANCHORED
+        if (shortcut and opts[O_FLOW] == FLOW_ANCHORED
                 and exp != EXP_ANCHORED
                 and contact_orbit(prm, opts, Q, coef_p, coef_r, out, opts[O_ORBIT_MAXCYC])):
             return

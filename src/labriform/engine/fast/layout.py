@@ -19,12 +19,23 @@ __all__ = ["PARAM_NAMES", "N_PARAM", "N_OPT", "OUT_NAMES", "N_OUT", "POWER", "RE
 PARAM_NAMES = ("rho", "C_n_max", "S", "C", "l1", "m_p", "I_p", "K_S", "K_D", "lam_max",
                "flexible", "m_x", "m_y", "J_z", "S_A", "C_D", "C_L", "C_M", "c_p", "mass",
                "freq", "amplitude", "pr", "T0", "T_p", "T_R", "valid", "k_settle", "n_p", "n_r",
-               "status")
+               "status", "current_x", "current_y", "lift_crossflow")
 (P_RHO, P_CN, P_S, P_C, P_L1, P_MP, P_IP, P_KS, P_KD, P_LMAX, P_FLEX, P_MX, P_MY, P_JZ, P_SA,
  P_CD, P_CL, P_CM, P_CP, P_MASS, P_FREQ, P_AMP, P_PR, P_T0, P_TP, P_TR, P_OK, P_K, P_NP,
- P_NR, P_STATUS) = range(len(PARAM_NAMES))
+ P_NR, P_STATUS, P_UX, P_UY, P_LIFT) = range(len(PARAM_NAMES))
 #: ``status`` column: the design table's verdict, a :data:`labriform.designspace.STATUS` code
 #: (ok, invalid_parameter, infeasible_servo); ``valid`` is 1 exactly where it is ok
+#:
+#: Ambient current (DESIGN §7 item 5): ``current_x``, ``current_y`` (``P_UX``, ``P_UY``) are
+#: the current ``U`` [m/s] in the WORLD frame (``Fluid.current_x``, ``Fluid.current_y``; 0 in
+#: still water), and ``lift_crossflow`` (``P_LIFT``) is 1.0 where eq 21's lift takes the
+#: ``body_lift = "crossflow"`` reading, 0.0 for the paper's -- already resolved from
+#: ``"auto"`` per design by :func:`.table.design_table`. With a current the body state's
+#: momenta ``P_x, P_y, H`` (``B_PX`` ..) are those of the velocity RELATIVE TO THE WATER
+#: (``m_x v_rx + sum m_p v_cx`` ...): eqs 23-25 hold for ``v_r`` unchanged
+#: (:func:`labriform.body.current_transport`), the fins under ``flow="relative"`` see ``v_r``
+#: as they are, and only the kinematics add ``U`` (:func:`.step.body_rhs`). A kernel that sets
+#: a current writes these two columns (and ``lift_crossflow``) and nothing else.
 N_PARAM = len(PARAM_NAMES)
 
 # the integer option vector

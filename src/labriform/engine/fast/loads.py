@@ -33,8 +33,8 @@ from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, 
                      F_WY, J_G, J_GD, J_L, J_LD, K_CG, K_CL, K_SG, K_SL, L_FEATHER, L_FX, L_FY,
                      L_MCM, L_POWER, MOMENT_FULL, N_CH, N_LOADS, O_AOA, O_MOMENT, P_AMP, P_C,
                      P_CN, P_CP, P_IP, P_JZ, P_KD, P_KS, P_L1, P_LMAX, P_MP, P_MX, P_MY, P_RHO,
-                     P_S, P_TP, P_TR, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC, S_RR, S_V2, T_GD,
-                     T_KIN, T_LOADS, T_TRIG, N_TMP)
+                     P_S, P_TP, P_TR, P_UX, P_UY, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC,
+                     S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP)
 
 __all__ = ["quad_nodes", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
            "store_fin_kin", "stop_moment", "fin_servo", "T_SERVO", "N_SERVO"]
@@ -273,10 +273,16 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     om = 0.0
     moving = False
     if relative and coupled:
+        # the body's momenta are relative to the water (an ambient current is in them already)
         Vx = (Y[B_PX] - F[r, F_WX]) / prm[P_MX]
         Vy = (Y[B_PY] - F[r, F_WY]) / prm[P_MY]
         om = (Y[B_H] - F[r, F_WH]) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    elif relative:
+        # a held body (heading 0) in an ambient current: it moves at -U relative to the water
+        Vx = -prm[P_UX]
+        Vy = -prm[P_UY]
+        moving = Vx != 0.0 or Vy != 0.0
     for i in range(nf):
         sgn = 1.0 if i == 0 else -1.0
         ssign = -1.0 if strokes[i] == POWER else 1.0
@@ -364,6 +370,10 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
         Vy = (Y[B_PY] - wy) / prm[P_MY]
         om = (Y[B_H] - wh) / prm[P_JZ]
         moving = Vx != 0.0 or Vy != 0.0 or om != 0.0
+    elif relative:
+        Vx = -prm[P_UX]           # a held body in an ambient current (as in stage)
+        Vy = -prm[P_UY]
+        moving = Vx != 0.0 or Vy != 0.0
     sgn = 1.0 if i == 0 else -1.0
     fin_loads(cg, sg, gd, cL, sL, 0.0, lam_s == 0.0, Vx, sgn * Vy, sgn * om, moving,
               -1.0 if stroke == POWER else 1.0, prm, Q, opts[O_AOA], tmp, T_LOADS)

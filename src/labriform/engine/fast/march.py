@@ -15,7 +15,7 @@ from ...joint import AT_LIMIT, AT_STOP, FREE
 from .jit import kernel
 from .layout import (B_ARC, B_PSI, B_PSIINT, B_THRUST, B_WORK, B_X, B_Y, EXP_ANCHORED, EXP_TURN,
                      FLOW_RELATIVE, IDLE, N_BODY, N_TAB, O_EXPERIMENT, O_FLOW, O_NCYCLES,
-                     O_STOPPER, P_FLEX, P_K, P_LMAX, P_T0, PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR,
+                     O_STOPPER, P_FLEX, P_K, P_LMAX, P_T0, P_UX, P_UY, PATH_MARCH, POWER, R_ARC, R_DPSI, R_DUR,
                      R_LMAX, R_PATH, R_SPEED, R_THRUST, R_WORK, STOPPER_RESET)
 from .step import advance, new_state, reset_fin, segment, start_momenta
 
@@ -28,10 +28,16 @@ def march(prm, opts, Q, coef_p, coef_r, out):
 
     Used where the periodic shortcut is not exact: the ``relative`` flow (fin loads depend on
     the body's motion) and the ``contact`` stopper (no reset, the fin's cycle is not
-    restarted), or on request (``O_METHOD``).
+    restarted), an ambient current (it breaks the straight line's symmetry), or on request
+    (``O_METHOD``).
+
+    With a current under the relative flow the fins see the water's motion, and a held body
+    (the anchored experiment) sees the current alone (:func:`.loads.stage`); a current across
+    the heading makes the two fins' flows differ, so both are computed (no mirror pair).
     """
     exp = opts[O_EXPERIMENT]
-    relative = opts[O_FLOW] == FLOW_RELATIVE and exp != EXP_ANCHORED
+    current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
+    relative = opts[O_FLOW] == FLOW_RELATIVE and (exp != EXP_ANCHORED or current)
     T0 = prm[P_T0]
     N = opts[O_NCYCLES]
     K = int(prm[P_K])
@@ -39,6 +45,9 @@ def march(prm, opts, Q, coef_p, coef_r, out):
     reset = opts[O_STOPPER] == STOPPER_RESET
     if exp == EXP_TURN:
         nf = 2 if relative else 1     # anchored: the resting fin feels nothing, stays held
+        mult = 1.0
+    elif relative and current:
+        nf = 2                        # the fins see different flows: both computed
         mult = 1.0
     else:
         nf = 1                        # mirror symmetry: one fin, counted twice

@@ -32,8 +32,9 @@ from .events import hermite_cross, hermite_max, liftoff_time
 from .jit import drag_loads, held, inertial_rates, kernel, world_velocity
 from .layout import (B_ARC, B_H, B_PSI, B_PSIINT, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, F_FX,
                      F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY, J_G, N_BODY, N_CH, N_TAB_CH, N_TMP,
-                     P_CD, P_CL, P_CM, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, P_NP,
-                     P_NR, P_RHO, P_SA, P_TP, P_TR, POWER, RECOVERY, T_A, T_KIN, T_LAM, T_LD,
+                     P_CD, P_CL, P_CM, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LIFT, P_LMAX, P_MX,
+                     P_MY, P_NP, P_NR, P_RHO, P_SA, P_TP, P_TR, P_UX, P_UY, POWER, RECOVERY,
+                     T_A, T_KIN, T_LAM, T_LD,
                      T_YS, W_COEF, W_EXPM, W_F, W_FY, W_G, W_N, W_TMP, W_Y)
 from .loads import stage, stop_moment, store_fin_kin
 
@@ -48,26 +49,40 @@ def body_rhs(Y, F, fr, prm, G, gr):
 
     Eqs 23-31 with the fins' momenta ``w`` (channels ``F_W*``) folded in (module notes): the
     velocities are ``V = (P - w) / m``; the momentum rates are eqs 23-25's right-hand sides
-    with the fins' hydrodynamic loads plus the body's drag, lift and yaw damping (eqs 20-22).
+    with the fins' hydrodynamic loads plus the body's drag, lift and yaw damping (eqs 20-22),
+    with eq 21's lift in the design's ``body_lift`` reading (column ``lift_crossflow``).
+
+    Ambient current ``U`` (columns ``current_x, current_y``, world frame; DESIGN §7 item 5):
+    the momenta are those of the velocity relative to the water, so ``V`` above is ``v_r`` and
+    eqs 23-25 are unchanged (:func:`labriform.body.current_transport`); the kinematics add the
+    current, ``d(X, Y)/dt = R(psi) v_r + U``, and the arc length is the path over ground.
     """
     mx = prm[P_MX]
     my = prm[P_MY]
     Vx = (Y[B_PX] - F[fr, F_WX]) / mx
     Vy = (Y[B_PY] - F[fr, F_WY]) / my
     om = (Y[B_H] - F[fr, F_WH]) / prm[P_JZ]
-    dx, dy, md = drag_loads(Vx, Vy, om, prm[P_RHO], prm[P_SA], prm[P_CD], prm[P_CL], prm[P_CM])
+    dx, dy, md = drag_loads(Vx, Vy, om, prm[P_RHO], prm[P_SA], prm[P_CD], prm[P_CL], prm[P_CM],
+                            prm[P_LIFT] != 0.0)
     gx, gy, gh = inertial_rates(Vx, Vy, om, F[fr, F_FX], F[fr, F_FY], F[fr, F_M], mx, my)
     G[gr, B_PX] = gx + dx                              # eq 23, momentum form
     G[gr, B_PY] = gy + dy                              # eq 24
     G[gr, B_H] = gh + md                               # eq 25
     psi = Y[B_PSI]
     dX, dY, dpsi = world_velocity(Vx, Vy, om, psi)     # eqs 29-31
+    Ux = prm[P_UX]
+    Uy = prm[P_UY]
+    if Ux != 0.0 or Uy != 0.0:
+        dX += Ux                                       # over ground: R(psi) v_r + U
+        dY += Uy
+        G[gr, B_ARC] = math.sqrt(dX * dX + dY * dY)
+    else:
+        G[gr, B_ARC] = math.sqrt(Vx * Vx + Vy * Vy)
     G[gr, B_X] = dX
     G[gr, B_Y] = dY
     G[gr, B_PSI] = dpsi
     G[gr, B_WORK] = F[fr, F_PW]
     G[gr, B_THRUST] = F[fr, F_TH]
-    G[gr, B_ARC] = math.sqrt(Vx * Vx + Vy * Vy)
     G[gr, B_PSIINT] = psi
 
 
@@ -333,7 +348,8 @@ def start_momenta(ctx, opts, prm, Q, strokes, Y, w):
     """Momenta of the body state ``Y`` at t = 0: the body at rest (V = 0) with the fins moving
     at the middle of their first power stroke, so ``P = sum m_p v_c`` and ``H = sum w_h``
     (the momentum form of :func:`body_rhs`, DESIGN §3 item 7). ``strokes`` says which fins
-    beat."""
+    beat. In an ambient current the body at rest over ground moves at ``v_r = -U`` relative
+    to the water (heading 0): ``P = -m U + sum m_p v_c``."""
     F0 = w[W_F]
     lam0 = np.zeros(2)
     stage(ctx, opts, prm, Q, strokes, 0.5 * prm[P_TP], lam0, lam0, Y, False, F0, w[W_N], 0,
@@ -341,6 +357,9 @@ def start_momenta(ctx, opts, prm, Q, strokes, Y, w):
     Y[B_PX] = F0[0, F_WX]
     Y[B_PY] = F0[0, F_WY]
     Y[B_H] = F0[0, F_WH]
+    if prm[P_UX] != 0.0 or prm[P_UY] != 0.0:
+        Y[B_PX] -= prm[P_MX] * prm[P_UX]
+        Y[B_PY] -= prm[P_MY] * prm[P_UY]
 
 
 @kernel(_nrt=False)

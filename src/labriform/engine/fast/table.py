@@ -91,6 +91,10 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     ``K_D`` is given; a rigid base joint becomes a feathering one when a joint parameter is
     set). Designs the parameter classes reject, or whose gait exceeds the servo rate limit,
     get ``valid = 0`` (their metrics are NaN).
+
+    The ambient current (``Fluid.current_x, current_y``, or design columns of those names) goes
+    to the columns ``current_x, current_y`` and the resolved ``body_lift`` reading to
+    ``lift_crossflow`` (:mod:`.layout`); a design with a current is marched (:mod:`.drivers`).
     """
     if experiment not in _EXPERIMENTS:
         raise ParameterError(f"experiment = {experiment!r} is invalid: valid choices are "
@@ -155,6 +159,16 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     P[:, K.P_CM] = col("C_M", np.full(n, body.C_M))
     P[:, K.P_CP] = col("c_p", np.full(n, body.c_p))
     P[:, K.P_MASS] = mass
+    # ambient current [m/s, world frame] and the resolved body_lift reading (DESIGN §7 item 5):
+    # "auto" is the crossflow lift exactly where a design has a current
+    ux = col("current_x", np.full(n, fl.current_x))
+    uy = col("current_y", np.full(n, fl.current_y))
+    P[:, K.P_UX] = ux
+    P[:, K.P_UY] = uy
+    if options.body_lift == "auto":
+        P[:, K.P_LIFT] = ((ux != 0.0) | (uy != 0.0)).astype(float)
+    else:
+        P[:, K.P_LIFT] = 1.0 if options.body_lift == "crossflow" else 0.0
     freq = col("freq", np.full(n, gait.frequency))
     amp = np.radians(named["amplitude"]) if "amplitude" in named else np.full(n, gait.amplitude)
     pr = col("pr", np.full(n, gait.pr))
