@@ -92,8 +92,8 @@ class Commands:
             ok = bound(key).mask(vals) | ~beat
             if not ok.all():
                 i = _first_bad(ok)
-                shown = (f"{a[i]!r} rad ({vals[i]:.6g} deg)" if name == "amplitude"
-                         else f"{vals[i]!r}" + (f" {unit}" if unit else ""))
+                shown = (f"{float(a[i])!r} rad ({vals[i]:.6g} deg)" if name == "amplitude"
+                         else f"{float(vals[i])!r}" + (f" {unit}" if unit else ""))
                 raise ParameterError(f"{name} = {shown} {_where(idx, i)} is invalid: must be "
                                      f"a number {bound(key).range_text()}")
         with np.errstate(all="ignore"):
@@ -105,8 +105,8 @@ class Commands:
             if not ok.all():
                 i = _first_bad(ok)
                 raise ParameterError(
-                    f"frequency = {f[i]!r} Hz, amplitude = {math.degrees(a[i]):.6g} deg, pr = "
-                    f"{p[i]!r} {_where(idx, i)} is infeasible: its peak servo rate "
+                    f"frequency = {float(f[i])!r} Hz, amplitude = {math.degrees(a[i]):.6g} deg, pr = "
+                    f"{float(p[i])!r} {_where(idx, i)} is infeasible: its peak servo rate "
                     f"{math.degrees(peak[i]):.6g} deg/s exceeds servo_rate_limit "
                     f"{math.degrees(lim):.6g} deg/s (must be <= the limit: lower the frequency, "
                     "amplitude or P/R)")

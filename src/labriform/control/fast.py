@@ -15,7 +15,7 @@ from ..engine.fast import stepping as S
 from ..engine.fast.loads import quad_nodes
 from ..engine.fast.table import STEP_SETTINGS, _leggauss, design_table
 from ..engine.fast.warm import ensure_compiled
-from ..joint import AT_LIMIT, AT_STOP, FREE
+from ..joint import AT_STOP
 from ..params import Fish, Gait, ModelOptions
 
 __all__ = ["FastBackend", "SERIAL_MAX"]
@@ -48,7 +48,7 @@ class FastBackend:
         self.fy = np.zeros((n, 2, 2))
         self.modes = np.full((n, 2), AT_STOP, dtype=np.int64)
         self.Y = np.zeros((n, K.N_BODY))
-        self.t = np.zeros(n)
+        self.clock = np.zeros((n, S.N_CLOCK))
         self.fresh = np.ones(n, dtype=np.int64)
         self.nreset = np.zeros((n, 2))
         self.obs = np.zeros((n, S.N_OBS))
@@ -75,45 +75,45 @@ class FastBackend:
             self.Y[idx, K.B_PY] = -self.prm[K.P_MY] * uby
             self.obs[idx, S.O_VX] = -ubx
             self.obs[idx, S.O_VY] = -uby
-        self.t[idx] = 0.0
+        self.clock[idx] = 0.0
         self.fresh[idx] = 1
         self.nreset[idx] = 0.0
         self.obs[idx, S.O_OM:] = 0.0
         self.obs[idx, S.O_G:S.O_G + 2] = 0.5 * np.pi
+        self.obs[idx, S.O_X:S.O_PSI + 1] = pose
 
     def advance(self, sv: np.ndarray, duration: float) -> None:
         run = S.advance_serial if self.n <= SERIAL_MAX else S.advance_batch
         run(self.prm, self.opts, self.Q, float(duration), self.limit, self.steps,
-                        sv, self.fy, self.modes, self.Y, self.t, self.fresh, self.nreset,
+                        sv, self.fy, self.modes, self.Y, self.clock, self.fresh, self.nreset,
                         self.obs, *self.W)
 
     # state, SI copies
     def time(self) -> np.ndarray:
-        return self.t.copy()
+        return self.clock[:, S.CL_T].copy()
 
     def pose(self) -> np.ndarray:
-        return self.Y[:, [K.B_X, K.B_Y, K.B_PSI]].copy()
+        return self.obs[:, S.O_X:S.O_PSI + 1].copy()
 
     def velocity(self) -> np.ndarray:
         v = self.obs[:, S.O_VX:S.O_OM + 1].copy()
         if self.U[0] != 0.0 or self.U[1] != 0.0:
-            ubx, uby = self._current_in_body(self.Y[:, K.B_PSI])   # over ground: v_r + R^T U
+            ubx, uby = self._current_in_body(self.obs[:, S.O_PSI])   # over ground: v_r + R^T U
             v[:, 0] += ubx
             v[:, 1] += uby
         return v
 
     def path_length(self) -> np.ndarray:
-        return self.Y[:, K.B_ARC].copy()
+        return self.obs[:, S.O_ARC].copy()
 
     def gamma(self) -> tuple[np.ndarray, np.ndarray]:
         return self.obs[:, S.O_G:S.O_G + 2].copy(), self.obs[:, S.O_GD:S.O_GD + 2].copy()
 
     def feathering(self) -> np.ndarray:
-        lam = np.where(self.modes == FREE, self.fy[:, :, 0], 0.0)
-        return np.where(self.modes == AT_LIMIT, self.prm[K.P_LMAX], lam)
+        return self.obs[:, S.O_LAM:S.O_LAM + 2].copy()
 
     def servo_work(self) -> np.ndarray:
-        return self.Y[:, [K.B_WORK, K.B_THRUST]].copy()
+        return self.obs[:, S.O_W:S.O_W + 2].copy()
 
     def resets(self) -> np.ndarray:
         return self.nreset.copy()

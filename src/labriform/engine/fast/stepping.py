@@ -50,8 +50,8 @@ from numba import prange
 from ...joint import AT_LIMIT, AT_STOP, FREE
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel, piece_end, reversal, wake
-from .layout import (B_H, B_PX, B_PY, F_WH, F_WX, F_WY, N_BODY, N_CH, N_TAB, O_FLOW, O_NCHORD,
-                     O_NSPAN, O_STOPPER,
+from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, F_WH, F_WX,
+                     F_WY, IDLE, N_BODY, N_CH, N_TAB, O_FLOW, O_NCHORD, O_NSPAN, O_STOPPER,
                      FLOW_RELATIVE, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, POWER,
                      RECOVERY, STOPPER_RESET)
 from .loads import N_SERVO, T_SERVO, fin_servo, stage
@@ -60,12 +60,19 @@ from .step import advance, reset_fin
 __all__ = ["advance_batch", "advance_serial", "piece_step", "new_scratch", "warmup", "N_OBS",
            "O_VX", "O_VY", "O_OM", "O_G", "O_GD"]
 
-#: the observation row (``obs[f]``): velocity, the fins' angles and rates
-O_VX, O_VY, O_OM, O_G, O_GD = 0, 1, 2, 3, 5
-N_OBS = 7
+#: the observation row (``obs[f]``, at the fish's time): velocity ``V_x, V_y`` [m/s] (relative
+#: to the water), omega [rad/s]; the fins' angles gamma [rad] and rates [rad/s]; the pose X, Y
+#: [m], psi [rad]; the feathering angles [rad]; each servo's work [J]; the path length [m]
+O_VX, O_VY, O_OM, O_G, O_GD, O_X, O_Y, O_PSI, O_LAM, O_W, O_ARC = 0, 1, 2, 3, 5, 7, 8, 9, 10, 12, 14
+N_OBS = 15
+#: the clock row (``clock[f]``): the fish's time [s]; the time of the committed state, on the
+#: step grid [s]; the current piece of grid (start, end [s], step [s], steps, steps done)
+CL_T, CL_TG, CL_A, CL_B, CL_H, CL_M, CL_J = range(7)
+N_CLOCK = 7
 
 # servo-state offsets (labriform.servo.SV_NAMES), read as compile-time constants
 _SV_T0, _SV_MID, _SV_AMP, _SV_T, _SV_PH, _SV_KIND = 0, 2, 3, 4, 5, 6
+_SV_PEND, _SV_PREST = 12, 13
 
 
 @kernel(_nrt=False)
@@ -103,8 +110,9 @@ def _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, st
 
 @kernel
 def _observe(ctx, opts, prm, Q, strokes, t, fy, modes, Y, w, obs):
-    """``obs`` at time ``t``: the body velocity ``V = (P - w) / m`` (the fins' momenta ``w`` of
-    one stage evaluation) and each fin's servo angle and rate."""
+    """``obs`` at time ``t`` from the state ``(fy, modes, Y)`` (:data:`N_OBS` layout): the body
+    velocity ``V = (P - w) / m`` (the fins' momenta ``w`` of one stage evaluation), each fin's
+    servo angle and rate, the pose, feathering angles, servo work and path length."""
     F = w[2]
     tmp = w[4][0]
     lam = np.zeros(2)
@@ -116,17 +124,24 @@ def _observe(ctx, opts, prm, Q, strokes, t, fy, modes, Y, w, obs):
         elif modes[i] == AT_LIMIT:
             lam[i] = prm[P_LMAX]
     stage(ctx, opts, prm, Q, strokes, t, lam, ld, Y, False, F, w[3], 0, tmp)
-    obs[0] = (Y[B_PX] - F[0, F_WX]) / prm[P_MX]
-    obs[1] = (Y[B_PY] - F[0, F_WY]) / prm[P_MY]
-    obs[2] = (Y[B_H] - F[0, F_WH]) / prm[P_JZ]
+    obs[O_VX] = (Y[B_PX] - F[0, F_WX]) / prm[P_MX]
+    obs[O_VY] = (Y[B_PY] - F[0, F_WY]) / prm[P_MY]
+    obs[O_OM] = (Y[B_H] - F[0, F_WH]) / prm[P_JZ]
     for i in range(2):
         g, gd, _ = fin_servo(prm, strokes[i], i, t, tmp)
         obs[O_G + i] = g
         obs[O_GD + i] = gd
+        obs[O_LAM + i] = lam[i]
+    obs[O_X] = Y[B_X]
+    obs[O_Y] = Y[B_Y]
+    obs[O_PSI] = Y[B_PSI]
+    obs[O_W] = Y[B_WORK]
+    obs[O_W + 1] = Y[B_THRUST]
+    obs[O_ARC] = Y[B_ARC]
 
 
 @kernel
-def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, fresh, nreset,
                  obs, w, coef, lastH):
     """Advance one fish by ``duration`` [s] (module notes); ``w`` its scratch tuple, ``coef``
     its regular-step ETD coefficients, valid for the step ``lastH[0]``."""
@@ -140,59 +155,96 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, f
     notab = np.zeros((0, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)
     tmp = w[4][0]
-    t = time[0]
-    t_end = t + duration
-    started = False
-    for i in range(2):
-        woke = wake(sv[i], t)
-        started = started or woke
-        _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, woke)
-    if started and fresh[0] != 0:
-        # the experiments' start (DESIGN §2): the body keeps its velocity (at rest) with the
-        # fins moving, P += w (the resting fins carried no momentum before)
-        lam0 = np.zeros(2)
-        stage(ctx, opts, prm, Q, strokes, t, lam0, lam0, Y, False, w[2], w[3], 0, tmp)
-        Y[B_PX] += w[2][0, F_WX]
-        Y[B_PY] += w[2][0, F_WY]
-        Y[B_H] += w[2][0, F_WH]
-    fresh[0] = 0
     a21 = -prm[P_KS] / prm[P_IP]
     a22 = -prm[P_KD] / prm[P_IP]
+    t = clock[CL_T]
+    t_end = t + duration
     tol = 1e-12 * max(1.0, abs(t_end))
-    while True:
-        b = t_end
+    for i in range(2):
+        _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, False)
+    if sv[0, _SV_KIND] == IDLE or sv[1, _SV_KIND] == IDLE:
+        woke = False
         for i in range(2):
-            e = piece_end(sv[i])
-            if e < b:
-                b = e
-        if b > t:
+            if sv[i, _SV_KIND] == IDLE and sv[i, _SV_PEND] != 0.0 and sv[i, _SV_PREST] == 0.0:
+                woke = True
+        if woke:
+            # a fin starts now, at t: the state committed at the grid time is carried to t
+            # (a command's cut of the step grid), and the grid restarts from t
+            hp = t - clock[CL_TG]
+            if hp > tol:
+                etd_coefficients(a21, a22, hp, w[6][0], w[7])
+                advance(ctx, opts, prm, Q, strokes, forced, clock[CL_TG], hp, w[6][0], fy,
+                        modes, Y, True, track, w, notab, ntab)
+            clock[CL_TG] = t
+            clock[CL_J] = clock[CL_M]
+        started = False
+        for i in range(2):
+            st = wake(sv[i], t)
+            started = started or st
+            _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, st)
+        if started and fresh[0] != 0:
+            # the experiments' start (DESIGN §2): the body keeps its velocity (at rest) with
+            # the fins moving, P += w (the resting fins carried no momentum before)
+            lam0 = np.zeros(2)
+            stage(ctx, opts, prm, Q, strokes, t, lam0, lam0, Y, False, w[2], w[3], 0, tmp)
+            Y[B_PX] += w[2][0, F_WX]
+            Y[B_PY] += w[2][0, F_WY]
+            Y[B_H] += w[2][0, F_WH]
+    fresh[0] = 0
+    while True:
+        if clock[CL_J] >= clock[CL_M]:
+            # at the end of a piece of the grid (a breakpoint): the reversals there, then the
+            # next piece of grid, to the next reversal of either fin (one step at rest)
+            tg = clock[CL_TG]
+            for i in range(2):
+                if piece_end(sv[i]) <= tg + 1e-12 * max(1.0, abs(tg)):
+                    reversal(sv[i], limit)
+                    _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex,
+                                 True)
             h = steps[2]
             for i in range(2):
                 hi = piece_step(strokes[i], sv[i, _SV_T], steps[0], steps[1], steps[2])
                 if hi < h:
                     h = hi
-            m = max(1, int(math.ceil((b - t) / h - 1e-9)))
-            H = (b - t) / m
-            if H != lastH[0]:
-                etd_coefficients(a21, a22, H, coef, w[7])
-                lastH[0] = H
-            for j in range(m):
-                advance(ctx, opts, prm, Q, strokes, forced, t + j * H, H, coef, fy, modes, Y,
-                        True, track, w, notab, ntab)
-            t = b
-        for i in range(2):
-            e = piece_end(sv[i])
-            if e <= b + tol:
-                reversal(sv[i], limit)
-                _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, True)
-        if t >= t_end - tol:
+            b = min(piece_end(sv[0]), piece_end(sv[1]))
+            if b == math.inf:
+                b = tg + h
+            m = max(1, int(math.ceil((b - tg) / h - 1e-9)))
+            clock[CL_A] = tg
+            clock[CL_B] = b
+            clock[CL_H] = (b - tg) / m
+            clock[CL_M] = m
+            clock[CL_J] = 0
+        H = clock[CL_H]
+        j = clock[CL_J]
+        tn = clock[CL_B] if j + 1 >= clock[CL_M] else clock[CL_A] + (j + 1) * H
+        if tn > t_end + tol:
             break
-    time[0] = t_end
-    _observe(ctx, opts, prm, Q, strokes, t_end, fy, modes, Y, w, obs)
+        if H != lastH[0]:
+            etd_coefficients(a21, a22, H, coef, w[7])
+            lastH[0] = H
+        advance(ctx, opts, prm, Q, strokes, forced, clock[CL_A] + j * H, H, coef, fy, modes, Y,
+                True, track, w, notab, ntab)
+        clock[CL_J] = j + 1
+        clock[CL_TG] = tn
+    clock[CL_T] = t_end
+    hp = t_end - clock[CL_TG]
+    if hp > tol:
+        # observed at t_end from a copy carried over the rest of the step: the committed state
+        # stays on the grid, so the numbers do not depend on how time is cut into advances
+        fyc = fy.copy()
+        mc = modes.copy()
+        Yc = Y.copy()
+        etd_coefficients(a21, a22, hp, w[6][0], w[7])
+        advance(ctx, opts, prm, Q, strokes, forced, clock[CL_TG], hp, w[6][0], fyc, mc, Yc,
+                True, track, w, notab, ntab)
+        _observe(ctx, opts, prm, Q, strokes, t_end, fyc, mc, Yc, w, obs)
+    else:
+        _observe(ctx, opts, prm, Q, strokes, t_end, fy, modes, Y, w, obs)
 
 
 @kernel(parallel=True)
-def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, fresh, nreset,
                   obs, FY, YN, FST, NST, TMP, GST, COEFW, EXPM, COEF, LASTH):
     """Advance every fish of the batch by ``duration`` [s], in parallel (module notes).
 
@@ -205,19 +257,19 @@ def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, 
     for f in prange(sv.shape[0]):
         w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
         advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
-                     time[f:f + 1], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
+                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
                      LASTH[f:f + 1])
 
 
 @kernel
-def advance_serial(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, time, fresh, nreset,
+def advance_serial(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, fresh, nreset,
                    obs, FY, YN, FST, NST, TMP, GST, COEFW, EXPM, COEF, LASTH):
     """:func:`advance_batch` on the calling thread (small batches: no thread start-up cost;
     the same numbers)."""
     for f in range(sv.shape[0]):
         w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
         advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
-                     time[f:f + 1], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
+                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
                      LASTH[f:f + 1])
 
 
@@ -248,6 +300,7 @@ def warmup() -> None:
         rest_state(sv[0, 0], 0.0)
         rest_state(sv[0, 1], 0.0)
         run(prm, opts, Q, 0.01, 0.0, np.array([24.0, 48.0, 0.01]), sv, np.zeros((1, 2, 2)),
-            np.full((1, 2), AT_STOP, dtype=np.int64), np.zeros((1, N_BODY)), np.zeros(1),
+            np.full((1, 2), AT_STOP, dtype=np.int64), np.zeros((1, N_BODY)),
+            np.zeros((1, N_CLOCK)),
             np.ones(1, dtype=np.int64), np.zeros((1, 2)), np.zeros((1, N_OBS)),
             *new_scratch(1))
