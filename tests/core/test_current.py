@@ -225,3 +225,25 @@ def test_anchored_experiment_records_current_caveat_and_resolved_lift():
     rel = experiments.anchored(fish, gait, ModelOptions(flow="relative"), n_cycles=1)
     assert "caveat" not in rel.to_xarray().attrs
     assert rel.mean_thrust_n != still.mean_thrust_n     # the held fins see the current
+
+
+@pytest.mark.parametrize("flow", ["anchored", "relative"])
+def test_body_energy_audit_closes_in_the_water_frame(flow):
+    """With a current the running integrals are in the water's frame: fin work + impulse work +
+    Coriolis exchange = drag dissipation + change of the kinetic energy relative to the water
+    (eqs 23-25 in v_r conserve it as in still water; the fish starts at rest over ground, i.e.
+    at v_r = -U)."""
+    from labriform.engine.reference import ACCUMULATORS as A
+    fish = replace(paper_fish("JF1"), fluid=Fluid(current_x=0.004, current_y=-0.006))
+    r = experiments.turn(fish, Gait.from_deg(1.5, 25.0), ModelOptions(flow=flow), settle=3.0,
+                         n_cycles=2)
+    m, run = r.model, r.run
+    acc = {k: float(run.acc[-1, A.index(k)]) for k in A}
+    vr0 = water_velocity(run.y[0], m)
+    vr1 = water_velocity(run.y[-1], m)
+    dKE = (body.kinetic_energy(*vr1, run.y[-1, 5], fish.body)
+           - body.kinetic_energy(*vr0, run.y[0, 5], fish.body))
+    work = acc["fin_body_work"] + sum(j.body_work for j in run.jumps)
+    resid = work + acc["coriolis_work"] - acc["drag_dissipation"] - dKE
+    assert abs(resid) < 1e-7 * (abs(work) + acc["drag_dissipation"])
+    assert acc["drag_dissipation"] > 0.0

@@ -123,7 +123,9 @@ def _close(fast_m, ref_m, tol_rel=2e-3, tol_deg=0.2, rel_keys=None):
 
 @pytest.mark.parametrize("flow", ["anchored", "relative"])
 def test_engines_agree_on_forward_swimming_in_a_current(flow):
-    """Measured: within 2e-5 relative on every metric (1.5 Hz, JF1, 5-s protocol)."""
+    """Measured (1.5 Hz, JF1, 5-s protocol): speed within 1e-6 (anchored flow) and 1.4e-5
+    (relative) relative, efficiencies within 4e-5, max feathering within 1e-3 deg; held to the
+    engine's stated 0.2 % (0.5 % for the efficiencies, 0.2 deg)."""
     fish, opt = _current(paper_fish("JF1")), ModelOptions(flow=flow)
     f = _fast(fish, opt, "forward")
     r = ex.forward(fish, GAIT, opt, keep_series=False, **SHORT)
@@ -135,7 +137,8 @@ def test_engines_agree_on_forward_swimming_in_a_current(flow):
 
 @pytest.mark.parametrize("flow", ["anchored", "relative"])
 def test_engines_agree_on_turning_in_a_current(flow):
-    """Measured: within 3e-5 relative on radius and period (1.5 Hz, JF1, 5-s protocol)."""
+    """Measured (1.5 Hz, JF1, 5-s protocol): radius and period within 1e-5 relative, max
+    feathering within 1e-3 deg; held to the engine's stated 0.5 % and 0.2 deg."""
     fish, opt = _current(paper_fish("JF1")), ModelOptions(flow=flow)
     f = _fast(fish, opt, "turn")
     r = ex.turn(fish, GAIT, opt, keep_series=False, **SHORT)
