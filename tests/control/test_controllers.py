@@ -55,3 +55,23 @@ def test_waypoint_follower_reaches_all_waypoints_for_19_of_seeds_0_to_19():
     r = run_seeds("waypoint", make_controller, 0, 20)
     assert r.success.sum() >= 19, (r.success, r.time_s, r.waypoints_reached)
     assert (r.time_s[r.success] <= 600.0).all() and not r.left_tank.any()
+
+
+def _example(name):
+    import runpy
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "examples" / name
+    if not path.is_file():
+        pytest.skip("examples/ not shipped")
+    return runpy.run_path(str(path))["main"]
+
+
+def test_examples_run(tmp_path, capsys):
+    plot, frame = tmp_path / "ep.png", tmp_path / "frame.png"
+    assert _example("closed_loop_episode.py")(["--task", "station", "--seed", "2", "--plot",
+                                               str(plot), "--frame", str(frame)]) == 0
+    assert plot.stat().st_size > 10_000 and frame.stat().st_size > 1_000
+    assert _example("tune_gains.py")(["--seeds", "2", "--kp", "1,2", "--kd", "5",
+                                      "--max-steps", "40"]) == 0
+    out = capsys.readouterr().out
+    assert "4 fish in one vector environment" in out and "best: kp =" in out

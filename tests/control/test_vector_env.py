@@ -121,3 +121,19 @@ def test_vector_render_gives_one_frame_per_fish():
     frames = venv.render()
     assert len(frames) == 2 and all(f.dtype == np.uint8 and f.shape[2] == 3 for f in frames)
     assert not np.array_equal(frames[0], frames[1])
+
+
+def test_gymnasium_wrappers_work():
+    env = gym.wrappers.RecordEpisodeStatistics(gym.make("labriform/Heading-v0",
+                                                        max_episode_steps=5))
+    env = gym.wrappers.NormalizeObservation(env)
+    env.reset(seed=0)
+    for _ in range(5):
+        *_, info = env.step(env.action_space.sample())
+    assert info["episode"]["l"] == 5
+    venv = gym.wrappers.vector.RecordEpisodeStatistics(
+        gym.make_vec("labriform/Heading-v0", num_envs=2, max_episode_steps=3))
+    venv.reset(seed=0)
+    for _ in range(3):
+        *_, info = venv.step(venv.action_space.sample())
+    assert info["_episode"].all() and (info["episode"]["l"] == 3).all()

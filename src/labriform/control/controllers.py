@@ -92,8 +92,9 @@ class WaypointFollower:
     """Steers for the current waypoint with :class:`HeadingPD` on the bearing error.
 
     The error's rate is the line of sight's rate minus omega (the target moves across the
-    fish's view as it swims: a damping term on omega alone would fight the turn that pursuit
-    needs and leave the fish circling the waypoint); the line of sight's rate
+    fish's view as it swims: a damping term on omega alone fights the turn that pursuit needs;
+    with the mean yaw rate over the step as omega the difference is small); the line of
+    sight's rate
     ``(t_y V_x - t_x V_y) / d^2`` [rad/s] comes from the observation (target (t_x, t_y) at
     distance d in the body frame, velocity over ground), clipped to the fish's turning rate.
     A waypoint inside the fish's tightest turning circle (radius ``turn_radius`` [m], about
