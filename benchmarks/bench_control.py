@@ -31,8 +31,6 @@ import platform
 import statistics
 import time
 
-import numpy as np
-
 from labriform.control.batch import CONTROL_PERIOD_S
 from labriform.control.controllers import make_controller
 from labriform.control.evaluate import make_env, make_vector_env

@@ -116,7 +116,7 @@ def test_leaving_the_tank_terminates_without_nan():
     env = StationEnv()
     env.reset(seed=3)
     rest = -np.ones(4)
-    for k in range(1000):
+    for _ in range(1000):
         obs, reward, terminated, truncated, info = env.step(rest)
         assert np.isfinite(obs).all() and np.isfinite(reward)
         if terminated or truncated:

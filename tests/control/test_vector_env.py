@@ -14,8 +14,11 @@ from gymnasium.vector.utils import batch_space  # noqa: E402
 
 from labriform.control.envs import HeadingEnv, StationEnv, WaypointEnv  # noqa: E402
 from labriform.control.registration import ENV_IDS  # noqa: E402
-from labriform.control.vector import (HeadingVectorEnv, StationVectorEnv,  # noqa: E402
-                                      WaypointVectorEnv)
+from labriform.control.vector import (  # noqa: E402
+    HeadingVectorEnv,
+    StationVectorEnv,
+    WaypointVectorEnv,
+)
 from labriform.params import ParameterError  # noqa: E402
 
 PAIRS = {"Heading": (HeadingEnv, HeadingVectorEnv), "Waypoint": (WaypointEnv, WaypointVectorEnv),
@@ -71,7 +74,7 @@ def test_vector_env_is_bitwise_n_single_envs_with_next_step_autoreset(name):
     rng = np.random.default_rng(7)
     done = np.zeros(n, dtype=bool)
     autoresets = 0
-    for step in range(steps):
+    for _ in range(steps):
         actions = rng.uniform(-1.2, 1.2, size=(n, 4)).astype(np.float32)
         vobs, vrew, vterm, vtrunc, vinfo = venv.step(actions)
         for i, e in enumerate(singles):

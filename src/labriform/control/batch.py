@@ -22,7 +22,7 @@ import numpy as np
 
 from ..params import Fish, ModelOptions, ParameterError
 from .actions import FinCommands, to_commands
-from .tasks import LEAVE_PENALTY, ENERGY_WEIGHT, FishState, Task, task_class
+from .tasks import ENERGY_WEIGHT, LEAVE_PENALTY, FishState, Task, task_class
 
 __all__ = ["CONTROL_PERIOD_S", "SERVO_RATE_LIMIT_DEG_S", "TaskBatch", "task_model"]
 

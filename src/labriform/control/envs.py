@@ -21,8 +21,8 @@ values outside [-1, 1] are clipped; a NaN or a wrong shape raises ParameterError
 per task, see :mod:`.tasks` (``env.unwrapped.obs_names`` lists them). **Reward, termination,
 truncation**: :mod:`.tasks`. **info** (every step and reset): ``t`` [s], ``x``, ``y`` [m],
 ``psi`` [rad], ``speed``, ``surge``, ``sway`` [m/s], ``yaw_rate`` [rad/s], ``heading_error``
-[rad], ``distance`` [m] (Waypoint, Station), ``servo_work`` (2,) [J] during the step, ``energy`` [J] since reset,
-``feathering`` (2,) [rad], the commands as run ``frequency`` (2,) [Hz], ``amplitude`` (2,)
+[rad], ``distance`` [m] (Waypoint, Station), ``servo_work`` (2,) [J] during the step,
+``energy`` [J] since reset, ``feathering`` (2,) [rad], the commands as run ``frequency`` (2,) [Hz], ``amplitude`` (2,)
 [rad], ``rest`` (2,), ``amplitude_cut`` (2,) (the pair exceeded the rate limit and its
 amplitude was lowered), ``action_clipped``, from the Simulation ``lengthened`` (2,) (transition
 half-strokes lengthened by the rate limit during the step) and ``extra_time`` (2,) [s] (how much

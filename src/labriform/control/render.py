@@ -28,8 +28,8 @@ _CURRENT = (148, 103, 189)
 class _Canvas:
     def __init__(self, length: float, width: float):
         self.scale = min(PIXELS_PER_M, (MAX_WIDTH_PX - 2 * _MARGIN) / length)
-        self.w = int(round(length * self.scale)) + 2 * _MARGIN
-        self.h = int(round(width * self.scale)) + 2 * _MARGIN
+        self.w = round(length * self.scale) + 2 * _MARGIN
+        self.h = round(width * self.scale) + 2 * _MARGIN
         self.img = np.empty((self.h, self.w, 3), dtype=np.uint8)
         self.img[:] = _WATER
 

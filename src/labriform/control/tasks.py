@@ -318,8 +318,9 @@ class StationTask(Task):
 
     A 2 m x 1 m flume whose current runs at 1 cm/s along -X (upstream is +X, psi = 0); the
     station is drawn uniformly in [0.6, 1.4] m x [0.35, 0.65] m, the start within 5 cm of it
-    with a heading upstream +-30 deg, at rest over ground (released there). The fish's fastest swimming under the paper's servo limit
-    is about 1.1 cm/s (1.5 Hz, 21 deg on both fins), barely above the current. Reward per
+    with a heading upstream +-30 deg, at rest over ground (released there). The fish's fastest
+    swimming under the paper's servo limit is about 1.1 cm/s (1.5 Hz, 21 deg on both fins),
+    barely above the current. Reward per
     step: -(distance to the station) / 0.1 m. 300 s (600 steps). The current acts on the body
     in Fossen's relative-velocity form (DESIGN §7 item 5) with ``body_lift = crossflow``.
     Observation (14): X, Y [m], cos psi, sin psi, the motion block (over ground), the station

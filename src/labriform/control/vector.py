@@ -17,6 +17,7 @@ with the same actions (tested). ``info`` holds each key of the single environmen
 from __future__ import annotations
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -92,7 +93,7 @@ class LabriformVectorEnv(VectorEnv):
 
     def step(self, actions):
         if self._needs_reset:
-            raise ParameterError("call reset() before step()")
+            raise ResetNeeded("call reset() before step()")
         a = check_actions(actions, self.num_envs, single=False)
         done = self._prev_done
         obs, reward, terminated, truncated, info = self._batch.step(a, ~done)
