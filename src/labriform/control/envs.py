@@ -13,20 +13,21 @@ environment (:mod:`.vector`) as ``vector_entry_point``::
 (``gym.make("labriform.control.envs:labriform/Waypoint-v0")`` imports it for you; Gymnasium
 1.x has no plugin entry points, so an import is needed.)
 
-**Step**: one control period, :data:`~.batch.CONTROL_PERIOD_S` = 0.5 s of simulated time, on
-the Simulation's fast engine. **Action** (Box [-1, 1]^4, float32): ``[freq_left, amp_left,
+**Step**: one control period, :data:`~.batch.CONTROL_PERIOD_S` = 0.5 s of simulated time, on the
+Simulation's fast engine. **Action** (Box [-1, 1]^4, float32): ``[freq_left, amp_left,
 freq_right, amp_right]`` normalised (:mod:`.actions`: 0.2-2.5 Hz, 5-40 deg; -1 rests the fin;
 values outside [-1, 1] are clipped; a NaN or a wrong shape raises ParameterError naming
 ``action``; pairs beyond the servo's 200 deg/s cut to it). **Observation** (Box float32, SI):
 per task, see :mod:`.tasks` (``env.unwrapped.obs_names`` lists them). **Reward, termination,
 truncation**: :mod:`.tasks`. **info** (every step and reset): ``t`` [s], ``x``, ``y`` [m],
 ``psi`` [rad], ``speed``, ``surge``, ``sway`` [m/s], ``yaw_rate`` [rad/s], ``heading_error``
-[rad], ``distance`` [m] (Waypoint, Station), ``servo_work`` (2,) [J] during the step,
-``energy`` [J] since reset, ``feathering`` (2,) [rad], the commands as run ``frequency`` (2,) [Hz], ``amplitude`` (2,)
-[rad], ``rest`` (2,), ``amplitude_cut`` (2,) (the pair exceeded the rate limit and its
-amplitude was lowered), ``action_clipped``, from the Simulation ``lengthened`` (2,) (transition
-half-strokes lengthened by the rate limit during the step) and ``extra_time`` (2,) [s] (how much
-longer they took), ``left_tank``, ``path_length`` [m], ``is_success``; Waypoint adds
+[rad], ``distance`` [m] (Waypoint, Station), ``servo_work`` (2,) [J] during the step, ``energy``
+[J] since reset, ``feathering`` (2,) [rad], the commands as run ``frequency`` (2,) [Hz],
+``amplitude`` (2,) [rad], ``rest`` (2,), ``amplitude_cut`` (2,) (the pair exceeded the rate
+limit and its amplitude was lowered), ``action_clipped``, from the Simulation ``lengthened``
+(2,) (transition half-strokes lengthened by the rate limit during the step) and ``extra_time``
+(2,) [s] (how much longer they took), ``left_tank``, ``path_length`` [m], ``is_success``
+(Waypoint: all four reached; the other tasks have no success state: False); Waypoint adds
 ``waypoint_reached`` and ``waypoints_reached``.
 """
 
