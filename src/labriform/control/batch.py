@@ -90,7 +90,6 @@ class TaskBatch:
             steps = max_episode_steps
         self.max_steps = steps
         self.steps = np.zeros(n, dtype=np.int64)
-        self.path = np.zeros(n)           # path length since reset [m]
         self.left = np.zeros(n, dtype=bool)
         self.last = to_commands(np.full((n, 4), -1.0), self.options)   # all fins resting
         self.record = record
@@ -118,7 +117,6 @@ class TaskBatch:
         poses = np.array([self.task.draw(rngs[i], int(i)) for i in index]).reshape(-1, 3)
         self.sim.reset(pose=poses, index=index)
         self.steps[index] = 0
-        self.path[index] = 0.0
         self.left[index] = False
         rest = to_commands(np.full((len(index), 4), -1.0), self.options)
         self._set_last(index, rest)
@@ -170,7 +168,6 @@ class TaskBatch:
                         (pose[:, 2] - before[:, 2]) / CONTROL_PERIOD_S)
         self._state = st
         self.steps += 1
-        self.path += np.hypot(*(st.pose[:, :2] - before[:, :2]).T)
         task_reward, complete, tinfo = self.task.update(st)
         inside = self.task.tank.inside(st.pose[:, :2]) & np.isfinite(st.pose).all(axis=1)
         left_now = ~inside & ~self.left
@@ -201,7 +198,7 @@ class TaskBatch:
             "rest": self.last.rest.copy(), "amplitude_cut": self.last.amplitude_cut.copy(),
             "action_clipped": self.last.clipped.copy(),
             "lengthened": lengthened.astype(np.int64), "extra_time": extra_time.astype(float),
-            "left_tank": self.left.copy(), "path_length": self.path.copy(),
+            "left_tank": self.left.copy(), "path_length": self.sim.path_length,
             "is_success": np.asarray(success, dtype=bool),
         }
         return info

@@ -26,7 +26,8 @@ truncation**: :mod:`.tasks`. **info** (every step and reset): ``t`` [s], ``x``, 
 ``amplitude`` (2,) [rad], ``rest`` (2,), ``amplitude_cut`` (2,) (the pair exceeded the rate
 limit and its amplitude was lowered), ``action_clipped``, from the Simulation ``lengthened``
 (2,) (transition half-strokes lengthened by the rate limit during the step) and ``extra_time``
-(2,) [s] (how much longer they took), ``left_tank``, ``path_length`` [m], ``is_success``
+(2,) [s] (how much longer they took), ``left_tank``, ``path_length`` [m] (over ground since the
+reset, the Simulation's int |V| dt), ``is_success``
 (Waypoint: all four reached; the other tasks have no success state: False); Waypoint adds
 ``waypoint_reached`` and ``waypoints_reached``.
 """
