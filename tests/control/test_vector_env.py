@@ -140,3 +140,22 @@ def test_gymnasium_wrappers_work():
     for _ in range(3):
         *_, info = venv.step(venv.action_space.sample())
     assert info["_episode"].all() and (info["episode"]["l"] == 3).all()
+
+
+def test_a_parallel_batch_equals_single_envs():
+    """Above the Simulation's serial batch size the kernel runs fish in parallel threads: the
+    numbers must not move (20 fish, 6 steps, against 20 single environments)."""
+    from labriform.control.fast import SERIAL_MAX
+    n = max(20, 2 * SERIAL_MAX)
+    venv = WaypointVectorEnv(num_envs=n)
+    vobs, _ = venv.reset(seed=300)
+    singles = [WaypointEnv() for _ in range(n)]
+    for i, e in enumerate(singles):
+        _same(vobs[i], e.reset(seed=300 + i)[0])
+    actions = np.random.default_rng(1).uniform(-1, 1, size=(6, n, 4))
+    for a in actions:
+        vobs, vrew, *_ = venv.step(a)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(a[i])
+            _same(vobs[i], o)
+            assert vrew[i] == r
