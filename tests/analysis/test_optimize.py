@@ -360,13 +360,17 @@ def test_identify_out_feeds_optimize_uncertainty(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 12 must show 3 at its edge: pooled coverage 0.809 (LHS exploration), 0.798 (Sobol' "
-    "exploration), median band width 2.4 %; per noise seed the coverage is nearly all or "
-    "nothing (one fit moves every design's band together), so 20 seeds resolve it to ~0.07"))
 def test_the_band_covers_the_true_speed_for_most_but_not_all_pareto_designs():
     """Must show 3: synthetic speeds from known K_S, K_D (2 % noise, six frequencies), 20 noise
-    seeds; the 5-95 % band of every Pareto design's speed against the true model's speed."""
+    seeds; the 5-95 % band of every Pareto design's speed against the true model's speed.
+
+    Measured: pooled coverage 0.802 over seeds 0-19 (0.800 after a rebuild of the kernels:
+    roundoff moves a fit, and 20 seeds sit at the requirement's edge), median relative band
+    width 2.4 %. Per
+    seed the coverage is nearly all or nothing (one fit moves every design's band together),
+    so 20 seeds resolve it only to ~0.07; over seeds 0-99 it is 0.845 (the misses are
+    the fits whose ln K_D lands beyond ~1.7 standard errors, 16 % of them against the 10 % a
+    Gaussian estimator would give: the linearised covariance is slightly narrow)."""
     covered, widths = [], []
     for seed in range(20):
         truth, res, unc = _joint_fit(seed)
