@@ -24,18 +24,21 @@ import math
 import numpy as np
 
 from ..engine.reference import ACCUMULATORS, simulate
-from ..joint import FREE
-from ..kinematics import fin_point_kinematics
-from ..model import Model, fin_terms
+from ..joint import AT_STOP, FREE, held
+from ..kinematics import fin_point_kinematics, in_power_stroke
+from ..model import Model, fin_terms, moment_at_stop
 from ..params import FeatheringJoint, Fish, ModelOptions
 from ..servo import (SV_A, SV_T0, SV_TP, Piece, ServoSchedule, piece_end, piece_servo,
                      reversal, wake)
 from ..servo import SV_AMP, SV_MID, SV_PH, SV_T
 
-__all__ = ["ReferenceBackend", "SAMPLES"]
+__all__ = ["ReferenceBackend", "SAMPLES", "SOLVER"]
 
 #: output samples per second of each reference run (servo work per fin, by the trapezoid rule)
 SAMPLES = 400.0
+#: solve_ivp settings passed to every reference run (``rtol``, ``atol``, ``method``; default:
+#: :func:`labriform.engine.reference.simulate`'s)
+SOLVER: dict = {}
 _LAM = (6, 8)
 
 
@@ -129,6 +132,23 @@ class ReferenceBackend:
         y[4] += Jy / body.m_y
         y[5] += Mz / body.J_z
 
+    def _release(self, f: int, model: Model) -> None:
+        """A fin on its stopper at an interval's start that the stopper does not hold (not
+        forced, the net moment at the stop turned: the reference path's ``_release_turned``)
+        is marked free for ``simulate``, which reads the modes from ``y0``: Lambda_dot = 1e-300
+        rad/s (a fin at rest on the stop would be read as held, its lift-off missed)."""
+        if not isinstance(self.fish.joint, FeatheringJoint):
+            return
+        y = self.y[f]
+        for i in range(2):
+            j = _LAM[i]
+            if y[j] != 0.0 or y[j + 1] != 0.0:
+                continue
+            if self.options.stopper == "reset" and in_power_stroke(1e-12, model.gaits[i]):
+                continue
+            if not held(AT_STOP, moment_at_stop(1e-9, y, model, i, AT_STOP)):
+                y[j + 1] = 1e-300
+
     def _servo_work(self, run, model: Model) -> np.ndarray:
         """Each fin's servo work over a run [J]: trapezoid rule on its samples."""
         flexible = isinstance(self.fish.joint, FeatheringJoint)
@@ -156,8 +176,9 @@ class ReferenceBackend:
                 gaits = tuple(None if all(p.kind == 2 for p in sc.pieces) else sc
                               for sc in scheds)
                 model = Model(self.fish, gaits, self.options)
+                self._release(f, model)
                 run = simulate(model, t_stop - t, y0=self.y[f],
-                               samples_per_second=SAMPLES)
+                               samples_per_second=SAMPLES, **SOLVER)
                 self.nreset[f] += [sum(1 for jmp in run.jumps if jmp.side == i
                                        and jmp.kind == "reset") for i in range(2)]
                 self.work[f] += self._servo_work(run, model)

@@ -70,6 +70,9 @@ N_OBS = 15
 CL_T, CL_TG, CL_A, CL_B, CL_H, CL_M, CL_J = range(7)
 N_CLOCK = 7
 
+#: regular-step ETD coefficients cached per fish (a constant command has two or three steps)
+N_CACHE = 4
+
 # servo-state offsets (labriform.servo.SV_NAMES), read as compile-time constants
 _SV_T0, _SV_MID, _SV_AMP, _SV_T, _SV_PH, _SV_KIND = 0, 2, 3, 4, 5, 6
 _SV_PEND, _SV_PREST = 12, 13
@@ -143,8 +146,10 @@ def _observe(ctx, opts, prm, Q, strokes, t, fy, modes, Y, w, obs):
 @kernel
 def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, fresh, nreset,
                  obs, w, coef, lastH):
-    """Advance one fish by ``duration`` [s] (module notes); ``w`` its scratch tuple, ``coef``
-    its regular-step ETD coefficients, valid for the step ``lastH[0]``."""
+    """Advance one fish by ``duration`` [s] (module notes); ``w`` its scratch tuple; ``coef``
+    ``[N_CACHE, N_COEF]`` a cache of regular-step ETD coefficients, for the steps ``lastH[:N_CACHE]``
+    (``lastH[N_CACHE]``: the slot to fill next; a pure function of the step, so the cache never
+    changes a number)."""
     relative = opts[O_FLOW] == FLOW_RELATIVE
     reset = opts[O_STOPPER] == STOPPER_RESET
     flex = prm[P_FLEX] != 0.0
@@ -220,11 +225,17 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
         tn = clock[CL_B] if j + 1 >= clock[CL_M] else clock[CL_A] + (j + 1) * H
         if tn > t_end + tol:
             break
-        if H != lastH[0]:
-            etd_coefficients(a21, a22, H, coef, w[7])
-            lastH[0] = H
-        advance(ctx, opts, prm, Q, strokes, forced, clock[CL_A] + j * H, H, coef, fy, modes, Y,
-                True, track, w, notab, ntab)
+        c = -1
+        for q in range(N_CACHE):
+            if lastH[q] == H:
+                c = q
+        if c < 0:
+            c = int(lastH[N_CACHE])
+            etd_coefficients(a21, a22, H, coef[c], w[7])
+            lastH[c] = H
+            lastH[N_CACHE] = (c + 1) % N_CACHE
+        advance(ctx, opts, prm, Q, strokes, forced, clock[CL_A] + j * H, H, coef[c], fy, modes,
+                Y, True, track, w, notab, ntab)
         clock[CL_J] = j + 1
         clock[CL_TG] = tn
     clock[CL_T] = t_end
@@ -251,14 +262,13 @@ def advance_batch(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock,
     ``prm`` the design row shared by all fish (``table.design_table``), ``opts`` its option
     vector, ``Q`` its quadrature table; ``limit`` the servo rate limit [rad/s] (0: none);
     ``steps = (n_power, n_recovery, max_step)``. The upper-case arrays are the fish's scratch
-    (first index the fish): :func:`.step.new_work`'s parts, ``COEF[f]`` the regular-step
-    coefficients and ``LASTH[f]`` the step they are for.
+    (first index the fish): :func:`.step.new_work`'s parts, ``COEF[f]`` the cache of
+    regular-step coefficients and ``LASTH[f]`` the steps they are for (:func:`advance_fish`).
     """
     for f in prange(sv.shape[0]):
         w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
         advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
-                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
-                     LASTH[f:f + 1])
+                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f], LASTH[f])
 
 
 @kernel
@@ -269,8 +279,7 @@ def advance_serial(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock
     for f in range(sv.shape[0]):
         w = (FY[f], YN[f], FST[f], NST[f], TMP[f], GST[f], COEFW[f], EXPM[f])
         advance_fish(prm, opts, Q, duration, limit, steps, sv[f], fy[f], modes[f], Y[f],
-                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f],
-                     LASTH[f:f + 1])
+                     clock[f], fresh[f:f + 1], nreset[f], obs[f], w, COEF[f], LASTH[f])
 
 
 def new_scratch(n: int) -> tuple[np.ndarray, ...]:
@@ -279,7 +288,7 @@ def new_scratch(n: int) -> tuple[np.ndarray, ...]:
     return (np.zeros((n, 2, 2)), np.zeros((n, 1, N_BODY)), np.zeros((n, 4, N_CH)),
             np.zeros((n, 4, 2)), np.zeros((n, 1, T_SERVO + 2 * N_SERVO)),
             np.zeros((n, 4, N_BODY)), np.zeros((n, 1, N_COEF)), np.zeros((n,) + EXPM_SCRATCH),
-            np.zeros((n, N_COEF)), np.zeros(n))
+            np.zeros((n, N_CACHE, N_COEF)), np.zeros((n, N_CACHE + 1)))
 
 
 def warmup() -> None:
