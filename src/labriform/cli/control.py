@@ -78,7 +78,12 @@ def run(args) -> int:
 
 
 def _print(s: dict, args) -> None:
-    status = "success" if s["success"] else ("left the tank" if s["left_tank"] else "time out")
+    if s["left_tank"]:
+        status = "left the tank"
+    elif s["task"] == "waypoint":
+        status = "success" if s["success"] else "time out"
+    else:   # heading, station: no success state, the episode runs its time
+        status = "episode over"
     print(f"labriform control: {s['task']}, controller {args.controller}, seed {args.seed}: "
           f"{status} at {s['time_s']:.1f} s")
     if s["task"] == "waypoint":
