@@ -246,7 +246,8 @@ def plot_episode(ep, fig=None):
     ax.set_aspect("equal")
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
-    status = "success" if ep.success else ("left the tank" if ep.left_tank else "time out")
+    status = ("left the tank" if ep.left_tank else ("success" if ep.success else "time out")
+              if ep.task == "waypoint" else "episode over")
     extra = (f", {ep.waypoints_reached}/{ep.waypoints_total} waypoints"
              if ep.task == "waypoint" else "")
     ax.set_title(f"{ep.task}, seed {ep.seed}: {status} at {ep.t[-1]:.1f} s{extra}, "
