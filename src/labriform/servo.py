@@ -41,8 +41,8 @@ import bisect
 import math
 from dataclasses import dataclass
 
-__all__ = ["POWER", "RECOVERY", "IDLE", "SV_NAMES", "N_SV", "piece_servo", "half_stroke",
-           "rest_state", "wake", "reversal", "piece_end", "Piece", "ServoSchedule"]
+__all__ = ["IDLE", "N_SV", "POWER", "RECOVERY", "SV_NAMES", "Piece", "ServoSchedule",
+           "half_stroke", "piece_end", "piece_servo", "rest_state", "reversal", "wake"]
 
 HALF_PI = 0.5 * math.pi
 # stroke codes, as labriform.kinematics (repeated here: kinematics imports this module)
@@ -200,7 +200,7 @@ class Piece:
     kind: int
 
     @classmethod
-    def of_state(cls, s, shift: float = 0.0) -> "Piece":
+    def of_state(cls, s, shift: float = 0.0) -> Piece:
         """The current piece of servo state ``s``, its start moved by ``-shift`` [s]."""
         return cls(float(s[SV_T0]) - shift, float(s[SV_DUR]), float(s[SV_MID]),
                    float(s[SV_AMP]), float(s[SV_T]), float(s[SV_PH]), int(s[SV_KIND]))

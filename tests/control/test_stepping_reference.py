@@ -75,11 +75,11 @@ def _options(**kw):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("opt", [dict(flow="relative"), dict(stopper="contact"),
-                                 dict(body_moment="full", aoa="3d")],
+@pytest.mark.parametrize("opt", [{"flow": "relative"}, {"stopper": "contact"},
+                                 {"body_moment": "full", "aoa": "3d"}],
                          ids=["relative", "contact", "full-3d"])
 def test_stepped_equals_reference_other_readings(opt):
-    if opt == dict(stopper="contact"):
+    if opt == {"stopper": "contact"}:
         opt = _options(**opt)
     else:
         opt = ModelOptions(**opt)
@@ -131,9 +131,9 @@ def test_reference_current_shifts_ground_trajectory_by_U_t(monkeypatch):
 def test_constant_command_reproduces_reference_forward():
     """A constant command from a reset over the experiments' protocol reproduces the reference
     path's forward experiment (DESIGN §3 item 15) within the fast engine's 0.2 %."""
+    from labriform import metrics as mt
     from labriform.experiments import forward
     from labriform.params import Gait
-    from labriform import metrics as mt
     ref = forward(Fish(), Gait(2.0), keep_series=False).metrics()["speed_m_s"]
     sim = Simulation(n=1)
     sim.command(2.0, D(25), 1.0)

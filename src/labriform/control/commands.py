@@ -21,7 +21,7 @@ import numpy as np
 from ..designspace.bounds import bound
 from ..params import Gait, ModelOptions, ParameterError
 
-__all__ = ["Commands", "FIN_NAMES"]
+__all__ = ["FIN_NAMES", "Commands"]
 
 FIN_NAMES = ("left", "right")
 
@@ -53,7 +53,7 @@ class Commands:
 
     @classmethod
     def of(cls, frequency, amplitude, pr=1.0, rest=False, *, k: int = 1,
-           options: ModelOptions | None = None, index=None) -> "Commands":
+           options: ModelOptions | None = None, index=None) -> Commands:
         """Validate a command for ``k`` fish (arrays broadcastable to ``(k, 2)``).
 
         ``index`` (the fish's indices in their simulation, for the messages) defaults to
@@ -71,9 +71,9 @@ class Commands:
             arrs[name] = np.array(a)
         try:
             r = np.asarray(rest)
-            if r.dtype != bool and not np.issubdtype(r.dtype, np.integer):
-                if not np.all(np.isin(r, (0.0, 1.0))):
-                    raise ValueError
+            if (r.dtype != bool and not np.issubdtype(r.dtype, np.integer)
+                    and not np.all(np.isin(r, (0.0, 1.0)))):
+                raise ValueError
             r = np.array(np.broadcast_to(r.astype(bool), (k, 2)))
         except (TypeError, ValueError):
             raise ParameterError(f"rest = {rest!r} is invalid: must be booleans broadcastable "

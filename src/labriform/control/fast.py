@@ -18,7 +18,7 @@ from ..engine.fast.warm import ensure_compiled
 from ..joint import AT_STOP
 from ..params import Fish, Gait, ModelOptions
 
-__all__ = ["FastBackend", "SERIAL_MAX"]
+__all__ = ["SERIAL_MAX", "FastBackend"]
 
 #: batches up to this many fish run on the calling thread (a parallel launch costs more than
 #: it saves there); the same compiled per-fish code, the same numbers (tested)

@@ -28,11 +28,21 @@ from ..joint import AT_STOP, FREE, held
 from ..kinematics import fin_point_kinematics, in_power_stroke
 from ..model import Model, fin_terms, moment_at_stop
 from ..params import FeatheringJoint, Fish, ModelOptions
-from ..servo import (SV_A, SV_T0, SV_TP, Piece, ServoSchedule, piece_end, piece_servo,
-                     reversal, wake)
-from ..servo import SV_AMP, SV_MID, SV_PH, SV_T
+from ..servo import (
+    SV_AMP,
+    SV_MID,
+    SV_PH,
+    SV_T,
+    SV_T0,
+    Piece,
+    ServoSchedule,
+    piece_end,
+    piece_servo,
+    reversal,
+    wake,
+)
 
-__all__ = ["ReferenceBackend", "SAMPLES", "SOLVER"]
+__all__ = ["SAMPLES", "SOLVER", "ReferenceBackend"]
 
 #: output samples per second of each reference run (servo work per fin, by the trapezoid rule)
 SAMPLES = 400.0

@@ -74,7 +74,7 @@ def replay(fish: Fish | None, options: ModelOptions | None, timeline, t_end: flo
             raise ParameterError(f"timeline time t = {c.t!r} is invalid: must be in [0, "
                                  f"{t_end:g}] s")
     sim = Simulation(fish, 1, options, engine=engine, control_period=sample_period)
-    k = max(1, int(round(t_end / sample_period)))
+    k = max(1, round(t_end / sample_period))
     grid = np.linspace(0.0, t_end, k + 1)
     stops = np.union1d(grid, [c.t for c in cmds])
     rows = {name: [] for name in ("pose", "velocity", "feathering", "gamma", "servo_work")}

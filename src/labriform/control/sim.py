@@ -23,13 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import Fish, ModelOptions, ParameterError
 from .. import servo as sv_mod
+from ..params import Fish, ModelOptions, ParameterError
 from ..servo import (IDLE, N_SV, SV_KIND, SV_NLEN, SV_PA, SV_PEND, SV_PREST, SV_PTP, SV_PTR,
                      SV_XTIME)
 from .commands import Commands
 
-__all__ = ["Simulation", "StepInfo", "ENGINES"]
+__all__ = ["ENGINES", "Simulation", "StepInfo"]
 
 ENGINES = ("fast", "reference")
 

@@ -50,15 +50,15 @@ from numba import prange
 from ...joint import AT_LIMIT, AT_STOP, FREE
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel, piece_end, reversal, wake
-from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, F_WH, F_WX,
-                     F_WY, IDLE, N_BODY, N_CH, N_TAB, O_FLOW, O_NCHORD, O_NSPAN, O_STOPPER,
-                     FLOW_RELATIVE, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, POWER,
+from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, F_WH, F_WX, F_WY,
+                     FLOW_RELATIVE, IDLE, N_BODY, N_CH, N_TAB, O_FLOW, O_NCHORD, O_NSPAN,
+                     O_STOPPER, P_FLEX, P_IP, P_JZ, P_KD, P_KS, P_LMAX, P_MX, P_MY, POWER,
                      RECOVERY, STOPPER_RESET)
 from .loads import N_SERVO, T_SERVO, fin_servo, stage
 from .step import advance, reset_fin
 
-__all__ = ["advance_batch", "advance_serial", "piece_step", "new_scratch", "warmup", "N_OBS",
-           "O_VX", "O_VY", "O_OM", "O_G", "O_GD"]
+__all__ = ["N_OBS", "O_G", "O_GD", "O_OM", "O_VX", "O_VY", "advance_batch", "advance_serial",
+           "new_scratch", "piece_step", "warmup"]
 
 #: the observation row (``obs[f]``, at the fish's time): velocity ``V_x, V_y`` [m/s] (relative
 #: to the water), omega [rad/s]; the fins' angles gamma [rad] and rates [rad/s]; the pose X, Y
@@ -209,12 +209,11 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
             h = steps[2]
             for i in range(2):
                 hi = piece_step(strokes[i], sv[i, _SV_T], steps[0], steps[1], steps[2])
-                if hi < h:
-                    h = hi
+                h = min(h, hi)
             b = min(piece_end(sv[0]), piece_end(sv[1]))
             if b == math.inf:
                 b = tg + h
-            m = max(1, int(math.ceil((b - tg) / h - 1e-9)))
+            m = max(1, int(math.ceil((b - tg) / h - 1e-9)))  # noqa: RUF046 (numba)
             clock[CL_A] = tg
             clock[CL_B] = b
             clock[CL_H] = (b - tg) / m
