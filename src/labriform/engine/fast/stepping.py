@@ -93,10 +93,14 @@ def piece_step(kind, T, n_power, n_recovery, max_step):
 
 
 @kernel(_nrt=False)
-def _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, start):
+def _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, start,
+                 relative):
     """Fin ``i``'s current piece: the servo block of ``tmp``, its stroke code, whether the
     stopper holds it and, where the piece ``start``s now, the reset stopper's reset at a power
-    stroke's start (DESIGN §3 item 6; the body's momentum is continuous across it)."""
+    stroke's start (DESIGN §3 item 6; the body's momentum is continuous across it).
+
+    A resting fin in the anchored flow feels no load (gamma_dot = 0): its net moment on the
+    stop is exactly 0, so it is held whatever, and is marked so (no lift-off checks)."""
     o = T_SERVO + N_SERVO * i
     tmp[o] = sv[i, _SV_T0]
     tmp[o + 1] = sv[i, _SV_MID]
@@ -105,7 +109,7 @@ def _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, st
     tmp[o + 4] = sv[i, _SV_PH]
     kind = int(sv[i, _SV_KIND])
     strokes[i] = kind
-    forced[i] = (reset and kind == POWER) or not flex
+    forced[i] = (reset and kind == POWER) or not flex or (kind == IDLE and not relative)
     if start and reset and kind == POWER and modes[i] != AT_STOP:
         reset_fin(fy, modes, i)
         nreset[i] += 1.0
@@ -166,7 +170,8 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
     t_end = t + duration
     tol = 1e-12 * max(1.0, abs(t_end))
     for i in range(2):
-        _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, False)
+        _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, False,
+                     relative)
     if sv[0, _SV_KIND] == IDLE or sv[1, _SV_KIND] == IDLE:
         woke = False
         for i in range(2):
@@ -186,7 +191,8 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
         for i in range(2):
             st = wake(sv[i], t)
             started = started or st
-            _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, st)
+            _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex, st,
+                         relative)
         if started and fresh[0] != 0:
             # the experiments' start (DESIGN §2): the body keeps its velocity (at rest) with
             # the fins moving, P += w (the resting fins carried no momentum before)
@@ -205,7 +211,7 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
                 if piece_end(sv[i]) <= tg + 1e-12 * max(1.0, abs(tg)):
                     reversal(sv[i], limit)
                     _piece_start(sv, i, tmp, strokes, forced, fy, modes, nreset, reset, flex,
-                                 True)
+                                 True, relative)
             h = steps[2]
             for i in range(2):
                 hi = piece_step(strokes[i], sv[i, _SV_T], steps[0], steps[1], steps[2])
@@ -219,6 +225,11 @@ def advance_fish(prm, opts, Q, duration, limit, steps, sv, fy, modes, Y, clock, 
             clock[CL_H] = (b - tg) / m
             clock[CL_M] = m
             clock[CL_J] = 0
+        # both fins resting, held, in the anchored flow: inert (no load, no momentum), so the
+        # body coasts alone (the same numbers: their terms are exact zeros)
+        idle = (not relative and strokes[0] == IDLE and strokes[1] == IDLE
+                and modes[0] == AT_STOP and modes[1] == AT_STOP)
+        ctx[0] = 0.0 if idle else 2.0
         H = clock[CL_H]
         j = clock[CL_J]
         tn = clock[CL_B] if j + 1 >= clock[CL_M] else clock[CL_A] + (j + 1) * H
