@@ -2,12 +2,20 @@
 
 DESIGN §7 item 6. Each fish keeps its whole state between calls; :func:`advance_batch`
 advances every fish of a batch by ``duration`` [s] in one call, a ``prange`` over fish with
-no work shared between them (a fish's result is bitwise the same whatever the batch). Inside a
-fish, the interval is cut at each fin's stroke reversals (the two fins follow independent
-servo schedules, :mod:`labriform.servo`, whose rules the kernel calls compiled from the same
-source), every piece between two cuts is split into equal steps no longer than the finer of
-the two fins' steps (:func:`piece_step`: the resolution of ``table.STEP_SETTINGS``), and each
-step is :func:`.step.advance` (ETDRK4 fins, RK4 body in momentum form, stopper events).
+no work shared between them (a fish's result is bitwise the same whatever the batch;
+:func:`advance_serial` is the same on the calling thread).
+
+*Step grid.* A fish's time is cut at each fin's stroke reversals (the two fins follow
+independent servo schedules, :mod:`labriform.servo`, whose rules the kernel calls compiled
+from the same source); every piece between two cuts is split into equal steps no longer than
+the finer of the two fins' steps (:func:`piece_step`: the resolution of
+``table.STEP_SETTINGS``; ``max_step`` while both fins rest), and each step is
+:func:`.step.advance` (ETDRK4 fins, RK4 body in momentum form, stopper events). The state is
+kept on that grid: at an advance's end the fish is observed from a copy carried over the rest
+of the step, so the numbers do not depend on how time is cut into advances (one advance of
+2 s is bitwise four of 0.5 s). Commands take effect at reversals, which are on the grid; only
+a resting fin's start (at the advance's start) cuts it. Both fins are integrated (nf = 2),
+except while both rest, held, in the anchored flow (inert: nf = 0, the same numbers).
 
 State layout, per fish ``f`` (arrays of the caller, :class:`labriform.control.Simulation`):
 
@@ -16,28 +24,33 @@ State layout, per fish ``f`` (arrays of the caller, :class:`labriform.control.Si
     command, rate-limit record); ``i = 0`` left, ``1`` right.
 ``fy[f, i, :]``, ``modes[f, i]``
     (Lambda [rad], Lambda_dot [rad/s]) of a free fin, and its contact mode
-    (:data:`labriform.joint.FREE`, ``AT_STOP``, ``AT_LIMIT``).
+    (:data:`labriform.joint.FREE`, ``AT_STOP``, ``AT_LIMIT``), at the grid time.
 ``Y[f, :]``
-    the momentum-form body state of :mod:`.step` (``B_PX, B_PY, B_H`` [kg m/s, kg m^2/s],
-    ``B_X, B_Y`` [m], ``B_PSI`` [rad]) and running integrals, where in this kernel
-    ``B_WORK`` and ``B_THRUST`` hold the left and right servo's work on its fin [J]
-    (:data:`.loads.T_SERVO`), ``B_ARC`` the path length [m], ``B_PSIINT`` int psi dt [rad s].
-``time[f]``, ``fresh[f]``
-    time since the fish's reset [s]; 1 until its first advance (a fin started then starts as
-    the experiments do at t = 0: body at rest, fins moving, :func:`.step.start_momenta`'s
-    convention; any later start conserves momentum: the body takes ``-m_p Δv_c``). With an
-    ambient current the momenta are those of the velocity relative to the water (``v_r``,
-    :mod:`.layout`); the caller sets them at a reset (a body at rest over ground has
-    ``v_r = -R(psi)^T U``) and adds the current back to the observed velocity.
+    the momentum-form body state of :mod:`.step` at the grid time (``B_PX, B_PY, B_H``
+    [kg m/s, kg m^2/s], ``B_X, B_Y`` [m], ``B_PSI`` [rad]) and running integrals, where in this
+    kernel ``B_WORK`` and ``B_THRUST`` hold the left and right servo's work on its fin [J]
+    (:data:`.loads.T_SERVO`), ``B_ARC`` the path length over ground [m], ``B_PSIINT``
+    int psi dt [rad s]. With an ambient current the momenta are those of the velocity relative
+    to the water (``v_r``, :mod:`.layout`); the caller sets them at a reset (a body at rest
+    over ground has ``v_r = -R(psi)^T U``) and adds the current back to the observed velocity.
+``clock[f, :]``
+    (:data:`N_CLOCK` floats, ``CL_*``) the fish's time since its reset [s], the grid time of
+    the state [s], and the current piece of grid (start, end, step [s], steps, steps done).
+``fresh[f]``
+    1 until the fish's first advance: a fin started then starts as the experiments do at
+    t = 0 (body at rest, fins moving, :func:`.step.start_momenta`'s convention); any later
+    start conserves momentum (the body takes ``-m_p Δv_c``, DESIGN §3 item 7).
 ``nreset[f, i]``
     stopper resets of fin i (cumulative).
 ``obs[f, :]``
-    after each call: ``V_x, V_y`` [m/s] (relative to the water), omega [rad/s], gamma_L,
-    gamma_R [rad], gamma_dot_L,
-    gamma_dot_R [rad/s] at the fish's time (each fin's angle in its own, mirrored, convention).
+    after each call, at the fish's time (:data:`N_OBS` floats, ``O_*``): ``V_x, V_y`` [m/s]
+    (relative to the water), omega [rad/s]; gamma_L, gamma_R [rad] and their rates [rad/s]
+    (each fin's angle in its own, mirrored, convention); X, Y [m], psi [rad]; Lambda_L,
+    Lambda_R [rad]; the left and right servo work [J]; the path length [m].
 
-The scratch ``W*`` arrays (one slice per fish, allocated once by the caller) are
-:func:`.step.new_work`'s, with ``tmp`` extended by the servo block of :data:`.loads.T_SERVO`.
+The scratch (:func:`new_scratch`, one slice per fish, allocated once by the caller) is
+:func:`.step.new_work`'s, with ``tmp`` extended by the servo block of :data:`.loads.T_SERVO`,
+and a small cache of regular-step ETD coefficients.
 """
 
 from __future__ import annotations
@@ -57,8 +70,8 @@ from .layout import (B_ARC, B_H, B_PSI, B_PX, B_PY, B_THRUST, B_WORK, B_X, B_Y, 
 from .loads import N_SERVO, T_SERVO, fin_servo, stage
 from .step import advance, reset_fin
 
-__all__ = ["N_OBS", "O_G", "O_GD", "O_OM", "O_VX", "O_VY", "advance_batch", "advance_serial",
-           "new_scratch", "piece_step", "warmup"]
+__all__ = ["CL_T", "N_CACHE", "N_CLOCK", "N_OBS", "O_G", "O_GD", "O_OM", "O_VX", "O_VY",
+           "advance_batch", "advance_serial", "new_scratch", "piece_step", "warmup"]
 
 #: the observation row (``obs[f]``, at the fish's time): velocity ``V_x, V_y`` [m/s] (relative
 #: to the water), omega [rad/s]; the fins' angles gamma [rad] and rates [rad/s]; the pose X, Y
