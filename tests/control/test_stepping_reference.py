@@ -87,6 +87,16 @@ def test_stepped_equals_reference_other_readings(opt):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("joint", ["rigid", "JF4"])
+def test_stepped_equals_reference_other_joints(joint):
+    """A rigid joint (the fins never feather) and JF4 (stiff: Radau on the reference path)."""
+    from labriform.params import RigidJoint, paper_fish
+    fish = Fish(joint=RigidJoint()) if joint == "rigid" else paper_fish("JF4")
+    _compare(ModelOptions(), [c for c in TIMELINE if c[0] <= 12.0], 12.0, fish=fish,
+             min_dist=0.02)
+
+
+@pytest.mark.slow
 def test_stepped_equals_reference_rate_limited():
     a, _ = _compare(_options(servo_rate_limit=D(200)), TIMELINE_LIMITED, 8.0, min_dist=0.02)
     assert a.lengthened.sum() >= 2
