@@ -11,7 +11,11 @@ What it computes, and how:
   exactly periodic function of time; one fin cycle is integrated per design and the body is
   advanced over that forcing table — its periodic orbit found by Newton's method on the cycle
   map when the 30-s transient from rest has provably died by the metric window, and the
-  reference protocol integrated cycle by cycle over the table when it has not;
+  reference protocol integrated cycle by cycle over the table when it has not (turning and the
+  contact stopper: only until the linearised cycle map predicts the state at the window start to
+  1e-9 of the steady state, where the map is smooth around the orbit -- the *extrapolated
+  transient* of :mod:`.periodic`; ``O_METHOD = METHOD_REPLAY`` replays every transient in
+  full, the twin the tests compare with);
 * **contact stopper, anchored flow**: the fin never depends on the body, so it is marched
   from rest (with the body) one cycle at a time until its state at a cycle start repeats --
   its own periodic orbit, of the fin-beat period, the one a march from rest reaches

@@ -12,7 +12,8 @@ from numba import prange
 
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
-from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_AUTO, N_OUT,
+from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_INTEGRATE,
+                     N_OUT,
                      O_EXPERIMENT, O_FLOW, O_METHOD, O_ORBIT_MAXCYC, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
                      P_LIFT, P_OK, P_TP, P_TR, P_UX, P_UY, PATH_INVALID, R_PATH,
                      STOPPER_RESET)
@@ -50,7 +51,7 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
     if exp == EXP_ANCHORED and opts[O_FLOW] == FLOW_ANCHORED:
         current = False      # a held body with blind fins: the current changes nothing at all
-    shortcut = (opts[O_METHOD] == METHOD_AUTO and not current
+    shortcut = (opts[O_METHOD] != METHOD_INTEGRATE and not current
                 and not (exp == EXP_TURN and prm[P_LIFT] != 0.0))
     periodic = (shortcut and opts[O_STOPPER] == STOPPER_RESET
                 and (opts[O_FLOW] == FLOW_ANCHORED or exp == EXP_ANCHORED))

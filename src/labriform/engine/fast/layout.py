@@ -112,3 +112,13 @@ def scratch_layout() -> dict[str, tuple[int, int]]:
             "lam": (T_LAM, T_LAM + 2), "ld": (T_LD, T_LD + 2), "ys": (T_YS, T_YS + N_BODY),
             "a": (T_A, T_A + 4), "yi": (T_YI, T_YI + N_BODY),
             "loads": (T_LOADS, T_LOADS + N_LOADS), "sums": (T_SUMS, T_SUMS + N_SUMS)}
+
+# appended by the extrapolated transient (.periodic, .turning): output ``settle_replayed``, the
+# settling cycles the body was replayed over before the window start was predicted (K where it
+# was replayed to the window; 0 on the steady path; NaN where the body was not replayed)
+OUT_NAMES = OUT_NAMES + ("settle_replayed",)
+R_REPLAY = len(OUT_NAMES) - 1
+N_OUT = len(OUT_NAMES)
+#: ``O_METHOD`` value (appended): the shortcuts, with every transient replayed in full to the
+#: window start (no extrapolated transient): the twin the tests compare METHOD_AUTO with
+METHOD_REPLAY = 2

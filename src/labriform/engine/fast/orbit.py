@@ -18,7 +18,8 @@ within :data:`ORBIT_MAXCYC` cycles and before the metric window; the period is t
 fin-beat period T0 (a period-2 or longer orbit never repeats after one cycle). The cycle just
 marched is then the forcing table of every later cycle, and the body is driven over it as in
 the reset reading (:func:`.periodic.forward_body`, :func:`.periodic.turn_body`: Newton on the
-body's cycle map where the transient has provably died, the protocol replayed where not),
+body's cycle map where the transient has provably died, the protocol replayed where not, or
+extrapolated once the linearised map predicts the window start: the extrapolated transient),
 starting from the body state the march has reached. Otherwise :func:`contact_orbit` returns
 False and the caller marches the whole protocol (:func:`.march.march`).
 
@@ -35,7 +36,8 @@ import numpy as np
 
 from ...joint import FREE
 from .jit import kernel
-from .layout import (B_PX, B_THRUST, B_WORK, EXP_TURN, N_TAB, O_EXPERIMENT, P_FLEX, P_K, P_MX,
+from .layout import (B_PX, B_THRUST, B_WORK, EXP_TURN, METHOD_AUTO, N_TAB, O_EXPERIMENT,
+                     O_METHOD, P_FLEX, P_K, P_MX,
                      P_NP, P_NR, P_T0, POWER, R_FINCYC, R_LMAX, R_THRUST, R_WORK)
 from .periodic import forward_body, surge_table
 from .turning import turn_body
@@ -110,9 +112,10 @@ def contact_orbit(prm, opts, Q, coef_p, coef_r, out, maxcyc):
     out[R_LMAX] = track[0]
     out[R_WORK] = Y[B_WORK] - work0
     out[R_THRUST] = (Y[B_THRUST] - thrust0) / T0
+    extrap = opts[O_METHOD] == METHOD_AUTO    # the extrapolated transient (.periodic)
     if turn:
-        turn_body(tab, ns, prm, opts, Y, K_left, out)
+        turn_body(tab, ns, prm, opts, Y, K_left, out, extrap)
     else:
         st = surge_table(tab, ns, prm)
-        forward_body(st, prm, opts, Y[B_PX] / prm[P_MX], K_left, out)
+        forward_body(st, prm, opts, Y[B_PX] / prm[P_MX], K_left, out, extrap)
     return True

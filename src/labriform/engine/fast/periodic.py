@@ -12,6 +12,19 @@ cycles; a slow design has not settled by then. The steady state is used only whe
 contraction of the cycle map at its fixed point, ``lambda``, makes the remainder of the
 transient, ``~2 |V*| lambda^K`` for quadratic drag, smaller than :data:`TRANSIENT_TOL`;
 otherwise the protocol is integrated cycle by cycle over the table.
+
+*Extrapolated transient* (``extrapolate``: the contact stopper and turning; the default forward
+run keeps the plain replay, bitwise). Where the transient has not died, it is replayed from rest
+cycle by cycle, and after each cycle ``k`` the state at the window start is predicted by the
+linearised cycle map at its fixed point, ``x_K ~ x* + J^(K-k) (x_k - x*)`` (``J`` the exact
+derivative of the discrete map, from the Newton solve). The prediction's error decays
+geometrically with ``k`` (it is second order in ``x_k - x*``), so the change of the prediction
+from one cycle to the next, ``d_k``, bounds it: the remainder is estimated as
+``d_k q / (1 - q)`` with ``q`` the larger of the last two ratios ``d_k / d_(k-1)``. The
+prediction is accepted when that estimate is below :data:`EXTRAP_TOL` of the steady state
+(measured on the 2,000-design benchmark map: the accepted state within 1e-9 of the replayed
+one, ``tests/engine/test_fast_transient.py``); the window is then replayed from it. Where it is
+never accepted the transient is replayed to the window start, as without the option.
 """
 
 from __future__ import annotations
@@ -25,16 +38,40 @@ from .jit import kernel
 from .layout import (B_THRUST, B_WORK, F_FX, F_WX, N_TAB, N_TAB_CH, O_NCYCLES, P_CD, P_FLEX,
                      P_K, P_MX, P_NP, P_NR, P_RHO, P_SA, P_T0, PATH_INVALID,
                      PATH_STEADY, PATH_TRANSIENT, POWER, R_LAMC, R_LMAX,
-                     R_NEWTON, R_PATH, R_SPEED, R_THRUST, R_WORK)
+                     R_NEWTON, R_PATH, R_REPLAY, R_SPEED, R_THRUST, R_WORK)
 from .step import MAX_EVENTS_PER_STEP, advance, new_state, reset_fin, segment
 
-__all__ = ["TRANSIENT_TOL", "NEWTON_MAXIT", "fin_cycle_table", "surge_table", "forward_periodic",
+__all__ = ["TRANSIENT_TOL", "EXTRAP_TOL", "EXTRAP_QMAX", "NEWTON_MAXIT", "accept_prediction", "fin_cycle_table", "surge_table", "speed_margin", "forward_periodic",
            "forward_body", "anchored_periodic"]
 
 #: a transient counts as decayed when its estimated remainder at the window start is below this
 #: fraction of the steady state (the metrics' tolerances are 1e-3 and coarser)
 TRANSIENT_TOL = 1e-8
 NEWTON_MAXIT = 30
+#: an extrapolated transient (module notes) is accepted when its estimated error at the window
+#: start is below this fraction of the steady state (the decayed test's own margin)
+EXTRAP_TOL = TRANSIENT_TOL / 10.0
+#: ... and only while the prediction's changes shrink by at least this ratio per cycle
+EXTRAP_QMAX = 0.95
+
+
+@kernel(_nrt=False)
+def accept_prediction(d, d1, d2):
+    """Whether a transient prediction has converged (module notes): ``d, d1, d2`` are its last
+    three changes (relative to the steady state, signed or all positive; ``inf`` before there
+    are three); True when they have one sign (a change of sign: the map is not in its smooth,
+    geometric regime, e.g. a drag kink at V = 0 inside the cycle) and the geometric remainder
+    ``|d| q / (1 - q)``, ``q = max(|d / d1|, |d1 / d2|)``, is below :data:`EXTRAP_TOL` with
+    ``q <`` :data:`EXTRAP_QMAX`, or when the prediction did not move at all twice (the
+    remaining transient is below its round-off)."""
+    if d == 0.0 and d1 == 0.0:
+        return True
+    if not (abs(d1) < math.inf and abs(d2) < math.inf) or d1 == 0.0 or d2 == 0.0:
+        return False
+    if (d > 0.0) != (d1 > 0.0) or (d1 > 0.0) != (d2 > 0.0):
+        return False
+    q = max(d / d1, d1 / d2)
+    return q < EXTRAP_QMAX and abs(d) * q <= EXTRAP_TOL * (1.0 - q)
 
 
 @kernel
@@ -122,6 +159,32 @@ def replay_1d(u, st, prm, want_deriv):
     return u, X, du
 
 
+@kernel(_nrt=False)
+def speed_margin(u, st, prm):
+    """One cycle of :func:`replay_1d` from ``u``: the smallest ``|V|`` [m/s] of its stages.
+
+    Every state whose stages' ``V`` stay within that margin of these has the same signs of
+    ``V`` at every stage, so the discrete cycle map (the drag ``V |V|`` at each stage) is one
+    smooth function there -- which the extrapolated transient needs (a ``V`` crossing zero
+    inside the cycle is fine; a stage at ``V = 0`` is not)."""
+    kap = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD] / prm[P_MX]
+    vmin = math.inf
+    for r in range(st.shape[0]):
+        h = st[r, 0]
+        hh = 0.5 * h
+        V1 = u - st[r, 5]
+        k1 = st[r, 1] - kap * V1 * abs(V1)
+        V2 = (u + hh * k1) - st[r, 6]
+        k2 = st[r, 2] - kap * V2 * abs(V2)
+        V3 = (u + hh * k2) - st[r, 7]
+        k3 = st[r, 3] - kap * V3 * abs(V3)
+        V4 = (u + h * k3) - st[r, 8]
+        k4 = st[r, 4] - kap * V4 * abs(V4)
+        vmin = min(vmin, abs(V1), abs(V2), abs(V3), abs(V4))
+        u = u + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return vmin
+
+
 @kernel
 def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
     tab, ns, work, thrust, lmax = fin_cycle_table(prm, opts, Q, 1, 2.0, coef_p, coef_r)
@@ -134,14 +197,16 @@ def forward_periodic(prm, opts, Q, coef_p, coef_r, out):
         return
     st = surge_table(tab, ns, prm)
     # the body starts at rest: P_x = w_x(0), i.e. u = w_x(0) / m_x
-    forward_body(st, prm, opts, st[0, 5], int(prm[P_K]), out)
+    forward_body(st, prm, opts, st[0, 5], int(prm[P_K]), out, False)
 
 
 @kernel
-def forward_body(st, prm, opts, u_start, K, out):
+def forward_body(st, prm, opts, u_start, K, out, extrapolate):
     """Surge over the periodic table ``st`` (:func:`surge_table`) from ``u = u_start`` with
     ``K`` settling cycles left before the window: the steady state by Newton on the cycle map
-    where the transient has provably died, the protocol replayed cycle by cycle where not."""
+    where the transient has provably died, the protocol replayed cycle by cycle where not
+    (with ``extrapolate``, only until the linearised map predicts the window start, module
+    notes). ``out[R_REPLAY]``: the settling cycles replayed."""
     T0 = prm[P_T0]
     N = opts[O_NCYCLES]
     ns = st.shape[0]
@@ -176,11 +241,37 @@ def forward_body(st, prm, opts, u_start, K, out):
     if ok and 0.0 <= lam < 1.0 and K * math.log(max(lam, 1e-300)) < math.log(TRANSIENT_TOL / 2.0):
         out[R_SPEED] = X / T0
         out[R_PATH] = PATH_STEADY
+        out[R_REPLAY] = 0
         return
     # plain integration of the reference protocol over the periodic forcing
+    # the prediction's scale: the smaller of the speed at the cycle start and the mean speed
+    # (the metric), so that a design of almost no net speed is held to its own size
+    ustar = u
+    sc = max(min(abs(ustar - u0), abs(X) / T0), 1e-12)
     u = u_start
-    for _ in range(K):
+    k = 0
+    extrap = extrapolate and ok and 0.0 <= lam < 1.0
+    # ... only where the map is smooth around the orbit (every stage's V of the same sign as
+    # the orbit's): a stage's V moves by at most the cycle-start deviation (a contracting map),
+    # so the transient is extrapolated only once |u_k - u*| is below half the orbit's margin
+    vm = speed_margin(ustar, st, prm) if extrap else 0.0
+    p1 = ustar + lam ** K * (u - ustar) if extrap else 0.0
+    d1 = math.inf
+    d2 = math.inf
+    while k < K:
         u, X, du = replay_1d(u, st, prm, False)
+        k += 1
+        if extrap and k < K:
+            # the window start predicted by the linearised map (module notes)
+            p = ustar + lam ** (K - k) * (u - ustar)
+            d = (p - p1) / sc
+            if abs(u - ustar) < 0.5 * vm and accept_prediction(d, d1, d2):
+                u = p
+                break
+            p1 = p
+            d2 = d1
+            d1 = d
+    out[R_REPLAY] = k
     Xs = 0.0
     for _ in range(N):
         u, X, du = replay_1d(u, st, prm, False)

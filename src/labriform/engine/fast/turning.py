@@ -6,7 +6,10 @@ on the cycle map of ``(P_x, P_y, H)`` (Jacobian exact for the discrete map, by a
 replay) where the transient from rest has provably died by the metric window
 (:data:`.periodic.TRANSIENT_TOL`); elsewhere the reference protocol is replayed cycle by cycle.
 Only the momenta, the heading and the arc length are replayed (:func:`replay_turn`): nothing in
-the cycle map depends on the position.
+the cycle map depends on the position. Where the transient has not died it is replayed only
+until the linearised map ``x* + J^(K-k) (x_k - x*)`` predicts the window start to
+:data:`.periodic.EXTRAP_TOL` (the extrapolated transient of :mod:`.periodic`), then the window
+is replayed from that state.
 """
 
 from __future__ import annotations
@@ -17,14 +20,16 @@ import numpy as np
 
 from .etd import matmul
 from .jit import kernel
-from .layout import (B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY, N_BODY,
+from .layout import (B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY,
+                     METHOD_AUTO, N_BODY, O_METHOD,
                      N_TAB_CH, O_NCYCLES, PATH_INVALID, PATH_STEADY, PATH_TRANSIENT, P_CD, P_CL,
                      P_CM, P_JZ, P_K, P_MX, P_MY, P_RHO, P_SA, P_T0, R_ARC, R_DPSI, R_DUR, R_LAMC,
-                     R_LMAX, R_NEWTON, R_PATH, R_THRUST, R_WORK, W_F, W_G, W_Y)
-from .periodic import NEWTON_MAXIT, TRANSIENT_TOL, fin_cycle_table
+                     R_LMAX, R_NEWTON, R_PATH, R_REPLAY, R_THRUST, R_WORK, W_F, W_G, W_Y)
+from .periodic import NEWTON_MAXIT, TRANSIENT_TOL, accept_prediction, fin_cycle_table
 from .step import body_rhs
 
-__all__ = ["replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body"]
+__all__ = ["replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body", "transient_turn",
+           "turn_margins"]
 
 
 @kernel(_nrt=False)
@@ -176,6 +181,55 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
     return psi, arc
 
 
+@kernel(_nrt=False)
+def turn_margins(x, tab, ns, prm):
+    """One cycle of :func:`replay_turn` from ``x`` (not changed): ``(m_u, m_w)``, the smallest
+    ``|V_x|`` [m/s] and ``|omega|`` [rad/s] of its stages. States whose stages stay within
+    those margins have the same signs of ``V_x`` and ``omega`` at every stage, so the discrete
+    cycle map is one smooth function there (``atan(V_y / V_x)`` and the yaw damping
+    ``omega |omega|`` change branch at zero), which the extrapolated transient needs."""
+    mx = prm[P_MX]
+    my = prm[P_MY]
+    jz = prm[P_JZ]
+    cD = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CD]
+    cL = 0.5 * prm[P_RHO] * prm[P_SA] * prm[P_CL]
+    cM = prm[P_CM]
+    px = x[0]
+    py = x[1]
+    hh_ = x[2]
+    mu = math.inf
+    mw = math.inf
+    for r in range(ns):
+        h = tab[r, 0]
+        kx = 0.0
+        ky = 0.0
+        kh = 0.0
+        sx0 = 0.0
+        sy0 = 0.0
+        sh0 = 0.0
+        for st in range(4):
+            fac = 0.0 if st == 0 else (h if st == 3 else 0.5 * h)
+            base = 1 + N_TAB_CH * st
+            Vx = (px + fac * kx - tab[r, base + F_WX]) / mx
+            Vy = (py + fac * ky - tab[r, base + F_WY]) / my
+            om = (hh_ + fac * kh - tab[r, base + F_WH]) / jz
+            mu = min(mu, abs(Vx))
+            mw = min(mw, abs(om))
+            V = math.sqrt(Vx * Vx + Vy * Vy)
+            beta = 0.0 if (Vy == 0.0 or Vx == 0.0) else math.atan(Vy / Vx)
+            kx = my * Vy * om + tab[r, base + F_FX] - cD * V * Vx + cL * beta * V * Vy
+            ky = -mx * Vx * om + tab[r, base + F_FY] - cD * V * Vy - cL * beta * V * Vx
+            kh = tab[r, base + F_M] - cM * om * abs(om)
+            wgt = 1.0 if (st == 0 or st == 3) else 2.0
+            sx0 += wgt * kx
+            sy0 += wgt * ky
+            sh0 += wgt * kh
+        px = px + h / 6.0 * sx0
+        py = py + h / 6.0 * sy0
+        hh_ = hh_ + h / 6.0 * sh0
+    return mu, mw
+
+
 @kernel
 def solve3(M, b):
     """Solve the 3x3 system ``M x = b`` by Cramer's rule (NaN if singular)."""
@@ -207,14 +261,16 @@ def turn_periodic(prm, opts, Q, coef_p, coef_r, out):
     Y0[B_PX] = tab[0, 1 + F_WX]      # stage 0 of the first step: the fins' momenta at t = 0
     Y0[B_PY] = tab[0, 1 + F_WY]
     Y0[B_H] = tab[0, 1 + F_WH]
-    turn_body(tab, ns, prm, opts, Y0, int(prm[P_K]), out)
+    turn_body(tab, ns, prm, opts, Y0, int(prm[P_K]), out, opts[O_METHOD] == METHOD_AUTO)
 
 
 @kernel
-def turn_body(tab, ns, prm, opts, Y0, K, out):
+def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
     """The planar body over the periodic table from ``Y0`` with ``K`` settling cycles left:
     Newton on the cycle map of ``(P_x, P_y, H)`` where the transient has provably died
-    (``||J^K||`` below :data:`TRANSIENT_TOL`), the protocol replayed where not.
+    (``||J^K||`` below :data:`TRANSIENT_TOL`), the protocol replayed where not (with
+    ``extrapolate``, only until the linearised map predicts the window start, module notes).
+    ``out[R_REPLAY]``: the settling cycles replayed.
 
     The cycle map and its exact Jacobian ``J`` come from one tangent-linear replay
     (:func:`replay_turn`) per Newton iteration; the heading and the arc length are the only
@@ -228,6 +284,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out):
     J = np.zeros((3, 3))
     for _ in range(3):           # a few cycles from the start for the initial guess
         replay_turn(x, tab, ns, prm, False, J, Ds, A)
+    x3 = x.copy()                # (the transient's first cycles: reused below)
     scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
     ok = False
     it = 0
@@ -279,10 +336,10 @@ def turn_body(tab, ns, prm, opts, Y0, K, out):
         out[R_ARC] = N * arc
         out[R_DUR] = N * T0
         out[R_PATH] = PATH_STEADY
+        out[R_REPLAY] = 0
         return
-    y[:] = Y0[:3]
-    for _ in range(K):
-        replay_turn(y, tab, ns, prm, False, J, Ds, A)
+    k = transient_turn(y, Y0, x3, x, J, ok and extrapolate, tab, ns, prm, K, scale, Ds, A)
+    out[R_REPLAY] = k
     psi_w = 0.0
     arc_w = 0.0
     for _ in range(N):
@@ -293,3 +350,63 @@ def turn_body(tab, ns, prm, opts, Y0, K, out):
     out[R_ARC] = arc_w
     out[R_DUR] = N * T0
     out[R_PATH] = PATH_TRANSIENT
+
+
+@kernel
+def transient_turn(y, Y0, x3, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
+    """The momenta at the window start, into ``y``, from rest (``Y0``; ``x3``: after 3 cycles)
+    over ``K`` cycles: replayed, or with ``extrap`` predicted by the linearised map at the fixed
+    point ``xs`` (Jacobian ``J``) once the prediction has converged (:mod:`.periodic` notes).
+    Returns the cycles replayed."""
+    y[:] = Y0[:3]
+    k = 0
+    if K >= 3:
+        y[:] = x3                # the same cycles, bitwise
+        k = 3
+    if not extrap or k >= K:
+        while k < K:
+            replay_turn(y, tab, ns, prm, False, J, Ds, A)
+            k += 1
+        return k
+    # J^m, m = 0 .. K - k, and the scale of the steady state
+    Jp = np.empty((K - k + 1, 3, 3))
+    Jp[0] = np.eye(3)
+    for m in range(1, K - k + 1):
+        matmul(J, Jp[m - 1], 3, Jp[m])
+    # each momentum relative to its own steady value (floors: 1 um/s, 1e-5 rad/s of scale)
+    sx = np.empty(3)
+    for a in range(3):
+        sx[a] = max(abs(xs[a]), 1e-3 * scale[a])
+    p = np.empty(3)
+    p1 = np.empty(3)
+    e = np.empty(3)
+    for a in range(3):
+        e[a] = y[a] - xs[a]
+    for a in range(3):
+        p1[a] = xs[a] + Jp[K - k, a, 0] * e[0] + Jp[K - k, a, 1] * e[1] + Jp[K - k, a, 2] * e[2]
+    Jt = np.zeros((3, 3))        # (the plain replay writes no Jacobian)
+    # extrapolated only within half the orbit's margins (:func:`turn_margins`: the same signs
+    # at every stage; a contracting map moves a stage's V_x and omega by about the cycle-start
+    # deviation)
+    mu, mw = turn_margins(xs, tab, ns, prm)
+    d1 = math.inf
+    d2 = math.inf
+    while k < K:
+        replay_turn(y, tab, ns, prm, False, Jt, Ds, A)
+        k += 1
+        if k == K:
+            break
+        for a in range(3):
+            e[a] = y[a] - xs[a]
+        d = 0.0
+        for a in range(3):
+            p[a] = xs[a] + Jp[K - k, a, 0] * e[0] + Jp[K - k, a, 1] * e[1] + Jp[K - k, a, 2] * e[2]
+            d = max(d, abs(p[a] - p1[a]) / sx[a])
+        if (abs(e[0]) / prm[P_MX] < 0.5 * mu and abs(e[2]) / prm[P_JZ] < 0.5 * mw
+                and accept_prediction(d, d1, d2)):
+            y[:] = p
+            break
+        p1[:] = p
+        d2 = d1
+        d1 = d
+    return k
