@@ -28,7 +28,11 @@ from .layout import (B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F
 from .periodic import NEWTON_MAXIT, TRANSIENT_TOL, accept_prediction, fin_cycle_table
 from .step import body_rhs
 
-__all__ = ["replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body", "transient_turn",
+#: the turning Newton starts from the state after this many of the protocol's cycles (fewer
+#: where the protocol has fewer; 3 at least): 4-5 iterations instead of 6-7 from 3 cycles
+NEWTON_WARM = 15
+
+__all__ = ["NEWTON_WARM", "replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body", "transient_turn",
            "turn_margins"]
 
 
@@ -282,9 +286,13 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
     x = Y0[:3].copy()
     y = x.copy()
     J = np.zeros((3, 3))
-    for _ in range(3):           # a few cycles from the start for the initial guess
+    # the initial guess: the state after a few cycles from the start -- up to NEWTON_WARM of
+    # the protocol's own (the transient replay below starts from there: they cost nothing more
+    # where the transient is replayed), at least 3
+    nw = max(3, min(NEWTON_WARM, K))
+    for _ in range(nw):
         replay_turn(x, tab, ns, prm, False, J, Ds, A)
-    x3 = x.copy()                # (the transient's first cycles: reused below)
+    xw = x.copy()
     scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
     ok = False
     it = 0
@@ -338,7 +346,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
         out[R_PATH] = PATH_STEADY
         out[R_REPLAY] = 0
         return
-    k = transient_turn(y, Y0, x3, x, J, ok and extrapolate, tab, ns, prm, K, scale, Ds, A)
+    k = transient_turn(y, Y0, xw, nw, x, J, ok and extrapolate, tab, ns, prm, K, scale, Ds, A)
     out[R_REPLAY] = k
     psi_w = 0.0
     arc_w = 0.0
@@ -353,16 +361,17 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
 
 
 @kernel
-def transient_turn(y, Y0, x3, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
-    """The momenta at the window start, into ``y``, from rest (``Y0``; ``x3``: after 3 cycles)
+def transient_turn(y, Y0, xw, nw, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
+    """The momenta at the window start, into ``y``, from rest (``Y0``; ``xw``: after ``nw``
+    cycles)
     over ``K`` cycles: replayed, or with ``extrap`` predicted by the linearised map at the fixed
     point ``xs`` (Jacobian ``J``) once the prediction has converged (:mod:`.periodic` notes).
     Returns the cycles replayed."""
     y[:] = Y0[:3]
     k = 0
-    if K >= 3:
-        y[:] = x3                # the same cycles, bitwise
-        k = 3
+    if K >= nw:
+        y[:] = xw                # the same cycles, bitwise
+        k = nw
     if not extrap or k >= K:
         while k < K:
             replay_turn(y, tab, ns, prm, False, J, Ds, A)
