@@ -10,8 +10,12 @@ import pytest
 
 from labriform.engine.fast import layout as K
 from labriform.engine.fast import table
-from labriform.engine.fast.periodic import (EXTRAP_QMAX, EXTRAP_TOL, accept_prediction,
-                                            speed_margin)
+from labriform.engine.fast.periodic import (
+    EXTRAP_QMAX,
+    EXTRAP_TOL,
+    accept_prediction,
+    speed_margin,
+)
 from labriform.params import Gait, ModelOptions, paper_fish
 
 
@@ -54,10 +58,11 @@ def test_contact_extrapolated_transient_equals_the_full_replay():
     # contact-stopper designs of the benchmark map: the body's V changes sign inside the cycle
     # (almost no net speed); extrapolated once within the orbit's stage margins
     cols = {"freq": np.linspace(0.8, 2.8, 6), "K_S": np.geomspace(1e-5, 1e-3, 6)}
-    P, auto = _raw(cols, 6, ModelOptions(stopper="contact"), "forward", K.METHOD_AUTO)
+    _, auto = _raw(cols, 6, ModelOptions(stopper="contact"), "forward", K.METHOD_AUTO)
     _, full = _raw(cols, 6, ModelOptions(stopper="contact"), "forward", K.METHOD_REPLAY)
     rel = np.abs(auto[:, K.R_SPEED] - full[:, K.R_SPEED]) / np.abs(full[:, K.R_SPEED])
-    short = auto[:, K.R_REPLAY] < full[:, K.R_REPLAY]
+    short = auto[:, K.R_REPLAY] < full[:, K.R_REPLAY]   # (NaN: marched, no body replay)
+    assert short.sum() >= 2
     assert (rel[~short] == 0.0).all()
     assert rel.max() <= 10 * EXTRAP_TOL
 
@@ -103,3 +108,20 @@ def test_extrapolation_does_not_depend_on_the_batch(experiment):
     _, one = _raw({k: v[3:4] for k, v in cols.items()}, 1, ModelOptions(), experiment,
                   K.METHOD_AUTO)
     np.testing.assert_array_equal(whole[3], one[0])
+
+
+def test_every_map_checks_a_sample_of_its_extrapolated_transients():
+    P, opts = table.design_table(TURN, 12, fish=paper_fish("JF1"), gait=Gait(),
+                                 options=ModelOptions(), experiment="turn")
+    raw = table.run_table(P, opts)
+    worst = table.check_transients(P, opts, raw)
+    assert 0.0 < worst <= table.TRANSIENT_CHECK_TOL          # extrapolated, and close
+    # a sampled design's heading change 1e-5 off: the check sees it
+    k_left = P[:, K.P_K]
+    idx = np.flatnonzero(raw[:, K.R_REPLAY] < k_left)
+    bad = raw.copy()
+    bad[idx, K.R_DPSI] *= 1.0 + 1e-5
+    assert table.check_transients(P, opts, bad) > table.TRANSIENT_CHECK_TOL
+    # nothing extrapolated (the full replay): nothing to check
+    opts[K.O_METHOD] = K.METHOD_REPLAY
+    assert table.check_transients(P, opts, table.run_table(P, opts)) == 0.0

@@ -15,7 +15,8 @@ What it computes, and how:
   contact stopper: only until the linearised cycle map predicts the state at the window start to
   1e-9 of the steady state, where the map is smooth around the orbit -- the *extrapolated
   transient* of :mod:`.periodic`; ``O_METHOD = METHOD_REPLAY`` replays every transient in
-  full, the twin the tests compare with);
+  full, the twin the tests compare with, and every map replays a sample of its extrapolated
+  designs in full, :func:`check_transients`);
 * **contact stopper, anchored flow**: the fin never depends on the body, so it is marched
   from rest (with the body) one cycle at a time until its state at a cycle start repeats --
   its own periodic orbit, of the fin-beat period, the one a march from rest reaches
@@ -70,8 +71,10 @@ Modules (each one concern)
 
 from __future__ import annotations
 
-from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, design_status, design_table,
-                    evaluate_points, metrics_from_raw, run_table, supports, warmup)
+from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, check_transients,
+                    design_status, design_table, evaluate_points, metrics_from_raw, run_table,
+                    supports, warmup)
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "warmup", "STEP_SETTINGS", "CHUNK", "SERIAL_MAX"]
+           "design_status", "check_orbits", "check_transients", "warmup", "STEP_SETTINGS",
+           "CHUNK", "SERIAL_MAX"]

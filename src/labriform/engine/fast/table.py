@@ -27,7 +27,7 @@ from .drivers import run_batch, run_serial
 from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "warmup", "STEP_SETTINGS", "CHUNK"]
+           "design_status", "check_orbits", "check_transients", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -344,6 +344,38 @@ def check_orbits(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
 #: up to ~3e-4 of a metric); beyond this the map is marched instead, with a warning
 ORBIT_CHECK_TOL = 1e-3
 
+#: designs of a map whose extrapolated transient is checked against the full replay
+TRANSIENT_CHECK_SAMPLE = 3
+#: the extrapolated transient holds the window start to 1e-9 of the steady state
+#: (:data:`.periodic.EXTRAP_TOL`); a metric further than this from the full replay on the
+#: sample sends the whole map to the full replay, with a warning
+TRANSIENT_CHECK_TOL = 1e-7
+
+
+def check_transients(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
+                     sample: int = TRANSIENT_CHECK_SAMPLE) -> float:
+    """Replay in full (``METHOD_REPLAY``) a sample of the designs whose transient was
+    extrapolated (:mod:`.periodic` notes: fewer settling cycles replayed than the window start
+    needs), and return the largest relative difference of their body metrics (0 if none)."""
+    k_left = P[:, K.P_K] - np.nan_to_num(raw[:, K.R_FINCYC], nan=0.0)
+    with np.errstate(invalid="ignore"):
+        extrap = raw[:, K.R_REPLAY] < k_left
+    idx = np.flatnonzero(extrap & (P[:, K.P_OK] == 1.0))
+    if idx.size == 0:
+        return 0.0
+    pick = idx[np.unique(np.linspace(0, idx.size - 1, min(sample, idx.size)).round().astype(int))]
+    o2 = opts.copy()
+    o2[K.O_METHOD] = K.METHOD_REPLAY
+    full = run_table(P[pick], o2)
+    cols = [K.R_DPSI, K.R_ARC] if opts[K.O_EXPERIMENT] == K.EXP_TURN else [K.R_SPEED]
+    worst = 0.0
+    with np.errstate(all="ignore"):
+        for c in cols:
+            a, b = raw[pick, c], full[:, c]
+            d = np.abs(a - b) / np.maximum(np.abs(b), 1e-12)
+            worst = max(worst, float(np.max(np.where(np.isnan(d), np.inf, d))))
+    return worst
+
 
 def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
                     options: ModelOptions, experiment: str,
@@ -362,6 +394,15 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment,
                            settle=settle, n_cycles=n_cycles)
     raw = run_table(P, opts, chunk=chunk, progress=progress)
+    worst = check_transients(P, opts, raw)
+    if not worst <= TRANSIENT_CHECK_TOL:
+        import warnings
+        warnings.warn(f"the extrapolated transient differs from the full replay by {worst:.2g} "
+                      f"(relative) on a sample of this map: replaying every transient in full",
+                      RuntimeWarning, stacklevel=2)
+        opts = opts.copy()
+        opts[K.O_METHOD] = K.METHOD_REPLAY
+        raw = run_table(P, opts, chunk=chunk)
     if options.stopper == "contact" and options.flow == "anchored" and experiment != "anchored":
         worst = check_orbits(P, opts, raw)
         if not worst <= ORBIT_CHECK_TOL:
