@@ -267,6 +267,18 @@ for id, argv, needles in (
 add("sensitivity-var-missing", ["sensitivity", "--metric", "speed_m_s"], "--var")
 add("sensitivity-metric-missing", ["sensitivity", "--var", "freq=1:2"], "--metric")
 
+# ---------------------------------------------------------------- control (issue 11)
+for id, argv, needles in (
+        ("task", ["--task", "fly"], ("--task", "'fly'", "waypoint")),
+        ("controller", ["--controller", "lqr"], ("--controller", "'lqr'", "pd")),
+        ("seed-negative", ["--seed", "-1"], ("--seed -1", ">= 0")),
+        ("seed-text", ["--seed", "abc"], ("--seed", "'abc'")),
+        ("seed-float", ["--seed", "1e99"], ("--seed", "'1e99'")),
+        ("plot-suffix", ["--plot", "{d}/track.txt"], ("--plot", "'.txt'")),
+        ("plot-nofolder", ["--plot", "{d}/no/track.png"], ("--plot", "does not exist")),
+        ("json-value", ["--json=1"], ("--json",))):
+    add(f"control-{id}", ["control"] + list(argv), *needles)
+
 # ---------------------------------------------------------------- reproduce
 add("reproduce-out-missing", ["reproduce"], "--out")
 add("reproduce-out-file", ["reproduce", "--quick", "--out", "{ok.toml}"], "--out", "is a file",
