@@ -152,3 +152,25 @@ def test_constant_command_reproduces_reference_forward():
     x1 = sim.pose[0, 0]
     sim.advance(t2 - t1)
     assert (sim.pose[0, 0] - x1) / (t2 - t1) == pytest.approx(ref, rel=2e-3)
+
+
+@pytest.mark.slow
+def test_constant_command_reproduces_reference_turn():
+    """The left fin beating, the right resting, from a reset over the experiments' protocol
+    reproduces the reference path's turning experiment (section 4.2): radius and period within
+    the fast engine's 0.5 %."""
+    from labriform import metrics as mt
+    from labriform.experiments import turn
+    from labriform.params import Gait
+    ref = turn(Fish(), Gait(2.0), keep_series=False).metrics()
+    sim = Simulation(n=1)
+    sim.command(2.0, D(25), 1.0, rest=[[False, True]])
+    t1, t2 = mt.measurement_window(0.5)
+    sim.advance(t1)
+    psi1, a1 = sim.pose[0, 2], sim.path_length[0]
+    sim.advance(t2 - t1)
+    dpsi, arc = sim.pose[0, 2] - psi1, sim.path_length[0] - a1
+    assert float(mt.turning_radius(arc, dpsi)) == pytest.approx(ref["turning_radius_m"],
+                                                                rel=5e-3)
+    assert float(mt.turning_period(dpsi, t2 - t1)) == pytest.approx(ref["turning_period_s"],
+                                                                    rel=5e-3)
