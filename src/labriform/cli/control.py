@@ -55,6 +55,14 @@ def run(args) -> int:
                              "'labriform[control]'") from None
     from ..control.controllers import make_controller
     from ..control.evaluate import make_env, run_episode
+    from ..engine.fast.warm import ensure_compiled
+    from .simulation import _announce_compile
+    # a fresh install compiles the stepping kernels once (~40 s): say so, with progress
+    stop = _announce_compile()
+    try:
+        ensure_compiled("stepping")
+    finally:
+        stop()
     env = make_env(args.task)
     if args.controller == "pd":
         controller = make_controller(env)
