@@ -24,6 +24,8 @@ What it computes, and how:
   above. Where the fin does not repeat its cycle in time (subharmonic, quasi-periodic or slow
   fins) the whole protocol is marched; every map checks a sample against the march
   (:func:`check_orbits`);
+* **an ambient current** (DESIGN §7 item 5: it breaks the straight-line symmetry the
+  shortcuts use): marched, as below, with the body's momenta relative to the water;
 * **relative flow**, or a fin not on its orbit: fins and body are marched together through the
   whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
   fixed-step exponential integrator and event handling.
@@ -67,6 +69,9 @@ Modules (each one concern)
     fins and body marched together through the protocol.
 :mod:`.drivers`
     ``run_design``, ``run_batch`` (parallel), ``run_serial``.
+:mod:`.stepping`
+    the closed-loop simulation of :mod:`labriform.control`: any number of fish advanced by a
+    control period, each fin on its own commanded servo schedule (:mod:`labriform.servo`).
 """
 
 from __future__ import annotations
