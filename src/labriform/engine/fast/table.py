@@ -394,25 +394,25 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment,
                            settle=settle, n_cycles=n_cycles)
     raw = run_table(P, opts, chunk=chunk, progress=progress)
-    worst = check_transients(P, opts, raw)
-    if not worst <= TRANSIENT_CHECK_TOL:
+
+    def fall_back(worst, tol, what, method):
+        # a shortcut that a sampled full run contradicts is not used for this map
+        nonlocal opts, raw
+        if worst <= tol:
+            return
         import warnings
-        warnings.warn(f"the extrapolated transient differs from the full replay by {worst:.2g} "
-                      f"(relative) on a sample of this map: replaying every transient in full",
-                      RuntimeWarning, stacklevel=2)
+        warnings.warn(f"the {what} differs from the full run by {worst:.2g} (relative) on a "
+                      f"sample of this map: running every design in full", RuntimeWarning,
+                      stacklevel=3)
         opts = opts.copy()
-        opts[K.O_METHOD] = K.METHOD_REPLAY
+        opts[K.O_METHOD] = method
         raw = run_table(P, opts, chunk=chunk)
+
+    fall_back(check_transients(P, opts, raw), TRANSIENT_CHECK_TOL, "extrapolated transient",
+              K.METHOD_REPLAY)
     if options.stopper == "contact" and options.flow == "anchored" and experiment != "anchored":
-        worst = check_orbits(P, opts, raw)
-        if not worst <= ORBIT_CHECK_TOL:
-            import warnings
-            warnings.warn(f"the contact stopper's fin-orbit shortcut differs from the march by "
-                          f"{worst:.2g} (relative) on a sample of this map: marching every design",
-                          RuntimeWarning, stacklevel=2)
-            opts = opts.copy()
-            opts[K.O_METHOD] = K.METHOD_INTEGRATE
-            raw = run_table(P, opts, chunk=chunk)
+        fall_back(check_orbits(P, opts, raw), ORBIT_CHECK_TOL,
+                  "contact stopper's fin-orbit shortcut", K.METHOD_INTEGRATE)
     length = cols.get("length")
     length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
               else np.full(n, fish.body.length))
