@@ -125,3 +125,18 @@ def test_every_map_checks_a_sample_of_its_extrapolated_transients():
     # nothing extrapolated (the full replay): nothing to check
     opts[K.O_METHOD] = K.METHOD_REPLAY
     assert table.check_transients(P, opts, table.run_table(P, opts)) == 0.0
+
+
+def test_a_map_whose_sample_disagrees_is_run_in_full(monkeypatch):
+    """The fall-back of :func:`table.evaluate_points`: a sampled check above its tolerance
+    warns and reruns the whole map with every transient replayed."""
+    kw = dict(fish=paper_fish("JF1"), gait=Gait(), options=ModelOptions(), experiment="turn")
+    P, opts = table.design_table(TURN, 12, **kw)
+    opts[K.O_METHOD] = K.METHOD_REPLAY
+    full = table.metrics_from_raw(table.run_table(P, opts), P, "turn", np.full(12, 0.15))
+    monkeypatch.setattr(table, "check_transients", lambda *a: 1.0)
+    with pytest.warns(RuntimeWarning, match="extrapolated transient differs"):
+        out = table.evaluate_points(TURN, 12, **kw)
+    assert "turning_radius_m" in full
+    for name, v in full.items():
+        np.testing.assert_array_equal(out[name], v)
