@@ -120,15 +120,38 @@ def _restore_sigint(previous) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``labriform`` console script; returns the exit status."""
+    """Entry point of the ``labriform`` console script; returns the exit status.
+
+    Run as the process (``argv`` None: the console script, ``python -m labriform``), an
+    interrupted command ends the process at once after its one line (:func:`_exit_now`).
+    """
     watcher, previous = None, None
     try:
         watcher, previous = _watch_sigint()
-        return _main(argv, watcher)
+        status = _main(argv, watcher)
     except KeyboardInterrupt:  # before _main's own guard: while installing the watcher
-        return _interrupted()
+        status = _interrupted()
     finally:
         _restore_sigint(previous)
+    if status == EXIT_INTERRUPT and argv is None:
+        _exit_now(status)
+    return status
+
+
+def _exit_now(status: int) -> None:
+    """Flush and leave without the interpreter's shutdown. Why: a library's worker threads can
+    still be busy when Ctrl-C lands (zarr's I/O loop in the middle of a block write), and at
+    shutdown they print tracebacks (``cannot schedule new futures after shutdown``) after the
+    one line. Skipping it loses nothing a finished command made: the store's blocks, done
+    markers and manifest are written atomically (a temporary file renamed into place), as a
+    SIGKILL needs; an output the command was still writing is unfinished either way."""
+    import os
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
 
 
 def _main(argv, watcher) -> int:
