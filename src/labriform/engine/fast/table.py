@@ -309,6 +309,16 @@ def design_status(raw: np.ndarray, P: np.ndarray, experiment: str) -> np.ndarray
 ORBIT_CHECK_SAMPLE = 3
 
 
+def _rerun_sample(P: np.ndarray, opts: np.ndarray, idx: np.ndarray, sample: int,
+                  method: int) -> tuple[np.ndarray, np.ndarray]:
+    """``sample`` of the designs ``idx`` (evenly spread over them) rerun under ``method``:
+    ``(their indices, their raw outputs)``."""
+    pick = idx[np.unique(np.linspace(0, idx.size - 1, min(sample, idx.size)).round().astype(int))]
+    o2 = opts.copy()
+    o2[K.O_METHOD] = method
+    return pick, run_table(P[pick], o2)
+
+
 def check_orbits(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
                  sample: int = ORBIT_CHECK_SAMPLE) -> float:
     """March a sample of the designs the fin-orbit shortcut (:mod:`.orbit`) solved, and return
@@ -320,10 +330,7 @@ def check_orbits(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
     idx = np.flatnonzero(np.isfinite(raw[:, K.R_FINCYC]) & (P[:, K.P_OK] == 1.0))
     if idx.size == 0:
         return 0.0
-    pick = idx[np.unique(np.linspace(0, idx.size - 1, min(sample, idx.size)).round().astype(int))]
-    o2 = opts.copy()
-    o2[K.O_METHOD] = K.METHOD_INTEGRATE
-    march = run_table(P[pick], o2)
+    pick, march = _rerun_sample(P, opts, idx, sample, K.METHOD_INTEGRATE)
     worst = 0.0
     turn = opts[K.O_EXPERIMENT] == K.EXP_TURN
     cols = [K.R_DPSI, K.R_ARC] if turn else [K.R_SPEED]
@@ -363,10 +370,7 @@ def check_transients(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
     idx = np.flatnonzero(extrap & (P[:, K.P_OK] == 1.0))
     if idx.size == 0:
         return 0.0
-    pick = idx[np.unique(np.linspace(0, idx.size - 1, min(sample, idx.size)).round().astype(int))]
-    o2 = opts.copy()
-    o2[K.O_METHOD] = K.METHOD_REPLAY
-    full = run_table(P[pick], o2)
+    pick, full = _rerun_sample(P, opts, idx, sample, K.METHOD_REPLAY)
     cols = [K.R_DPSI, K.R_ARC] if opts[K.O_EXPERIMENT] == K.EXP_TURN else [K.R_SPEED]
     worst = 0.0
     with np.errstate(all="ignore"):
