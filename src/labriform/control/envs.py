@@ -79,7 +79,22 @@ def render_fish(batch: TaskBatch, i: int) -> np.ndarray:
                  body_length=batch.fish.body.length, **kw)
 
 
-class LabriformEnv(Env):
+class BatchViews:
+    """What a single and a vector environment show of their :class:`TaskBatch` (``_batch``)."""
+
+    @property
+    def task(self):
+        """The task object: every fish's targets (e.g. ``task.waypoints[i]``, ``i = 0`` for a
+        single environment)."""
+        return self._batch.task
+
+    @property
+    def simulation(self):
+        """The underlying :class:`labriform.control.Simulation` (one fish per environment)."""
+        return self._batch.sim
+
+
+class LabriformEnv(BatchViews, Env):
     """One fish of a task (``task_name``); see the module docstring for the spaces and info.
 
     Parameters: ``render_mode`` (None or "rgb_array"), ``fish`` / ``options`` (the model;
@@ -99,16 +114,6 @@ class LabriformEnv(Env):
         self.observation_space, self.action_space = spaces_of(self._batch)
         self.obs_names = self._batch.task.obs_names
         self._needs_reset = True
-
-    @property
-    def task(self):
-        """The task object (targets of this fish: e.g. ``task.waypoints[0]``)."""
-        return self._batch.task
-
-    @property
-    def simulation(self):
-        """The underlying :class:`labriform.control.Simulation` (one fish)."""
-        return self._batch.sim
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -25,13 +25,13 @@ from gymnasium.vector.utils import batch_space
 from ..params import ParameterError
 from .actions import check_actions
 from .batch import TaskBatch
-from .envs import RENDER_MODES, check_render_mode, render_fish, spaces_of
+from .envs import RENDER_MODES, BatchViews, check_render_mode, render_fish, spaces_of
 from .registration import register_envs
 
 __all__ = ["LabriformVectorEnv", "HeadingVectorEnv", "WaypointVectorEnv", "StationVectorEnv"]
 
 
-class LabriformVectorEnv(VectorEnv):
+class LabriformVectorEnv(BatchViews, VectorEnv):
     """``num_envs`` fish of a task (``task_name``) stepped together; see the module docstring.
 
     The keyword parameters are the single environment's (:class:`.envs.LabriformEnv`)."""
@@ -58,16 +58,6 @@ class LabriformVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._prev_done = np.zeros(self.num_envs, dtype=bool)
         self._needs_reset = True
-
-    @property
-    def task(self):
-        """The task object (all sub-environments' targets, e.g. ``task.waypoints[i]``)."""
-        return self._batch.task
-
-    @property
-    def simulation(self):
-        """The underlying :class:`labriform.control.Simulation` (``num_envs`` fish)."""
-        return self._batch.sim
 
     def _seeds(self, seed) -> list:
         n = self.num_envs
