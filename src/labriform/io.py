@@ -10,6 +10,10 @@ names its unit (``freq_hz``, ``amplitude_deg``, ``max_feathering_deg``,
 
     [fin]                    # any field of labriform.params.Fin
     S = 0.035
+    planform = "trapezoid"   # rectangle (C), trapezoid (C_root, C_tip), ellipse (C_root),
+    C_root = 0.025           # or table: chord_table = [[0.0, 0.02], [0.035, 0.01]] (s, c) [m]
+    C_tip = 0.012            # (DESIGN §7 item 1); areal_density [kg/m^2]; E_f [Pa], h_f [m],
+                             # kappa_f [s] for a segmented fin (option fin_segments)
 
     [fluid]                  # rho [kg/m^3]; an ambient current [U_x, U_y] [m/s], world frame
     rho = 1000.0             # (DESIGN §7 item 5; Fluid.current_x, current_y)
@@ -52,7 +56,7 @@ import numpy as np
 import xarray as xr
 
 from .designspace import bound, check_value, format_value
-from .params import (JOINTS, OPTION_CHOICES, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
+from .params import (JOINTS, OPTION_CHOICES, PLANFORMS, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
                      ModelOptions, ParameterError, RigidJoint, joint_preset, paper_fish)
 from .uncertainty import ParameterUncertainty, UncertaintyError
 
@@ -105,6 +109,54 @@ def _current(where: str, value) -> dict[str, float]:
                              f"array of two numbers [U_x, U_y] (world frame), each "
                              f"{b.range_text()}")
     return dict(zip(_CURRENT_FIELDS, (float(v) for v in value)))
+
+
+#: the [fin] keys that belong to one planform only (DESIGN §7 item 1)
+_PLANFORM_KEYS = {"C": ("rectangle",), "C_root": ("trapezoid", "ellipse"),
+                  "C_tip": ("trapezoid",), "chord_table": ("table",)}
+
+
+def _check_planform_keys(where: str, sec: dict, planform: str) -> None:
+    """Refuse a [fin] key that the planform does not use (a chord given and silently ignored)."""
+    for k, owners in _PLANFORM_KEYS.items():
+        if k in sec and planform not in owners:
+            raise ParameterError(f"{where}: {k} in [fin] is invalid with planform = "
+                                 f"{planform!r}: it applies to planform "
+                                 f"{' or '.join(repr(o) for o in owners)} only")
+    if planform == "table" and "chord_table" not in sec:
+        raise ParameterError(f"{where}: planform = 'table' in [fin] needs chord_table = "
+                             "[[s, c], ...] [m], spanning s = 0 to S")
+
+
+def _choice(where: str, section: str, key: str, value, choices) -> str:
+    if not isinstance(value, str) or value.strip() not in choices:
+        raise ParameterError(f"{where}: {key} = {format_value(value)} in [{section}] is "
+                             f"invalid: valid choices are {', '.join(choices)}")
+    return value.strip()
+
+
+#: the most points of a chord table (a hand-made planform has tens)
+MAX_CHORD_POINTS = 1000
+
+
+def _chord_table(where: str, value) -> tuple:
+    """``[fin] chord_table = [[s, c], ...]`` [m]: at least two pairs of numbers (never text or
+    booleans), s strictly increasing from 0 to S, each c in its bounds (checked against S by
+    :class:`labriform.params.Fin`)."""
+    def bad(why):
+        return ParameterError(f"{where}: chord_table = {format_value(value)} in [fin] is "
+                              f"invalid: {why}")
+    if not isinstance(value, list) or not 2 <= len(value) <= MAX_CHORD_POINTS:
+        raise bad(f"must be an array of 2 to {MAX_CHORD_POINTS} [s, c] pairs [m]")
+    for k, pt in enumerate(value):
+        if not (isinstance(pt, list) and len(pt) == 2 and all(_is_number(v) for v in pt)):
+            raise bad(f"point {k + 1} = {format_value(pt)} must be a pair of numbers [s, c] [m]")
+        c = float(pt[1])
+        b = bound("C_tip")
+        if not bool(b.mask(c)):
+            raise ParameterError(f"{where}: chord_table c = {pt[1]!r} (point {k + 1}) in [fin] "
+                                 f"is invalid: must be {b.range_text()}")
+    return tuple((float(a), float(c)) for a, c in value)
 
 
 def _is_none(value) -> bool:
@@ -253,10 +305,21 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
                                      f"{', '.join(sorted(valid))}")
             if section == "fluid" and k == "current":
                 vals.update(_current(where, v))
+            elif section == "fin" and k == "planform":
+                vals[k] = _choice(where, "fin", k, v, PLANFORMS)
+            elif section == "fin" and k == "chord_table":
+                vals[k] = _chord_table(where, v)
             else:
                 vals[k] = _number(where, k, v)
+        if section == "fin":
+            _check_planform_keys(where, sec, vals.get("planform", fish.fin.planform))
         if vals:
-            fish = replace(fish, **{section: replace(getattr(fish, section), **vals)})
+            try:
+                part = replace(getattr(fish, section), **vals)
+            except ParameterError as e:  # a check across keys (the chord table against S)
+                raise ParameterError(f"{where}: {str(e).replace(cls.__name__ + '.', '')} "
+                                     f"(in [{section}])") from None
+            fish = replace(fish, **{section: part})
     if isinstance(jsec, dict):
         valid = ("K_D", "K_S", "max_feathering_deg", "name", "preset", "type")
         for k in jsec:
@@ -350,6 +413,8 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
 
 
 def _toml_value(v) -> str:
+    if isinstance(v, tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
@@ -368,7 +433,8 @@ def dump_config(fish: Fish, gait: Gait | None = None, options: ModelOptions | No
         obj = getattr(fish, section)
         lines.append(f"\n[{section}]")
         lines += [f"{f.name} = {_toml_value(getattr(obj, f.name))}" for f in fields(obj)
-                  if f.name not in _CURRENT_FIELDS]
+                  if f.name not in _CURRENT_FIELDS and (
+                      section != "fin" or obj.planform in _PLANFORM_KEYS.get(f.name, (obj.planform,)))]
         if section == "fluid":
             lines.append(f"current = [{_toml_value(obj.current_x)}, "
                          f"{_toml_value(obj.current_y)}]")

@@ -19,6 +19,7 @@ from . import flexure
 
 __all__ = [
     "ParameterError",
+    "PLANFORMS",
     "Fluid",
     "Body",
     "Fin",
@@ -33,6 +34,7 @@ __all__ = [
     "paper_fish",
     "PARAMETER_NAMES",
     "OPTION_CHOICES",
+    "MAX_FIN_SEGMENTS",
 ]
 
 
@@ -154,9 +156,30 @@ class Body:
                                        self.added_inertia_z)
 
 
+#: the fin planforms of DESIGN §7 item 1 (``rectangle`` is the paper's fin)
+PLANFORMS = ("rectangle", "trapezoid", "ellipse", "table")
+
+
 @dataclass(frozen=True)
 class Fin:
-    """A rigid rectangular pectoral fin on its servo arm (Table 1, figs 4–5)."""
+    """A pectoral fin on its servo arm: the paper's rigid rectangle (Table 1, figs 4–5) by default.
+
+    Planform (DESIGN §7 item 1): ``planform`` is ``"rectangle"`` (chord ``C``, the paper),
+    ``"trapezoid"`` (chord ``C_root`` at the root s = 0 to ``C_tip`` at the tip s = S,
+    linearly), ``"ellipse"`` (``c = C_root sqrt(1 - (s/S)^2)``) or ``"table"`` (piecewise-linear
+    through the ``(s, c)`` points of ``chord_table``, which must start at s = 0 and end at
+    s = S). The chord runs from the span (feathering) axis to the free edge. ``C`` is used by
+    the rectangle only; ``C_root``/``C_tip`` by the planforms that name them.
+
+    Mass: ``m_p`` and ``I_p`` are *effective* values, the solid fin plus the water it carries
+    (the paper, section 3.2), unless ``areal_density`` [kg/m^2] is given (> 0): then
+    ``m_p = sigma A + m_a`` and ``I_p = sigma int c^3/3 ds + I_a`` with the strip-theory added
+    mass and inertia (:func:`labriform.planform.effective_mass`).
+
+    Flexibility (DESIGN §7 item 4, used only with ``fin_segments >= 1``): Young's modulus
+    ``E_f`` [Pa], thickness ``h_f`` [m] and the material damping time ``kappa_f`` [s]
+    (hinge damping = ``kappa_f`` x hinge stiffness); defaults: the paper's polypropylene fin.
+    """
 
     S: float = 0.035  # m — span length, Table 1
     C: float = 0.02  # m — chord (depth), Table 1
@@ -164,11 +187,74 @@ class Fin:
     m_p: float = 0.0166  # kg — effective mass (fin + added mass), Table 1
     I_p: float = 3.32e-6  # kg m^2 — effective feathering inertia, Table 1 (printed "kg m^-2")
     C_n_max: float = 3.4  # 1 — normal-force coefficient at 90 deg, section 3.1 (after [41])
+    planform: str = "rectangle"  # DESIGN §7 item 1: one of PLANFORMS
+    C_root: float = 0.02  # m — root chord (trapezoid, ellipse)
+    C_tip: float = 0.02  # m — tip chord (trapezoid); 0 is a triangle
+    chord_table: tuple = ()  # ((s, c), ...) [m] — piecewise-linear chord (table)
+    areal_density: float = 0.0  # kg/m^2 — solid plate's sigma; 0: m_p, I_p as given
+    E_f: float = 2.0e9  # Pa — fin Young's modulus (polypropylene), DESIGN §7 item 4
+    h_f: float = 5.0e-4  # m — fin thickness (the paper's 0.5 mm sheet)
+    kappa_f: float = 5.0e-4  # s — fin material damping time (hinge damping / stiffness)
 
     def __post_init__(self) -> None:
         _validate_positive(self, {"S": "m", "C": "m", "l1": "m", "m_p": "kg", "I_p": "kg m^2",
-                                  "C_n_max": "1"})
+                                  "C_n_max": "1", "C_root": "m", "E_f": "Pa", "h_f": "m"})
         _check("Fin", "l1", self.l1, lo=0.0, lo_open=False, unit="m")
+        _check("Fin", "C_tip", self.C_tip, lo=0.0, lo_open=False, unit="m")
+        _check("Fin", "areal_density", self.areal_density, lo=0.0, lo_open=False, unit="kg/m^2")
+        _check("Fin", "kappa_f", self.kappa_f, lo=0.0, lo_open=False, unit="s")
+        if self.planform not in PLANFORMS:
+            raise ParameterError(f"Fin.planform = {self.planform!r} is invalid: valid choices "
+                                 f"are {', '.join(PLANFORMS)}")
+        object.__setattr__(self, "chord_table", _chord_table(self.chord_table, self.S,
+                                                             self.planform == "table"))
+
+    @property
+    def root_chord(self) -> float:
+        """The chord at the root s = 0 [m]."""
+        if self.planform == "rectangle":
+            return self.C
+        if self.planform == "table":
+            return float(self.chord_table[0][1])
+        return self.C_root
+
+
+def _chord_table(table, S: float, required: bool) -> tuple:
+    """``chord_table`` as a tuple of ``(s, c)`` float pairs, checked (DESIGN §7 item 1)."""
+    if table is None or (hasattr(table, "__len__") and len(table) == 0):
+        if required:
+            raise ParameterError("Fin.chord_table = () is invalid: planform 'table' needs at "
+                                 "least two (s, c) points spanning [0, S]")
+        return ()
+    try:
+        pts = tuple((float(a), float(b)) for a, b in table)
+    except (TypeError, ValueError):
+        raise ParameterError(f"Fin.chord_table = {table!r} is invalid: must be a sequence of "
+                             "(s, c) pairs of numbers [m]") from None
+    if len(pts) < 2:
+        raise ParameterError(f"Fin.chord_table has {len(pts)} point: needs at least two (s, c) "
+                             "points spanning [0, S]")
+    s = [a for a, _ in pts]
+    c = [b for _, b in pts]
+    if not all(math.isfinite(v) for v in s + c):
+        raise ParameterError(f"Fin.chord_table = {pts!r} is invalid: every s and c must be finite")
+    for k in range(1, len(s)):
+        if not s[k] > s[k - 1]:
+            raise ParameterError(f"Fin.chord_table s = {s[k]!r} (point {k + 1}) is invalid: s "
+                                 f"must be strictly increasing (previous s = {s[k - 1]!r} m)")
+    tol = 1e-9 * S
+    if abs(s[0]) > tol or abs(s[-1] - S) > tol:
+        raise ParameterError(f"Fin.chord_table spans [{s[0]!r}, {s[-1]!r}] m: must span "
+                             f"[0, S] = [0, {S!r}] m")
+    for k, ck in enumerate(c):
+        if ck < 0:
+            raise ParameterError(f"Fin.chord_table c = {ck!r} (point {k + 1}) is invalid: must "
+                                 "be >= 0 (m)")
+    if max(c) <= 0:
+        raise ParameterError("Fin.chord_table is invalid: every chord is 0 (the fin has no area)")
+    # the ends exactly at 0 and S, so the pieces tile the span
+    pts = ((0.0, c[0]),) + pts[1:-1] + ((float(S), c[-1]),)
+    return pts
 
 
 @dataclass(frozen=True)
@@ -302,7 +388,14 @@ OPTION_CHOICES: dict[str, tuple[str, ...]] = {
     "flow": ("anchored", "relative"),
     "body_moment": ("paper", "full"),
     "body_lift": ("auto", "paper", "crossflow"),
+    "fin_added_mass": ("none", "strip"),
+    "fin_inertia": ("auto", "paper", "full"),
 }
+
+#: the most segments of a flexible fin (DESIGN §7 item 4): the chain's mass matrix is
+#: (N + 1)^2 per fin and stage, and its stiffest bending mode ~ N^2 times the first, which sets
+#: the step; 64 is far beyond the 1 % of Euler-Bernoulli reached at N = 16
+MAX_FIN_SEGMENTS = 64
 
 
 @dataclass(frozen=True)
@@ -337,6 +430,23 @@ class ModelOptions:
     n_span, n_chord
         Gauss–Legendre points along span and chord for the blade-element integrals (eqs 7, 13,
         15); defaults chosen by the convergence study in ``tests/engine/test_convergence.py``.
+    fin_added_mass
+        DESIGN §7 item 2: ``"none"`` (default): the water the fin carries is lumped into the
+        effective ``m_p``, ``I_p`` (the paper); ``"strip"``: it is distributed by strip theory
+        (each span strip's 2-D flat-plate added mass ``rho pi c^2/4`` along the normal and the
+        added inertia ``9 rho pi c^4/128`` about the edge), and the solid fin is
+        ``m_p - m_a``, ``I_p - I_a`` (refused where either would be <= 0).
+    fin_inertia
+        DESIGN §7 item 3: ``"paper"``: eq 17 as printed (a fixed feathering axis, the inertial
+        load ``-m_p a_c`` at the area centroid); ``"full"``: the rigid fin's rotation by
+        Lagrange with the servo angle prescribed, which adds the moments the turning servo axis
+        drives (gamma_ddot, gamma_dot^2). ``"auto"`` (default) is ``"paper"`` for a rigid fin
+        and ``"full"`` for a segmented one (:meth:`resolved_fin_inertia`); ``"paper"`` with
+        segments is refused.
+    fin_segments
+        DESIGN §7 item 4: 0 (default) is the paper's rigid fin; N >= 1 a flexible fin of N rigid
+        segments joined by N bending hinges (the root one included), up to
+        :data:`MAX_FIN_SEGMENTS`.
     """
 
     stopper: StopperMode = "reset"
@@ -347,6 +457,23 @@ class ModelOptions:
     n_span: int = 8
     n_chord: int = 8
     body_lift: LiftMode = "auto"
+    fin_added_mass: Literal["none", "strip"] = "none"
+    fin_inertia: Literal["auto", "paper", "full"] = "auto"
+    fin_segments: int = 0
+
+    def resolved_fin_inertia(self) -> str:
+        """``"paper"`` or ``"full"``: :attr:`fin_inertia` with ``"auto"`` resolved (``"full"``
+        for a segmented fin, ``"paper"`` for the rigid one)."""
+        if self.fin_inertia != "auto":
+            return self.fin_inertia
+        return "full" if self.fin_segments > 0 else "paper"
+
+    @property
+    def paper_fin(self) -> bool:
+        """Whether the fin subsystem is the paper's (rigid, eq 17 as printed, lumped added
+        mass): the default; the other fin options (DESIGN §7 items 2-4) leave it."""
+        return (self.fin_segments == 0 and self.fin_added_mass == "none"
+                and self.resolved_fin_inertia() == "paper")
 
     def resolved_body_lift(self, fluid: "Fluid") -> str:
         """``"paper"`` or ``"crossflow"``: :attr:`body_lift` with ``"auto"`` resolved for this
@@ -377,6 +504,14 @@ class ModelOptions:
             if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= 256:
                 raise ParameterError(f"ModelOptions.{name} = {v!r} is invalid: must be an "
                                      "integer from 1 to 256")
+        v = self.fin_segments
+        if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= MAX_FIN_SEGMENTS:
+            raise ParameterError(f"ModelOptions.fin_segments = {v!r} is invalid: must be an "
+                                 f"integer from 0 to {MAX_FIN_SEGMENTS}")
+        if v > 0 and self.fin_inertia == "paper":
+            raise ParameterError("ModelOptions.fin_inertia = 'paper' is invalid with "
+                                 f"fin_segments = {v}: a segmented fin always uses the full "
+                                 "inertia (DESIGN §7 item 4); valid choices are auto, full")
 
 
 @dataclass(frozen=True)
@@ -431,7 +566,8 @@ class Fish:
 
 
 def _names(cls) -> list[str]:
-    return [f.name for f in fields(cls) if f.name not in ("name",)]
+    # the scalar (sweepable) fields: not names, choices or tables
+    return [f.name for f in fields(cls) if f.name not in ("name", "planform", "chord_table")]
 
 
 #: flat parameter name -> the Fish component that holds it

@@ -107,6 +107,17 @@ BOUNDS: dict[str, Bound] = {b.name: b for b in (
     _b("m_p", 1e-4, 10.0, "kg", "[fin]"),
     _b("I_p", 1e-9, 1.0, "kg m^2", "[fin]"),
     _b("C_n_max", 0.01, 10.0, "1", "[fin]"),
+    # planforms (DESIGN §7 item 1): chords like C (the tip may close to 0, a triangle); the
+    # areal density of a solid plate, 0 (not given: m_p, I_p as given) to 1000 kg/m^2 (12 cm
+    # of steel); the flexible fin (item 4): E_f from a soft silicone (1 kPa) to beyond steel
+    # (1e12 Pa), thickness 10 um - 10 cm, material damping time 0 - 1 s (the default 5e-4 s is
+    # a loss factor ~0.05 at the paper's fin's first bending mode)
+    _b("C_root", 1e-3, 1.0, "m", "[fin]"),
+    _b("C_tip", 0.0, 1.0, "m", "[fin]"),
+    _b("areal_density", 0.0, 1000.0, "kg/m^2", "[fin]"),
+    _b("E_f", 1e3, 1e12, "Pa", "[fin]"),
+    _b("h_f", 1e-5, 0.1, "m", "[fin]"),
+    _b("kappa_f", 0.0, 1.0, "s", "[fin]"),
     # joint. K_S 0 (a free hinge) to 1 N m/rad (ten thousand times JF1: a rigid joint for any
     # hydrodynamic moment of a fin this size), K_D 0 to 1 N m s/rad (JF4: 6.4e-3); the upper
     # stop (0, 90] deg: at 90 deg the fin lies flat, beyond it the free edge would pass the
@@ -133,6 +144,10 @@ BOUNDS: dict[str, Bound] = {b.name: b for b in (
     _b("servo_rate_limit", 0.0, 1e6 * _DEG, "rad/s", "[options]", lo_closed=False),
     _b("n_span", 1, 256, "1", "[options]", integer=True),
     _b("n_chord", 1, 256, "1", "[options]", integer=True),
+    # the flexible fin's segments (DESIGN §7 item 4): 0 is the paper's rigid fin; the chain is
+    # within 1 % of Euler-Bernoulli at 16, and its cost grows as N^3 (mass matrix) times N^2
+    # (the stiffest bending mode sets the step), so 64 caps typos (10^6 would never finish)
+    _b("fin_segments", 0, 64, "1", "[options]", integer=True),
 )}
 
 #: names the table also accepts for its entries (the gait's unit-suffixed forms)

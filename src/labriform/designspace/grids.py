@@ -149,7 +149,12 @@ def provenance(fish: Fish, gait: Gait, options: ModelOptions, experiment: str,
              "pr": gait.pr}
     for group in ("body", "fin", "fluid"):
         for k, v in asdict(getattr(fish, group)).items():
-            attrs[k] = float(v)
+            if k == "planform":
+                attrs[k] = v
+            elif k == "chord_table":  # (s, c) pairs [m], as text (attributes are flat)
+                attrs[k] = repr([list(p) for p in v])
+            else:
+                attrs[k] = float(v)
     for k in ("K_S", "K_D"):
         if hasattr(fish.joint, k):
             attrs[k] = float(getattr(fish.joint, k))
