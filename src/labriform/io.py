@@ -58,6 +58,7 @@ import xarray as xr
 from .designspace import bound, check_value, format_value
 from .params import (JOINTS, OPTION_CHOICES, PLANFORMS, Body, FeatheringJoint, Fin, Fish, Fluid, Gait, Joint,
                      ModelOptions, ParameterError, RigidJoint, joint_preset, paper_fish)
+from .planform import check_fin_options
 from .uncertainty import ParameterUncertainty, UncertaintyError
 
 __all__ = ["Config", "load_config", "parse_config", "dump_config", "write_config",
@@ -169,6 +170,23 @@ OPTION_KEYS = tuple(sorted({f.name for f in fields(ModelOptions)} | {"servo_rate
 
 def apply_option(options: ModelOptions, key: str, value, *, source: str | None = None,
                  strict: bool = False) -> ModelOptions:
+    """``options`` with one option set (see :func:`_apply_option`); a value that is valid alone
+    but not with the options already set (``fin_inertia = "paper"`` with ``fin_segments``) is
+    refused in the user's words, naming ``source``."""
+    try:
+        return _apply_option(options, key, value, source=source, strict=strict)
+    except ParameterError as e:
+        msg = str(e)
+        if not msg.startswith("ModelOptions."):
+            raise
+        pre = f"{source}: " if source else ""
+        where = " in [options]" if source else ""
+        raise ParameterError(f"{pre}option {msg.removeprefix('ModelOptions.')}"
+                             .replace(" is invalid", f"{where} is invalid", 1)) from None
+
+
+def _apply_option(options: ModelOptions, key: str, value, *, source: str | None = None,
+                  strict: bool = False) -> ModelOptions:
     """``options`` with one option set from text or a TOML value (``--option key=value``).
 
     Values are checked against :data:`labriform.designspace.BOUNDS` (messages in the user's
@@ -371,6 +389,10 @@ def parse_config(data: dict, where: str = "config", base: Config | None = None) 
         options = apply_option(options, k, v, source=where, strict=True)
         given[f"option {k}"] = v
     unc = _uncertainty(where, data["uncertainty"]) if "uncertainty" in data else base.uncertainty
+    try:  # the fin readings its mass must carry (DESIGN §7 items 2-4)
+        check_fin_options(fish.fin, fish.fluid.rho, options)
+    except ParameterError as e:
+        raise ParameterError(f"{where}: {e}") from None
     return Config(fish, gait, options, {**base.given, **given}, unc)
 
 

@@ -38,7 +38,7 @@ from .params import Fin, ParameterError
 
 __all__ = ["chord", "pieces", "quadrature", "span_rule", "span_integral", "Integrals",
            "integrals", "effective_mass", "solid_mass", "plate_distribution",
-           "locked_terms_of", "fin_centre"]
+           "locked_terms_of", "fin_centre", "check_fin_options"]
 
 #: points per piece of the rule behind :func:`span_integral` and :class:`Integrals`
 N_EXACT = 32
@@ -204,25 +204,48 @@ def solid_mass(fin: Fin, rho: float, fin_added_mass: str = "none") -> tuple[floa
     return m_p - m_a, I_p - I_a
 
 
-def plate_distribution(fin: Fin, rho: float, fin_added_mass: str = "none") -> tuple[float, float]:
+def plate_distribution(fin: Fin, rho: float, fin_added_mass: str = "none", *,
+                       segments: int = 0) -> tuple[float, float]:
     """``(sigma, I_axis)``: the areal density [kg/m^2] of the uniform plate carrying the fin's
     mass and the inertia [kg m^2] left on the feathering axis (DESIGN §7 items 3-4).
 
     The mass :func:`solid_mass` is spread uniformly over the planform, ``sigma = m / A``, and
     the excess of the inertia over that plate's, ``I - sigma int c^3/3 ds``, sits on the
-    feathering axis, so the inertia about the axis is still ``I``. Refused where the excess
-    is negative (the plate alone would exceed the fin's inertia).
+    feathering axis, so the inertia about the axis is still ``I``. The excess may be negative
+    for the rigid fin (its feathering inertia is still ``I > 0``): e.g. an effective mass
+    from ``areal_density`` with the lumped added mass, whose water spread like solid plate
+    holds more inertia about the axis than the strip's ``I_a``. A segmented fin
+    (``segments >= 1``) needs it >= 0 (a negative inertia on the root could make the chain's
+    mass matrix indefinite): refused with a :class:`ParameterError` otherwise.
     """
     m, I = solid_mass(fin, rho, fin_added_mass)
     ig = integrals(fin)
     sigma = m / ig.area
     excess = I - sigma * ig.J3
-    if excess < -1e-12 * I:
-        raise ParameterError(f"I_p = {fin.I_p!r} kg m^2 in [fin] is invalid with the full fin "
-                             f"inertia: the fin's mass spread over its planform alone has "
-                             f"{sigma * ig.J3:.4g} kg m^2 about the span axis, more than the "
-                             f"{I:.4g} kg m^2 it may carry (raise I_p or lower m_p)")
-    return sigma, max(excess, 0.0)
+    if segments > 0 and excess < -1e-12 * I:
+        if fin.areal_density > 0 and fin_added_mass != "strip":
+            raise ParameterError(
+                f"areal_density = {fin.areal_density!r} kg/m^2 in [fin] is invalid with "
+                f"fin_segments = {segments} and fin_added_mass=none: the lumped added mass "
+                "spread over the plate exceeds the fin's inertia about its span axis; use "
+                "fin_added_mass=strip (the water distributed by strip theory)")
+        raise ParameterError(f"I_p = {fin.I_p!r} kg m^2 in [fin] is invalid with "
+                             f"fin_segments = {segments}: must be >= {sigma * ig.J3:.4g} kg m^2, "
+                             f"the inertia about the span axis of the fin's mass spread over "
+                             f"its planform (raise I_p or lower m_p)")
+    return sigma, excess if segments == 0 else max(excess, 0.0)
+
+
+def check_fin_options(fin: Fin, rho: float, options) -> None:
+    """Refuse, with a :class:`ParameterError` naming the field, a fin whose mass cannot carry
+    the chosen readings: ``fin_added_mass="strip"`` needs ``m_p > m_a`` and ``I_p > I_a``
+    (:func:`solid_mass`); the full inertia (``fin_inertia="full"`` or a segmented fin) needs
+    the fin's inertia to hold at least its plate's (:func:`plate_distribution`). ``options``
+    is a :class:`labriform.params.ModelOptions`."""
+    if options.fin_added_mass == "strip":
+        solid_mass(fin, rho, "strip")
+    if options.resolved_fin_inertia() == "full":
+        plate_distribution(fin, rho, options.fin_added_mass, segments=options.fin_segments)
 
 
 def fin_centre(fin: Fin) -> tuple[float, float]:

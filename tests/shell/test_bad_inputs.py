@@ -348,7 +348,9 @@ add("identify-gait-flag", ID + ["--freq", "1"], "--freq")
 
 # ---------------------------------------------------------------- TOML files
 #: Fluid's current_x, current_y are one TOML key, [fluid] current = [U_x, U_y] (cases below)
-TOML_KEYS = {"body": [f.name for f in fields(Body)], "fin": [f.name for f in fields(Fin)],
+#: Fin's planform and chord_table are a choice and a table (cases below), not numbers
+TOML_KEYS = {"body": [f.name for f in fields(Body)],
+             "fin": [f.name for f in fields(Fin) if f.name not in ("planform", "chord_table")],
              "fluid": [f.name for f in fields(Fluid) if not f.name.startswith("current_")],
              "joint": ["K_S", "K_D"], "gait": ["freq_hz", "amplitude_deg", "pr"]}
 
@@ -418,6 +420,56 @@ toml_case("options-n_span-whole-float", "[options]\nn_span = 3.0\n", "n_span = 3
           rng("n_span"))
 toml_case("options-n_span-text", '[options]\nn_span = "8"\n', "n_span = '8'", rng("n_span"))
 toml_case("options-unknown", "[options]\ncolour = 1\n", "'colour'", "stopper")
+# your own fin (issue 10, must show 6): planforms, chord tables, the flexible fin, strip
+TAB = '[fin]\nplanform = "table"\nchord_table = '
+toml_case("fin-planform-bad", '[fin]\nplanform = "wing"\n', "planform = 'wing'", "[fin]",
+          "rectangle, trapezoid, ellipse, table")
+toml_case("fin-planform-number", "[fin]\nplanform = 3\n", "planform = 3", "valid choices")
+toml_case("fin-table-decreasing", TAB + "[[0.0, 0.02], [0.02, 0.01], [0.01, 0.01], "
+          "[0.035, 0.01]]\n", "s = 0.01 (point 3)", "strictly increasing", "[fin]")
+toml_case("fin-table-short-span", TAB + "[[0.0, 0.02], [0.03, 0.01]]\n", "[0.0, 0.03]",
+          "[0, 0.035] m")
+toml_case("fin-table-late-start", TAB + "[[0.005, 0.02], [0.035, 0.01]]\n", "[0.005, 0.035]",
+          "[0, 0.035] m")
+toml_case("fin-table-negative-chord", TAB + "[[0.0, 0.02], [0.035, -0.01]]\n",
+          "c = -0.01 (point 2)", rng("C_tip"))
+toml_case("fin-table-one-point", TAB + "[[0.0, 0.02]]\n", "chord_table", "2 to 1000")
+toml_case("fin-table-text-item", TAB + '[[0.0, "0.02"], [0.035, 0.01]]\n', "point 1",
+          "pair of numbers")
+toml_case("fin-table-not-array", TAB + "0.02\n", "chord_table = 0.02", "[s, c] pairs")
+toml_case("fin-table-nan", TAB + "[[0.0, nan], [0.035, 0.01]]\n", "c = nan (point 1)",
+          rng("C_tip"))
+toml_case("fin-table-without-table", '[fin]\nplanform = "table"\n', "planform = 'table'",
+          "needs chord_table")
+toml_case("fin-table-on-rectangle", "[fin]\nchord_table = [[0.0, 0.02], [0.035, 0.01]]\n",
+          "chord_table", "planform 'table' only")
+toml_case("fin-ctip-on-rectangle", "[fin]\nC_tip = 0.01\n", "C_tip", "'rectangle'",
+          "planform 'trapezoid' only")
+toml_case("fin-ctip-negative", '[fin]\nplanform = "trapezoid"\nC_tip = -0.005\n',
+          "C_tip = -0.005", rng("C_tip"))
+toml_case("fin-ef-zero", "[fin]\nE_f = 0.0\n", "E_f = 0.0", rng("E_f"))
+toml_case("fin-ef-negative", "[fin]\nE_f = -2e9\n", "E_f = -2000000000.0", rng("E_f"))
+toml_case("fin-segments-huge", "[options]\nfin_segments = 1000000\n", "fin_segments = 1000000",
+          rng("fin_segments"))
+toml_case("fin-segments-float", "[options]\nfin_segments = 4.5\n", "fin_segments = 4.5",
+          rng("fin_segments"))
+toml_case("fin-strip-light", '[fin]\nm_p = 0.005\n[options]\nfin_added_mass = "strip"\n',
+          "m_p = 0.005 kg", "fin_added_mass=strip", "must be >", "m_a")
+toml_case("fin-strip-inertia", '[fin]\nI_p = 1e-6\n[options]\nfin_added_mass = "strip"\n',
+          "I_p = 1e-06 kg m^2", "fin_added_mass=strip", "I_a")
+toml_case("fin-paper-inertia-segments",
+          '[options]\nfin_inertia = "paper"\nfin_segments = 4\n', "fin_inertia = 'paper'",
+          "fin_segments = 4", "auto, full")
+for v in ("-1", "1000000", "2.5", "x"):
+    add(f"swim-option-fin_segments={v}", ["swim", "--option", f"fin_segments={v}"],
+        f"fin_segments={v}", rng("fin_segments"))
+add("swim-option-fin_added_mass-bad", ["swim", "--option", "fin_added_mass=lumped"],
+    "fin_added_mass=lumped", "none, strip")
+add("swim-option-fin_inertia-bad", ["swim", "--option", "fin_inertia=rigid"],
+    "fin_inertia=rigid", "auto, paper, full")
+add("swim-option-strip-light", ["swim", "--config", "{light-fin.toml}", "--option",
+                                "fin_added_mass=strip"], "m_p = 0.005 kg", "m_a")
+FILES["light-fin.toml"] = "[fin]\nm_p = 0.005\n"
 # [uncertainty] (identify --out writes it): types, shape, symmetry, PSD, names, keys, log values
 UNC = {"names": '["C_D", "C_L"]', "log": "[true, false]", "values": "[0.5, 4.2]",
        "covariance": "[[0.01, 0.002], [0.002, 0.3]]"}
@@ -613,10 +665,17 @@ def test_config_values_at_bounds_load(tmp_path):
     lines = []
     for section, keys in TOML_KEYS.items():
         lines.append(f"[{section}]")
-        lines += [f"{k} = {dsp.bound(k).hi!r}" for k in keys]
-    (tmp_path / "hi.toml").write_text("\n".join(lines) + "\n[options]\nn_span = 256\n")
+        # the rectangle's keys here; the trapezoid's root and tip chords below
+        lines += [f"{k} = {dsp.bound(k).hi!r}" for k in keys if k not in ("C_root", "C_tip")]
+    (tmp_path / "hi.toml").write_text("\n".join(lines) + "\n[options]\nn_span = 256\n"
+                                      "fin_segments = 64\nfin_added_mass = \"strip\"\n")
     cfg = load_config(tmp_path / "hi.toml")
     assert cfg.fish.body.mass == dsp.BOUNDS["mass"].hi and cfg.options.n_span == 256
+    assert cfg.options.fin_segments == 64 and cfg.fish.fin.E_f == dsp.BOUNDS["E_f"].hi
+    (tmp_path / "trap.toml").write_text('[fin]\nplanform = "trapezoid"\nC_root = 1.0\n'
+                                        "C_tip = 0.0\n")
+    fin = load_config(tmp_path / "trap.toml").fish.fin
+    assert (fin.planform, fin.C_root, fin.C_tip) == ("trapezoid", 1.0, 0.0)
 
 
 def test_grid_values_at_bounds_accepted():

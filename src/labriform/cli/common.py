@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..designspace import EXPERIMENTS, STATUS, STATUS_CODES, bound, check_value
 from ..io import Config, apply_option, load_config
+from ..planform import check_fin_options
 from ..params import JOINTS, Gait, ModelOptions, ParameterError, joint_preset, paper_fish
 
 __all__ = ["UsageError", "add_design_arguments", "design_from_args", "print_metrics", "jsonable",
@@ -203,6 +204,8 @@ def design_from_args(args, *, notes=None) -> tuple:
         options = apply_option(options, k, v)
         if f"option {k}" in given:
             replaced.append(f"--option {k}={v} (was {k} = {given[f'option {k}']!r})")
+    # the fin readings its mass must carry (DESIGN §7 items 2-4), refused before any work
+    check_fin_options(fish.fin, fish.fluid.rho, options)
     if replaced:
         line = f"labriform: note: flags replace values of {config}: " + ", ".join(replaced)
         if notes is not None:
