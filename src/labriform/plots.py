@@ -274,3 +274,108 @@ def plot_episode(ep, fig=None):
                       "period 0.5 s", fontsize=8)
     ax3.legend(fontsize=7, loc="best")
     return fig
+
+
+#: the animation formats by file suffix: the matplotlib writer that makes each
+ANIMATION_WRITERS = {".gif": "pillow", ".mp4": "ffmpeg"}
+
+
+def animation_writer_available(suffix: str) -> bool:
+    """Whether the writer for an animation file suffix (:data:`ANIMATION_WRITERS`) is installed
+    (MP4 needs the ffmpeg program; GIF only Pillow)."""
+    from matplotlib import animation
+
+    name = ANIMATION_WRITERS.get(suffix.lower())
+    return name is not None and animation.writers.is_available(name)
+
+
+def fin_animation_figure(frames, dpi: float = 100.0, size=(6.4, 4.8)):
+    """A 3-D figure of the fins and its frame setter: ``(fig, show)``, where ``show(k)`` puts
+    frame ``k`` on the figure and returns its artists by fin side (``"arm"``, ``"span"``,
+    ``"outline"``, ``"hinges"``, ``"tip"`` lines, ``"surface"``) and ``"label"``.
+
+    Draws the arrays of ``frames`` (:class:`labriform.animation.Frames`: times, each fin's arm,
+    span axis, outline, hinges and tip in the body frame [m], stroke names, feathering angle
+    [rad]), shown in mm and deg; fixed camera and axis limits (``frames.limits``), equal scales.
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    mm = 1000.0
+    fig = plt.figure(figsize=size, dpi=dpi)
+    ax = fig.add_axes((0.0, 0.02, 1.0, 0.9), projection="3d")
+    (x0, x1), (y0, y1), (z0, z1) = ((mm * a, mm * b) for a, b in frames.limits)
+    ax.set(xlim=(x0, x1), ylim=(y0, y1), zlim=(z0, z1), xlabel="x forward (mm)",
+           ylabel="y left (mm)", zlabel="z up (mm)")
+    ax.set_box_aspect((x1 - x0, y1 - y0, z1 - z0), zoom=1.25)
+    ax.view_init(elev=22.0, azim=-58.0)      # a fixed camera, from behind the left fin
+    ax.tick_params(labelsize=6)
+    bases = np.array([f.base for f in frames.fins]) * mm
+    ax.plot(bases[:, 0], bases[:, 1], bases[:, 2], "ks", ms=4)
+    if len(frames.fins) > 1:                 # the body's lateral axis between the servo bases
+        ax.plot(bases[:, 0], bases[:, 1], bases[:, 2], color="0.5", lw=1, ls="--")
+    colors = {"left": "C0", "right": "C3"}
+    art = {}
+    for f in frames.fins:
+        col = colors.get(f.side, "C2")
+        surf = Poly3DCollection([mm * f.outline[0]], facecolor=col, alpha=0.3, edgecolor="none")
+        ax.add_collection3d(surf)
+        art[f.side] = {
+            "surface": surf,
+            "arm": ax.plot([], [], [], color="k", lw=2.5, solid_capstyle="round")[0],
+            "outline": ax.plot([], [], [], color=col, lw=1.2)[0],
+            "span": ax.plot([], [], [], color=col, lw=2.0)[0],
+            "hinges": ax.plot([], [], [], "o", color=col, ms=2.5)[0],
+            "tip": ax.plot([], [], [], "*", color="k", ms=6)[0],
+        }
+    label = fig.text(0.02, 0.96, "", fontsize=9, va="top", family="monospace")
+    if frames.title:
+        fig.text(0.02, 0.02, frames.title, fontsize=6, va="bottom", wrap=True)
+    art["label"] = label
+
+    def show(k: int):
+        for f in frames.fins:
+            a = art[f.side]
+            for name in ("arm", "outline", "span", "hinges"):
+                q = mm * getattr(f, name)[k]
+                a[name].set_data_3d(q[:, 0], q[:, 1], q[:, 2])
+            q = mm * f.tip[k]
+            a["tip"].set_data_3d([q[0]], [q[1]], [q[2]])
+            a["surface"].set_verts([mm * f.outline[k]])
+        t = float(frames.times[k])
+        phase = (t - frames.t_start) / frames.period
+        strokes = {f.stroke[k] for f in frames.fins}
+        stroke = (f"{frames.fins[0].stroke[k]} stroke" if len(strokes) == 1 else
+                  ", ".join(f"{f.side} {f.stroke[k]}" for f in frames.fins))
+        lam = "  ".join(f"Λ{f.side[0].upper()} = {math.degrees(f.Lambda[k]):5.1f}°"
+                        for f in frames.fins)
+        label.set_text(f"t = {t:.3f} s ({phase:.2f} T0)  {stroke}\n{lam}")
+        return art
+
+    show(0)
+    return fig, show
+
+
+def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0) -> None:
+    """Write the fin animation of ``frames`` (see :func:`fin_animation_figure`) to ``path``: a
+    GIF (Pillow) or an MP4 (ffmpeg), one image per frame, ``fps`` frames per second."""
+    from pathlib import Path
+
+    from matplotlib import animation
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in ANIMATION_WRITERS:
+        raise ValueError(f"path {str(path)!r} is invalid: unknown animation format "
+                         f"{suffix or '(no suffix)'!r}; valid: gif, mp4")
+    if not animation_writer_available(suffix):
+        raise ValueError(f"path {str(path)!r} is invalid: writing {suffix} needs ffmpeg, which "
+                         "is not installed; write a .gif instead")
+    fig, show = fin_animation_figure(frames, dpi=dpi)
+    try:
+        writer = (animation.PillowWriter(fps=fps) if suffix == ".gif"
+                  else animation.FFMpegWriter(fps=fps))
+        with writer.saving(fig, str(path), dpi):
+            for k in range(frames.n_frames):
+                show(k)
+                writer.grab_frame()
+    finally:
+        plt.close(fig)

@@ -18,7 +18,7 @@ __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "EXIT_INTERRUPT", "
 
 #: the command modules, in help order
 COMMANDS = ("swim", "turn", "anchored", "sweep", "reproduce", "design", "identify", "optimize",
-            "sensitivity", "control")
+            "sensitivity", "control", "animate")
 #: exit statuses: a user error, Ctrl-C (128 + SIGINT), a closed output pipe (128 + SIGPIPE)
 EXIT_USAGE, EXIT_INTERRUPT, EXIT_PIPE = 2, 130, 141
 
