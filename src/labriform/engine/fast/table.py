@@ -43,8 +43,12 @@ _EXPERIMENTS = {name: e.code for name, e in EXPERIMENTS.items()}
 
 
 def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
-    """Whether the fast engine covers this case: every fish, option and experiment."""
-    return experiment in _EXPERIMENTS
+    """Whether the fast engine covers this case: every fish, option and experiment of the
+    paper's rigid rectangular fin (the fin options of DESIGN §7 items 1-4 run on the
+    reference path)."""
+    fin = fish.fin
+    paper_fin = fin.planform == "rectangle" and fin.areal_density == 0.0 and options.paper_fin
+    return experiment in _EXPERIMENTS and paper_fin
 
 
 # ----------------------------------------------------------------------------------------------
