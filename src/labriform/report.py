@@ -312,6 +312,65 @@ def _design_section(run, files, pngs) -> str:
     return "".join(out)
 
 
+def _reading_matrix(result) -> str:
+    """The joint findings (figs 13, 15) under each fin reading, as the option matrix."""
+    from .studies.fin import reading_findings
+    per = reading_findings(result)
+    labels = list(per)
+    first = per[labels[0]]
+    head = "".join(f"<th>{_e(lb)}</th>" for lb in labels)
+    rows = []
+    for f0 in first:
+        cells = []
+        for lb in labels:
+            f = next(x for x in per[lb] if x.key == f0.key)
+            cls = {True: "ok", False: "no", None: "na"}[f.reproduced]
+            cells.append(f'<td class="{cls}" title="{_e(f.model)}">{f.status}'
+                         f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
+        rows.append(f"<tr><td>{_e(f0.key)}</td><td>{_e(f0.paper)}</td>{''.join(cells)}</tr>")
+    return ('<div class="scroll"><table class="matrix"><thead><tr><th>#</th>'
+            "<th>the paper finds</th>" + head + "</tr></thead><tbody>" + "".join(rows)
+            + "</tbody></table></div>")
+
+
+def _fin_section(run, files, pngs) -> str:
+    keys = [k for k in ("fin_flex", "fin_taper", "fin_readings") if k in run.results]
+    if not keys:
+        why = getattr(run, "skipped", {}).get("fin", "")
+        return f"<p>(not run{': ' + _e(why) if why else ''})</p>"
+    out = [
+        "<p>The paper's section 7 names its first future work: “extend the current work to "
+        "flexible pectoral fins of different shapes”. The model's fin options (DESIGN §7 items "
+        "1–4) answer the questions below on the model's own data; every option defaults to the "
+        "paper's fin, so nothing above moved. <b>Flexible fin</b>: a chain of rigid segments "
+        "joined by bending hinges (E_f I / ds, the root's doubled), equations of motion by "
+        "Lagrange. <b>Planform</b>: trapezoids of the paper's fin area. <b>Fin readings</b>: the "
+        "paper's m_p and I_p include the water the fin carries, lumped at the fin centre; "
+        "<i>strip</i> distributes that water by strip theory along the fin's normal (the solid "
+        "fin is m_p − m_a, I_p − I_a); <i>full</i> keeps the rigid fin but writes its rotation "
+        "by Lagrange with the servo turning the feathering axis, which adds to eq 17 moments "
+        "driven by the servo's acceleration and the square of its rate (m_p (C/2) r_c γ̈ is "
+        "about 3e-4 N m at 2 Hz, several times K_S Λ); the fin readings' figure and matrix "
+        "show what that changes in speed, efficiency and the paper's joint findings. The "
+        "verdicts are the checks'.</p>",
+        _design_findings_table(getattr(run, "fin_findings", [])),
+    ]
+    anim = run.results[keys[0]].extra.get("animation_gif") if keys else None
+    if anim:
+        import base64
+        out.append('<figure id="fin-animation"><h3>The fin over one cycle</h3>'
+                   f'<img alt="animation of the fin over one cycle" '
+                   f'src="data:image/gif;base64,{base64.b64encode(anim).decode()}">'
+                   f"<figcaption>{_e(run.results[keys[0]].extra.get('animation_caption', ''))}"
+                   "</figcaption></figure>")
+    for k in keys:
+        out.append(_figure(k, run.results[k], files, pngs))
+        if k == "fin_readings":
+            out.append("<p>The joint findings of figs 13 and 15 under each fin reading:</p>"
+                       + _reading_matrix(run.results[k]))
+    return "".join(out)
+
+
 def _closing(run) -> str:
     yes = [f for f in run.findings if f.reproduced is True]
     no = [f for f in run.findings if f.reproduced is False]
@@ -346,7 +405,8 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
     """
     from .studies.common import options_text
 
-    figs = [k for k in run.results if k not in ("options", "design")]
+    figs = [k for k in run.results if k not in ("options", "design")
+            and not k.startswith("fin_")]
     nav = "".join(f'<a href="#{_e(k)}">{_e(k)}</a>' for k in figs)
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in run.timings.items() if k != "total")
     wall = run.timings.get("total", float("nan")) + run.timings.get("write", 0.0)
@@ -366,6 +426,7 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
         f"{_e(options_text(run.options))}.</p>",
         f"<nav>{nav}<a href=\"#findings\">findings</a><a href=\"#options\">model options</a>"
         f"<a href=\"#design-question\">the optimal joint</a>"
+        f"<a href=\"#your-fin\">your own fin</a>"
         f"<a href=\"#closing\">closing note</a></nav>",
         f"<p class=\"summary\">The model reproduces <b>{run.n_reproduced} of "
         f"{run.n_evaluated}</b> qualitative findings of the paper's sections 4.3–6 "
@@ -401,7 +462,9 @@ def render_report(run, *, files: dict[str, list[str]] | None = None,
         parts.append("<p>(not run)</p>")
     parts.append("<h2 id=\"design-question\">4. The paper's question: the optimal joint</h2>")
     parts.append(_design_section(run, files, pngs))
-    parts.append("<h2 id=\"closing\">5. Closing note: what the model reproduces</h2>")
+    parts.append("<h2 id=\"your-fin\">5. Beyond the paper: your own fin</h2>")
+    parts.append(_fin_section(run, files, pngs))
+    parts.append("<h2 id=\"closing\">6. Closing note: what the model reproduces</h2>")
     parts.append(_closing(run))
     parts.append("</main></body></html>")
     return "\n".join(parts)

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from .._version import __version__
-from ..params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
+from ..params import FeatheringJoint, Fish, Gait, ModelOptions, joint_preset, paper_fish
 from ..sweep import evaluate_points
 
 __all__ = ["StudyResult", "Resolution", "FULL", "QUICK", "RESOLUTIONS", "Progress",
@@ -71,6 +71,10 @@ class Resolution:
     design_budget, geometry_budget : designs the optimiser evaluates per stopper reading in the
         design study, over depth x frequency and over the full joint geometry
     design_pop : its population per generation
+    fin_moduli, fin_freqs : the fin study's flexible-fin grid, Young's modulus E_f [Pa] x
+        frequency (DESIGN §7 item 4; issue 10)
+    fin_segments : segments of the flexible fin in the fin study
+    fin_tapers : taper ratios C_tip / C_root of the fin study's trapezoids at the paper's area
     """
 
     name: str
@@ -85,6 +89,10 @@ class Resolution:
     design_budget: int = 120
     geometry_budget: int = 120
     design_pop: int = 20
+    fin_moduli: tuple[float, ...] = (2e6, 2e7, 2e8, 2e9)
+    fin_freqs: tuple[float, ...] = (1.0, 2.0)
+    fin_segments: int = 4
+    fin_tapers: tuple[float, ...] = (0.25, 1.0, 2.0)
 
     def joint_freqs(self) -> tuple[float, ...]:
         """``freqs`` with Table 2's and the validation frequencies merged in, sorted."""
@@ -103,6 +111,9 @@ FULL = Resolution(
     design_budget=600,
     geometry_budget=1000,
     design_pop=40,
+    fin_moduli=tuple(float(e) for e in np.geomspace(1e6, 1e10, 13)),
+    fin_freqs=(0.5, 1.0, 1.5, 2.0, 2.5, 3.0),
+    fin_tapers=(0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
 )
 
 QUICK = Resolution(
@@ -183,12 +194,13 @@ def _joint(j: str | FeatheringJoint) -> FeatheringJoint:
 
 def forward_by_joint(joints: Sequence[str | FeatheringJoint], freqs: Sequence[float], *,
                      options: ModelOptions | None = None, engine: str = "fast",
-                     progress: Progress | None = None) -> xr.Dataset:
+                     progress: Progress | None = None, fish: Fish | None = None) -> xr.Dataset:
     """Forward swimming of each feathering joint over fin-beat frequency (P/R = 1).
 
     ``joints`` are preset names (``"JF1"``..``"JF4"``) or :class:`FeatheringJoint` objects
     (labelled by their ``name``). One batched :func:`labriform.evaluate_points` call over every
-    (joint, frequency) pair.
+    (joint, frequency) pair. ``fish`` (default: the paper's robot) supplies everything but the
+    joint (e.g. a fin of another planform or flexibility).
 
     Returns
     -------
@@ -203,7 +215,7 @@ def forward_by_joint(joints: Sequence[str | FeatheringJoint], freqs: Sequence[fl
     ks = np.repeat([j.K_S for j in objs], freqs.size)
     kd = np.repeat([j.K_D for j in objs], freqs.size)
     ff = np.tile(freqs, len(objs))
-    flat = evaluate_points({"K_S": ks, "K_D": kd, "freq": ff}, fish=paper_fish("JF1"),
+    flat = evaluate_points({"K_S": ks, "K_D": kd, "freq": ff}, fish=fish or paper_fish("JF1"),
                            gait=Gait.from_deg(1.0, AMPLITUDE_DEG, 1.0), options=options,
                            experiment="forward", engine=engine, progress=progress)
     shape = (len(objs), freqs.size)

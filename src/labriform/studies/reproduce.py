@@ -23,10 +23,11 @@ from .._version import __version__
 from ..io import write_netcdf
 from ..params import ModelOptions
 from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,
-                     options_text)
+                     options_text, stage_progress)
 from .design import design_study
 from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
 from .figures import save
+from .fin import evaluate_fin_findings, flexibility_study, readings_study, taper_study
 from .findings import (Finding, evaluate_design_findings, evaluate_findings,
                        evaluate_option_findings)
 from .joints import fig13, fig14
@@ -39,7 +40,7 @@ __all__ = ["ReproduceRun", "Outputs", "run_all", "write_outputs", "write_table2"
 
 #: report order of the studies
 FIGURE_ORDER = ("fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15",
-                "fig16", "table2", "options", "design")
+                "fig16", "table2", "options", "design", "fin_flex", "fin_taper", "fin_readings")
 #: the computing stages, in run order: name -> what it computes
 STAGES = {
     "fig08": "rigid joint P/R = 1..5 vs. JF1",
@@ -49,6 +50,7 @@ STAGES = {
     "fig16": "efficiency map frequency x K_S (fig 16)",
     "options": "model-option comparison",
     "design": "speed–efficiency Pareto fronts of the joint, both stopper readings",
+    "fin": "your own fin: flexibility, planform, the fin's added mass and inertia",
 }
 
 #: progress callback of a whole run: (stage name, designs done, designs in the stage)
@@ -69,6 +71,8 @@ class ReproduceRun:
         Option-set label -> the joint findings evaluated on the option study's data.
     design_findings : list of Finding
         What the design study's fronts say about the optimal joint (:data:`.design_checks.CLAIMS`).
+    fin_findings : list of Finding
+        What the fin study answers (:data:`.fin.FIN_CLAIMS`).
     resolution, options, engine
         What the run used.
     timings : dict
@@ -88,6 +92,7 @@ class ReproduceRun:
     started: str = ""
     design_findings: list[Finding] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)
+    fin_findings: list[Finding] = field(default_factory=list)
 
     @property
     def n_reproduced(self) -> int:
@@ -175,18 +180,29 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
             return
         res["design"] = design_study(resolution, progress=prog("design"), **kw)
 
+    def s_fin():
+        r_ = resolution
+        n_f = len(r_.fin_freqs)
+        sizes = [len(r_.fin_moduli) * n_f + n_f + 6 * n_f, len(r_.fin_tapers) * n_f,
+                 12 * len(r_.option_freqs)]
+        for fn, p in zip((flexibility_study, taper_study, readings_study),
+                         stage_progress(prog("fin"), sizes)):
+            r = fn(resolution, progress=p, **kw)
+            res[r.key] = r
+
     for name, fn in (("fig08", s_fig08), ("joints", s_joints), ("fig09", s_fig09),
                      ("turn", s_turn), ("fig16", s_fig16), ("options", s_options),
-                     ("design", s_design)):
+                     ("design", s_design), ("fin", s_fin)):
         timed(name, fn)
     findings = evaluate_findings(res)
     option_findings = evaluate_option_findings(res)
     design_findings = evaluate_design_findings(res)
+    fin_findings = evaluate_fin_findings(res) if "fin" in stages else []
     timings["total"] = time.perf_counter() - t_all
     ordered = {k: res[k] for k in FIGURE_ORDER if k in res}
     return ReproduceRun(ordered, findings, option_findings, resolution, options, engine,
                         timings, started=started, design_findings=design_findings,
-                        skipped=skipped)
+                        skipped=skipped, fin_findings=fin_findings)
 
 
 def write_table2(result: StudyResult, path: Path) -> None:
@@ -261,5 +277,6 @@ def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
         "findings": [f.as_dict() for f in run.findings],
         "option_findings": {k: [f.as_dict() for f in v] for k, v in run.option_findings.items()},
         "design_findings": [design_verdict(f) for f in run.design_findings],
+        "fin_findings": [design_verdict(f) for f in run.fin_findings],
         "skipped": run.skipped, "timings_s": run.timings}, indent=2, ensure_ascii=False))
     return Outputs(out, files, pngs)
