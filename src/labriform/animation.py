@@ -24,10 +24,12 @@ are those of a left fin at the right fin's own (gamma, Lambda, theta), with y ->
 State between samples: the series holds the states at its sample times (the reference path's
 dense output). A frame at a sample time takes the sample exactly; between samples the angles
 are interpolated linearly, never across a stroke change (where the reset stopper sets Lambda
-to 0: a jump), so a frame just after a reset reads the held fin, not a blend; near a stroke's
-ends the two nearest samples inside the stroke extrapolate. The error is O(h^2) in the sample
-spacing h; :func:`anchored_frames` samples the run at 32 points per frame interval, which keeps
-it below 1e-4 rad for the paper's joints (``tests/analysis/test_animation.py`` measures it).
+to 0: a jump), so a frame at or just after a reset shows the held fin (the state just after
+the jump), not a blend; near a stroke's ends the two nearest samples inside the stroke
+extrapolate. The error is O(h^2) in the sample spacing h; :func:`anchored_frames` samples the
+run at 32 points per frame interval: measured against a run sampled at the frame times,
+4e-7 rad for JF1 at 2 Hz with P/R = 1.3 and 1e-6 rad for JF2 at 4 Hz (with P/R = 1 the
+frames fall on samples; ``tests/analysis/test_animation.py`` holds it below 1e-5 rad).
 """
 
 from __future__ import annotations
@@ -248,7 +250,8 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
     -------
     Frames
         Frame k at ``t_start + k T0 / n``, where ``t_start`` is the last power-stroke start
-        (of the first beating fin) whose cycle ends within the series.
+        (of the first beating fin) whose cycle ends within the series. A frame at a stroke
+        change shows the state just after it (a reset: the fin on its stopper).
     """
     n = _check_n_frames(n_frames)
     if fins not in ("left", "both"):
@@ -344,8 +347,8 @@ def anchored_frames(fish: Fish, gait: Gait, options: ModelOptions | None = None,
     which keeps the series) and return the frames of its last whole cycle.
 
     The run's output grid has :data:`SAMPLES_PER_FRAME` samples per frame interval (at least the
-    reference path's default 200 per second), so the frames' interpolation error is O(1e-6)
-    rad at 2 Hz (see the module docstring). ``solver`` keywords go to the reference path.
+    reference path's default 200 per second), so the frames' interpolation error is about
+    1e-6 rad or less (see the module docstring). ``solver`` keywords go to the reference path.
     """
     n = _check_n_frames(n_frames)
     solver.setdefault("samples_per_second", max(200.0, SAMPLES_PER_FRAME * n / gait.period))
