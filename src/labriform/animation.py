@@ -40,7 +40,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import experiments as ex
-from .kinematics import fin_frame, in_power_stroke, point_position, servo_angle, stroke_boundaries
+from .kinematics import (
+    fin_frame,
+    in_power_stroke,
+    point_position,
+    servo_angle,
+    stroke_boundaries,
+)
 from .params import Fish, Gait, ModelOptions, ParameterError
 from .planform import chord, pieces
 
@@ -71,6 +77,8 @@ class FinFrames:
     hinges : (n, N + 1, 3) the hinges r_1..r_N and the tip on the axis (rigid: root, tip) [m]
     tip : (n, 3) the tip on the span axis (s = S, c = 0) [m]; corner : (n, 3) the free edge's
     tip (s = S, c = c(S)) [m]
+    bend : (n,) the tip's bending deflection along the fin normal n, from where the rigid fin's
+    tip ``(l1 + S) m`` would be [m] (0 for the rigid fin)
     """
 
     side: str
@@ -88,6 +96,7 @@ class FinFrames:
     hinges: np.ndarray
     tip: np.ndarray
     corner: np.ndarray
+    bend: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -296,6 +305,7 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
         hinges = chain_points(sh, np.zeros_like(sh), gam, Lam, theta, fin.l1, fin.S)
         arm = chain_points(np.array([-fin.l1, 0.0]), np.zeros(2), gam, Lam,
                            np.zeros((n, 0)), fin.l1, fin.S)   # base and arm end, on m
+        bend = _bend(axis[:, -1], gam, Lam, fin.l1 + fin.S)
         base = np.array([0.0, body.c_p, 0.0])
         pts = [arm, axis, edge, hinges]
         if side == "right":                                          # mirror: y -> -y
@@ -306,9 +316,20 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
         out.append(FinFrames(side=side, base=base, gamma=gam, Lambda=Lam, theta=theta,
                              stroke=stroke, s=s, chord=c_edge, arm=arm, span=axis, edge=edge,
                              outline=outline, hinges=hinges, tip=axis[:, -1].copy(),
-                             corner=edge[:, -1].copy()))
+                             corner=edge[:, -1].copy(), bend=bend))
     return Frames(times=times, t_start=float(t_start), period=float(T0), fins=tuple(out),
                   n_segments=N, limits=_limits(out), title=title)
+
+
+def _bend(tip, gamma, Lam, R: float) -> np.ndarray:
+    """``(tip - R m) . n`` [m] per frame (left-fin coordinates, before the mirror)."""
+    out = np.empty(gamma.size)
+    for i in range(gamma.size):
+        mx, my, nx, ny, nz, *_ = fin_frame(math.cos(gamma[i]), math.sin(gamma[i]),
+                                           math.cos(Lam[i]), math.sin(Lam[i]))
+        d = tip[i] - R * np.array([mx, my, 0.0])
+        out[i] = d[0] * nx + d[1] * ny + d[2] * nz
+    return out
 
 
 def _variable(series, name: str) -> np.ndarray:

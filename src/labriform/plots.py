@@ -296,17 +296,18 @@ def fin_animation_figure(frames, dpi: float = 100.0, size=(6.4, 4.8)):
 
     Draws the arrays of ``frames`` (:class:`labriform.animation.Frames`: times, each fin's arm,
     span axis, outline, hinges and tip in the body frame [m], stroke names, feathering angle
-    [rad]), shown in mm and deg; fixed camera and axis limits (``frames.limits``), equal scales.
+    [rad], the segmented fin's tip bend [m]), shown in mm and deg; fixed camera and axis
+    limits (``frames.limits``), equal scales.
     """
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     mm = 1000.0
     fig = plt.figure(figsize=size, dpi=dpi)
-    ax = fig.add_axes((0.0, 0.02, 1.0, 0.9), projection="3d")
+    ax = fig.add_axes((0.02, 0.05, 0.96, 0.85), projection="3d")
     (x0, x1), (y0, y1), (z0, z1) = ((mm * a, mm * b) for a, b in frames.limits)
     ax.set(xlim=(x0, x1), ylim=(y0, y1), zlim=(z0, z1), xlabel="x forward (mm)",
            ylabel="y left (mm)", zlabel="z up (mm)")
-    ax.set_box_aspect((x1 - x0, y1 - y0, z1 - z0), zoom=1.25)
+    ax.set_box_aspect((x1 - x0, y1 - y0, z1 - z0), zoom=1.1)
     ax.view_init(elev=22.0, azim=-58.0)      # a fixed camera, from behind the left fin
     ax.tick_params(labelsize=6)
     bases = np.array([f.base for f in frames.fins]) * mm
@@ -347,6 +348,7 @@ def fin_animation_figure(frames, dpi: float = 100.0, size=(6.4, 4.8)):
         stroke = (f"{frames.fins[0].stroke[k]} stroke" if len(strokes) == 1 else
                   ", ".join(f"{f.side} {f.stroke[k]}" for f in frames.fins))
         lam = "  ".join(f"Λ{f.side[0].upper()} = {math.degrees(f.Lambda[k]):5.1f}°"
+                        + (f", tip bend {mm * f.bend[k]:+.2f} mm" if frames.n_segments else "")
                         for f in frames.fins)
         label.set_text(f"t = {t:.3f} s ({phase:.2f} T0)  {stroke}\n{lam}")
         return art

@@ -78,7 +78,7 @@ def real_run():
     the model's states with no interpolation."""
     fish = paper_fish("JF1")
     gait = Gait.from_deg(2.0, 25.0, 1.0)
-    res = ex.anchored(fish, gait, ModelOptions())
+    res = ex.anchored(fish, gait, ModelOptions(), samples_per_second=200.0)
     return fish, gait, res, an.fin_frames(res, fish, ModelOptions(), 20)
 
 
@@ -101,7 +101,7 @@ def synthetic_series(gait, N, *, t_end, n_samples=401, seed=0):
 
 # ------------------------------------------------------------------ must show 7: the tip
 def test_rigid_tip_drawn_is_eqs_8_10_at_the_frame_time(real_run):
-    fish, gait, res, fr = real_run
+    fish, _, res, fr = real_run
     f = fr.fin("left")
     t_s = res.series["time"].values
     lam_s = res.series["Lambda_left"].values
@@ -153,6 +153,8 @@ def test_bent_tip_is_the_chain_at_the_frame_time():
         np.testing.assert_allclose(f.corner[k], base + corner, rtol=0, atol=1e-12)
         np.testing.assert_allclose(f.theta[k], th, rtol=0, atol=1e-12)
         rigid, _ = chain_tip(g, lam_of(t), [], fish.fin.l1, fish.fin.S, 0.012)
+        _, n_k, _ = frame_8_10(g, lam_of(t))
+        assert f.bend[k] == pytest.approx(float((tip - rigid) @ n_k), abs=1e-12)
         bent += np.linalg.norm(tip - rigid) > 1e-3       # the bending shows
     assert bent == fr.n_frames
     # every hinge lies on the drawn span axis (the outline's stations include the hinges)
@@ -185,6 +187,7 @@ def test_right_fin_mirrors_the_left_real_run(real_run):
     L, R = fr.fin("left"), fr.fin("right")
     for name in ("arm", "outline", "hinges", "tip", "corner"):
         np.testing.assert_array_equal(getattr(R, name), getattr(L, name) * MIRROR)
+    assert not L.bend.any() and not R.bend.any()          # a rigid fin does not bend
     assert np.abs(L.outline[..., 1]).min() > 0.0        # the fins sit apart, off the plane
 
 
@@ -288,7 +291,7 @@ def test_a_reset_is_never_blended():
 # ------------------------------------------------------------------ the file
 def test_gif_has_the_stated_frame_count(real_run, tmp_path):
     from PIL import Image
-    fish, gait, res, _ = real_run
+    fish, _, res, _ = real_run
     fr = an.fin_frames(res, fish, ModelOptions(), 5, fins="left")
     assert [f.side for f in fr.fins] == ["left"]
     an.write_animation(fr, tmp_path / "fin.gif", dpi=25)
