@@ -259,7 +259,8 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
     -------
     Frames
         Frame k at ``t_start + k T0 / n``, where ``t_start`` is the last power-stroke start
-        (of the first beating fin) whose cycle ends within the series. A frame at a stroke
+        (of the first beating fin) whose cycle ends within the series (a series shorter than
+        that: the cycle that ends at its last sample). A frame at a stroke
         change shows the state just after it (a reset: the fin on its stopper).
     """
     n = _check_n_frames(n_frames)
@@ -277,12 +278,16 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
     t = np.asarray(series["time"].values, dtype=float)
     if t.size < 2 or not np.all(np.diff(t) > 0):
         raise ParameterError("the series' time must hold at least two increasing samples")
-    # the last whole cycle from a power-stroke start (t = k T0 - T_p / 2) inside the series
+    # the last whole cycle from a power-stroke start (t = k T0 - T_p / 2) inside the series,
+    # else the cycle that ends at the series' last sample
+    tol = 1e-12 * max(1.0, abs(t[0]))
     k = math.floor((t[-1] + 0.5 * g0.T_p) / T0 + 1e-9) - 1
     t_start = k * T0 - 0.5 * g0.T_p
-    if t_start < t[0] - 1e-12 * max(1.0, abs(t[0])):
+    if t_start < t[0] - tol:
+        t_start = float(t[-1]) - T0
+    if t_start < t[0] - tol:
         raise ParameterError(f"the series spans [{t[0]:.6g}, {t[-1]:.6g}] s: shorter than one "
-                             f"whole fin-beat cycle from a power-stroke start (T0 = {T0:.6g} s)")
+                             f"fin-beat cycle (T0 = {T0:.6g} s)")
     times = t_start + np.arange(n) * (T0 / n)
     N = int(options.fin_segments)
     fin, body = fish.fin, fish.body

@@ -308,9 +308,13 @@ def test_bad_inputs_name_the_field(real_run, tmp_path):
         an.fin_frames(res, fish, ModelOptions(), 4, fins="right")
     with pytest.raises(ParameterError, match="fin_segments = 4"):
         an.fin_frames(res, fish, ModelOptions(fin_segments=4), 4)
-    short = res.series.sel(time=slice(0.0, 0.6))
+    short = res.series.sel(time=slice(0.0, 0.45))
     with pytest.raises(ParameterError, match="shorter than one"):
         an.fin_frames(short, fish, ModelOptions(), 4)
+    # no whole cycle from a power-stroke start (the first is at -T_p / 2): the one that ends
+    # at the last sample
+    fr1 = an.fin_frames(res.series.sel(time=slice(0.0, 0.625)), fish, ModelOptions(), 5)
+    assert fr1.t_start == pytest.approx(0.125, abs=1e-12)
     with pytest.raises(ParameterError, match="keep_series"):
         an.fin_frames(ex.anchored(fish, gait, keep_series=False, n_cycles=1), fish, None, 4)
     with pytest.raises(ParameterError, match="Lambda_left"):
