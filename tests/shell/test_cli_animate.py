@@ -31,13 +31,16 @@ def test_animate_json_left_fin_and_config(tmp_path, capsys):
     cfg.write_text('[fin]\nplanform = "trapezoid"\nC_root = 0.025\nC_tip = 0.012\n')
     out = tmp_path / "left.gif"
     rc = main(["animate", "--config", str(cfg), "--freq", "2.5", "--pr", "1.5", "--fins",
-               "left", "--frames", "3", "--fps", "5", "--dpi", "20", "--out", str(out),
+               "left", "--frames", "3", "--cycles", "2", "--fps", "5", "--dpi", "20", "--out", str(out),
                "--json", "--option", "stopper=contact"])
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     info = json.loads(cap.out)
     assert info["frames"] == 3 and info["fins"] == "left" and info["path"] == str(out)
     assert info["period_s"] == pytest.approx(0.4)
+    # two cycles of 0.4 s from t = 0: the last whole one from a power-stroke start,
+    # t = 0.4 - T_p / 2 with T_p = 0.4 / 2.5
+    assert info["t_start_s"] == pytest.approx(0.4 - 0.08)
     with Image.open(out) as im:
         assert im.n_frames == 3
         assert im.info["duration"] == 200          # 5 frames per second
@@ -70,6 +73,9 @@ CASES = [
     ("frames-neg", ["--frames", "-5"], ["--frames '-5'", "2 to 1000"]),
     ("frames-fullwidth", ["--frames", "２４"], ["--frames", "2 to 1000"]),
     ("frames-twice", ["--frames", "4", "--frames", "5"], ["--frames given twice"]),
+    ("cycles-0", ["--cycles", "0"], ["--cycles '0'", "1 to 100"]),
+    ("cycles-big", ["--cycles", "101"], ["--cycles '101'", "1 to 100"]),
+    ("cycles-float", ["--cycles", "1.5"], ["--cycles '1.5'", "integer"]),
     ("fps-0", ["--fps", "0"], ["--fps '0'", "[1, 100]"]),
     ("fps-big", ["--fps", "1000"], ["--fps '1000'", "[1, 100]"]),
     ("fps-nan", ["--fps", "nan"], ["--fps 'nan'", "[1, 100]"]),

@@ -16,10 +16,11 @@ import time
 from ..params import ParameterError
 from .common import add_design_arguments, check_output_path, design_from_args
 
-__all__ = ["register", "FRAMES_RANGE", "FPS_RANGE", "DPI_RANGE", "SUFFIXES"]
+__all__ = ["register", "FRAMES_RANGE", "CYCLES_RANGE", "FPS_RANGE", "DPI_RANGE", "SUFFIXES"]
 
-#: the flags' valid ranges: frames per cycle (integers), frames per second, dots per inch
-FRAMES_RANGE, FPS_RANGE, DPI_RANGE = (2, 1000), (1.0, 100.0), (20.0, 600.0)
+#: the flags' valid ranges: frames per cycle and cycles run (integers), frames per second,
+#: dots per inch
+FRAMES_RANGE, CYCLES_RANGE, FPS_RANGE, DPI_RANGE = (2, 1000), (1, 100), (1.0, 100.0), (20.0, 600.0)
 #: the animation formats
 SUFFIXES = (".gif", ".mp4")
 
@@ -34,6 +35,11 @@ def register(subparsers) -> None:
     p.add_argument("--frames", default=None,
                    help=f"frames per cycle, an integer from {FRAMES_RANGE[0]} to "
                         f"{FRAMES_RANGE[1]} (default 24)")
+    p.add_argument("--cycles", default=None,
+                   help=f"fin-beat cycles the anchored run lasts, {CYCLES_RANGE[0]} to "
+                        f"{CYCLES_RANGE[1]}; the last one is drawn (default 5, the anchored "
+                        "experiment's: the feathering settles within them; fewer is faster "
+                        "for a slow segmented fin)")
     p.add_argument("--fps", default=None,
                    help=f"frames per second of the file, {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} "
                         "(default 12: one cycle of 24 frames in 2 s)")
@@ -73,6 +79,7 @@ def _animate(args) -> int:
     n = DEFAULT_FRAMES
     if args.frames is not None:
         n = _integer("--frames", args.frames, *FRAMES_RANGE)
+    cycles = 5 if args.cycles is None else _integer("--cycles", args.cycles, *CYCLES_RANGE)
     fps = 12.0 if args.fps is None else _number("--fps", args.fps, *FPS_RANGE)
     dpi = 100.0 if args.dpi is None else _number("--dpi", args.dpi, *DPI_RANGE)
     out = check_output_path(args.out, flag="--out", suffixes=SUFFIXES)
@@ -89,7 +96,8 @@ def _animate(args) -> int:
         print(f"labriform: note: {caveat}", file=sys.stderr)
     title = header(fish, gait, options, "anchored")
     t0 = time.perf_counter()
-    frames = animation.anchored_frames(fish, gait, options, n, fins=args.fins, title=title)
+    frames = animation.anchored_frames(fish, gait, options, n, fins=args.fins, n_cycles=cycles,
+                                       title=title)
     animation.write_animation(frames, out, fps=fps, dpi=dpi)
     took = time.perf_counter() - t0
     if args.json:
