@@ -31,8 +31,8 @@ def test_animate_json_left_fin_and_config(tmp_path, capsys):
     cfg.write_text('[fin]\nplanform = "trapezoid"\nC_root = 0.025\nC_tip = 0.012\n')
     out = tmp_path / "left.gif"
     rc = main(["animate", "--config", str(cfg), "--freq", "2.5", "--pr", "1.5", "--fins",
-               "left", "--frames", "3", "--cycles", "2", "--fps", "5", "--dpi", "20", "--out", str(out),
-               "--json", "--option", "stopper=contact"])
+               "left", "--frames", "3", "--cycles", "2", "--fps", "5", "--dpi", "20",
+               "--out", str(out), "--json", "--option", "stopper=contact"])
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     info = json.loads(cap.out)
