@@ -22,7 +22,8 @@ if TYPE_CHECKING:
     import xarray as xr
 
 __all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "plot_sensitivity",
-           "plot_episode", "new_figure"]
+           "plot_episode", "new_figure", "fin_animation_figure", "animate_fins",
+           "animation_writer_available"]
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):

@@ -716,6 +716,8 @@ def test_coverage():
     assert len({c.id for c in CASES}) == len(CASES), "case ids must be unique"
     flags = _flags(build_parser())
     for cmd, want in flags.items():
+        if cmd == "animate":  # its own corpus: tests/shell/test_cli_animate.py
+            continue
         used = set()
         for c in CASES:
             if c.argv and c.argv[0] == cmd:
