@@ -39,15 +39,28 @@ _A = {name: k for k, name in enumerate(ACCUMULATORS)}
 
 
 def series_dataset(run: ReferenceRun, attrs: dict | None = None) -> xr.Dataset:
-    """Time series of a reference run as a Dataset (SI units in each variable's attrs)."""
+    """Time series of a reference run as a Dataset (SI units in each variable's attrs).
+
+    A segmented fin (``fin_segments = N >= 1``, DESIGN §7 item 4) adds its bending angles
+    ``theta_left`` / ``theta_right`` with dims ``("time", "segment")``, segment = 1..N."""
     y = run.y
+    md = run.model
     spec = [("X", 0, "m", "world x position"), ("Y", 1, "m", "world y position"),
             ("psi", 2, "rad", "heading"), ("V_x", 3, "m/s", "surge velocity (body frame)"),
             ("V_y", 4, "m/s", "sway velocity (body frame)"), ("omega", 5, "rad/s", "yaw rate"),
-            ("Lambda_left", 6, "rad", "left fin feathering angle"),
-            ("Lambda_right", 8, "rad", "right fin feathering angle")]
+            ("Lambda_left", md.lam_index(0), "rad", "left fin feathering angle"),
+            ("Lambda_right", md.lam_index(1), "rad", "right fin feathering angle")]
     data = {name: ("time", y[:, i], {"units": u, "long_name": ln}) for name, i, u, ln in spec}
-    ds = xr.Dataset(data, coords={"time": ("time", run.t, {"units": "s"})})
+    coords = {"time": ("time", run.t, {"units": "s"})}
+    N = md.options.fin_segments
+    if N > 0:
+        for side, name in ((0, "left"), (1, "right")):
+            i = md.lam_index(side)
+            data[f"theta_{name}"] = (("time", "segment"), y[:, i + 1:i + 1 + N],
+                                     {"units": "rad", "long_name": f"{name} fin bending angles "
+                                      "(hinge k relative to segment k-1)"})
+        coords["segment"] = ("segment", np.arange(1, N + 1))
+    ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({"labriform_version": __version__, **(attrs or {})})
     return ds
 
@@ -76,6 +89,8 @@ def terms_dataset(run: ReferenceRun) -> xr.Dataset:
             return AT_LIMIT
         return FREE
 
+    md = run.model
+    lam_ix = [(md.lam_index(s), md.ldot_index(s)) for s in (0, 1)]
     n = run.t.size
     names = ("F_hp_x", "F_hp_y", "inertial_x", "F_A1_x", "F_A1_y", "fin_moment_z",
              "feather_moment", "water_power", "servo_power", "damper_power")
@@ -83,12 +98,12 @@ def terms_dataset(run: ReferenceRun) -> xr.Dataset:
     body = {k: np.zeros(n) for k in ("drag_x", "drag_y", "drag_moment")}
     for i in range(n):
         y = run.y[i]
-        modes = tuple(mode(float(y[j]), float(y[j + 1])) for j in (6, 8))
+        modes = tuple(mode(float(y[j]), float(y[k])) for j, k in lam_ix)
         tm = terms(float(run.t[i]), y, replace(run.model, modes=modes))
         for s, ft in enumerate(tm.fins):
             vals = (ft.loads.force[0], ft.loads.force[1], ft.inertial[0], ft.transmitted[0],
                     ft.transmitted[1], ft.moment, ft.loads.feather_moment,
-                    ft.loads.water_power, ft.loads.servo_power, ft.damper_power)
+                    ft.loads.water_power, ft.servo_power, ft.damper_power)
             for k, v in zip(names, vals):
                 fin[k][i, s] = v
         body["drag_x"][i], body["drag_y"][i] = tm.drag
@@ -138,7 +153,8 @@ def _attrs(model: Model) -> dict:
 def _max_feathering(run: ReferenceRun, t1: float, t2: float) -> float:
     """Largest Lambda of either fin in ``[t1, t2]`` [rad] (samples and exact local maxima)."""
     sel = (run.t >= t1 - 1e-12) & (run.t <= t2 + 1e-12)
-    vals = [float(np.max(run.y[sel][:, [6, 8]])) if sel.any() else 0.0]
+    lam = [run.model.lam_index(0), run.model.lam_index(1)]
+    vals = [float(np.max(run.y[sel][:, lam])) if sel.any() else 0.0]
     vals += [lam for (t, _, lam) in run.maxima if t1 <= t <= t2]
     # a fin still rising when the power stroke resets it peaks just before the reset
     vals += [j.lam_before for j in run.jumps if t1 < j.time <= t2]
@@ -237,6 +253,10 @@ class AnchoredResult(_Result):
     max_feathering_per_cycle_deg : (n_cycles,) largest Lambda in each cycle [deg]
     max_feathering_deg : its value in the last cycle [deg]
     mean_thrust_n : mean forward hydrodynamic force of both fins over the last cycle [N]
+    max_tip_deflection_m : the tip's largest bending deflection over the last cycle [m]: the
+        largest distance of the bent fin tip (s = S, mid-chord) from where the rigid fin's tip
+        would be at the same (gamma, Lambda), along the fin normal ``n``, of either fin
+        (:func:`labriform.fin.tip_deflection`; 0 for a rigid fin, N = 0)
     """
 
     max_feathering_per_cycle_deg: np.ndarray
@@ -245,6 +265,7 @@ class AnchoredResult(_Result):
     model: Model = field(repr=False)
     series: xr.Dataset | None = field(default=None, repr=False)
     run: ReferenceRun | None = field(default=None, repr=False)
+    max_tip_deflection_m: float = 0.0
 
     METRICS = dsp.EXPERIMENTS["anchored"].metrics
 
@@ -341,7 +362,27 @@ def anchored(fish: Fish, gait: Gait, options: ModelOptions | None = None, *,
     thrust = (run.acc[i2, _A["thrust_impulse"]] - run.acc[i1, _A["thrust_impulse"]]) / T0
     return AnchoredResult(per, float(per[-1]), float(thrust), model,
                           series_dataset(run, _attrs(model)) if keep_series else None,
-                          run if keep_series else None)
+                          run if keep_series else None,
+                          max_tip_deflection_m=_max_tip_deflection(run, starts[-2], starts[-1]))
+
+
+def _max_tip_deflection(run: ReferenceRun, t1: float, t2: float) -> float:
+    """Largest |tip bending deflection| of either fin in ``[t1, t2]`` [m] (samples and the
+    per-segment maxima located on the dense output); 0 for a rigid fin."""
+    md = run.model
+    N = md.options.fin_segments
+    if N == 0:
+        return 0.0
+    from .fin import tip_deflection
+    g = md.fin_geometry
+    sel = (run.t >= t1 - 1e-12) & (run.t <= t2 + 1e-12)
+    vals = [0.0]
+    for side in (0, 1):
+        i = md.lam_index(side)
+        vals += [abs(tip_deflection(g, y[i + 1:i + 1 + N])) for y in run.y[sel]]
+    # a segment's maximum counts if it lies in the window (segments end at the window's ends)
+    vals += [d for (t, _, d) in run.tip_maxima if t1 - 1e-12 <= t <= t2 + 1e-12]
+    return float(max(vals))
 
 
 #: the reference path's function for each experiment of :data:`labriform.designspace.EXPERIMENTS`

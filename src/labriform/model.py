@@ -1,11 +1,21 @@
 """The assembled model: ``rhs(t, y, p)`` and its force terms ``terms(t, y, p)``.
 
-State vector ``y`` (length 10, SI)::
+State vector ``y`` (length 10, SI) of the paper's fin::
 
     y = [X, Y, psi, V_x, V_y, omega, Lambda_L, Lambda_dot_L, Lambda_R, Lambda_dot_R]
 
 World pose (eqs 29–31), body-frame velocities (eqs 23–25), then the feathering angle and rate
 of the left and right fins (eq 17). A rigid joint keeps its Lambda entries at 0.
+
+Any other fin (DESIGN §7 items 2-4: strip added mass, the full inertia, N segments; not the
+paper's fin subsystem, :attr:`labriform.params.ModelOptions.paper_fin`) is the Lagrangian fin of
+:mod:`labriform.fin`, and each fin carries ``(q, q_dot)`` with ``q = (Lambda, theta_1..theta_N)``
+(length 2 (N + 1); N = 0 is exactly the layout above)::
+
+    y = [X, Y, psi, V_x, V_y, omega, q_L, q_dot_L, q_R, q_dot_R]      (6 + 4 (N + 1))
+
+(:attr:`Model.n_state`, :meth:`Model.lam_index`, :meth:`Model.ldot_index`). A rigid joint
+holds Lambda = 0 and leaves the bending free.
 
 The right fin is the mirror image of the left in the body's x–z plane (DESIGN §2): its loads
 are those of a left fin seeing the mirrored body motion ``(V_x, -V_y, -omega)``, mirrored back
@@ -30,8 +40,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import body as body_mod
+from . import fin as fin_mod
 from . import hydro
-from .joint import AT_LIMIT, AT_STOP, FREE, feathering_acceleration, net_moment
+from . import planform
+from .joint import AT_LIMIT, AT_STOP, FREE, net_moment
 from .kinematics import fin_point_kinematics, in_power_stroke, servo_angle
 from .params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 
@@ -74,6 +86,8 @@ class Model:
                         f"{side} gait is infeasible: peak servo rate "
                         f"{math.degrees(g.peak_rate):.1f} deg/s exceeds servo_rate_limit "
                         f"{math.degrees(lim):.1f} deg/s (lower the frequency, amplitude or P/R)")
+        if self.general_fin:
+            self.fin_geometry  # refuses invalid combinations (strip with too small m_p, I_p)
 
     @property
     def flexible(self) -> bool:
@@ -81,8 +95,47 @@ class Model:
 
     @property
     def quad(self) -> hydro.Quadrature:
+        """The blade-element rule over the fin's planform (:func:`labriform.planform.quadrature`;
+        the rectangle's is :func:`labriform.hydro.quadrature` itself)."""
         f = self.fish.fin
-        return hydro.quadrature(f.S, f.C, self.options.n_span, self.options.n_chord)
+        return planform.quadrature(f, self.options.n_span, self.options.n_chord)
+
+    @property
+    def general_fin(self) -> bool:
+        """Whether the fins are the Lagrangian fin of :mod:`labriform.fin` (anything but the
+        paper's fin subsystem: strip added mass, the full inertia or segments)."""
+        return not self.options.paper_fin
+
+    @property
+    def n_q(self) -> int:
+        """Generalised coordinates per fin, ``N + 1`` (Lambda and the N bending angles)."""
+        return self.options.fin_segments + 1
+
+    @property
+    def n_state(self) -> int:
+        """Length of the state vector, ``6 + 4 (N + 1)`` (10 for a rigid fin)."""
+        return 6 + 4 * self.n_q
+
+    def lam_index(self, side: int) -> int:
+        """Index of fin ``side``'s Lambda in the state (its q block starts there)."""
+        return 6 + 2 * self.n_q * side
+
+    def ldot_index(self, side: int) -> int:
+        """Index of fin ``side``'s Lambda_dot in the state (its q_dot block starts there)."""
+        return self.lam_index(side) + self.n_q
+
+    @property
+    def fin_geometry(self):
+        """The discretised Lagrangian fin (:func:`labriform.fin.geometry`)."""
+        o = self.options
+        return fin_mod.geometry(self.fish.fin, self.fish.fluid.rho, o.n_span, o.n_chord,
+                                o.fin_segments, o.resolved_fin_inertia(), o.fin_added_mass)
+
+    @property
+    def fin_mass(self) -> tuple[float, float]:
+        """The fin's effective ``(m_p, I_p)`` [kg, kg m^2] (DESIGN §7 item 1: as given, or from
+        the areal density; :func:`labriform.planform.effective_mass`)."""
+        return planform.effective_mass(self.fish.fin, self.fish.fluid.rho)
 
     @property
     def body_lift(self) -> str:
@@ -103,9 +156,10 @@ class Model:
         return 0.0
 
 
-def initial_state() -> np.ndarray:
-    """DESIGN §2: body at rest at the origin heading along X, fins vertical on their stoppers."""
-    return np.zeros(N_STATE)
+def initial_state(n: int = N_STATE) -> np.ndarray:
+    """DESIGN §2: body at rest at the origin heading along X, fins vertical on their stoppers
+    (and unbent); ``n`` the state's length (:attr:`Model.n_state`)."""
+    return np.zeros(n)
 
 
 @dataclass(frozen=True)
@@ -119,7 +173,10 @@ class FinTerms:
     transmitted : ``F_A1 = F_hp - m_p a_c`` [N] (3,), force on the body (eq 18, item 7)
     moment : z moment of the fin on the body [N m] (eq 19 or the full lever arm)
     joint_moment : ``m . M_hp - K_S Lambda - K_D Lambda_dot`` [N m] (0 for a rigid joint)
-    damper_power : ``K_D Lambda_dot^2`` [W]
+    damper_power : ``K_D Lambda_dot^2`` [W] (plus the hinges' ``sum d_j theta_dot_j^2``)
+    general : the Lagrangian fin's :class:`labriform.fin.FinState` (None for the paper's fin),
+        with ``qdd`` (the generalised accelerations), the full servo power (inertia
+        included), the energies; ``inertial`` then includes the strip water's reaction
     """
 
     gamma: float
@@ -134,6 +191,13 @@ class FinTerms:
     moment: float
     joint_moment: float
     damper_power: float
+    general: fin_mod.FinState | None = None
+
+    @property
+    def servo_power(self) -> float:
+        """The servo's power [W]: against the water (the paper's fin), or the Lagrangian fin's
+        whole servo torque times gamma_dot (its inertia and water included)."""
+        return self.loads.servo_power if self.general is None else self.general.servo_power
 
 
 @dataclass(frozen=True)
@@ -187,17 +251,34 @@ def _hydro_loads(t: float, gamma: float, gdot: float, Lam: float, Ldot: float, y
     base, yaw = _left_frame_motion(y, side, p)
     # on the stopper in still water alpha = 90 deg, where all three aoa readings agree
     if Lam == 0.0 and Ldot == 0.0 and base == (0.0, 0.0) and yaw == 0.0:
-        return hydro.locked_loads(gamma, gdot, fish.fin, fish.fluid, fish.body.c_p)
+        if fish.fin.planform == "rectangle":
+            return hydro.locked_loads(gamma, gdot, fish.fin, fish.fluid, fish.body.c_p)
+        return _locked_planform_loads(gamma, gdot, fish)
     sign = -1.0 if in_power_stroke(t, p.gaits[side]) else 1.0
     return hydro.fin_loads(gamma, gdot, Lam, Ldot, fish.fin, fish.fluid, p.quad, aoa=opt.aoa,
                            stroke_sign=sign, base_velocity=base, yaw_rate=yaw, c_p=fish.body.c_p)
+
+
+def _locked_planform_loads(gamma: float, gdot: float, fish: Fish) -> hydro.FinLoads:
+    """Closed-form loads of a fin of any planform held on its stopper in the anchored flow
+    (eqs 4-7 with the local chord, DESIGN §7 item 1; :func:`labriform.planform.locked_terms_of`
+    with the planform's ``Q2, Q3, Q2cc``)."""
+    ig = planform.integrals(fish.fin)
+    Fx, Fy, feather, water, moment_cm = planform.locked_terms_of(
+        math.cos(gamma), math.sin(gamma), gdot, fish.fluid.rho, fish.fin.C_n_max, ig.Q2, ig.Q3,
+        ig.Q2cc, fish.body.c_p)
+    return hydro.FinLoads(np.array([Fx, Fy, 0.0]), feather, water, water, moment_cm)
 
 
 def moment_at_stop(t: float, y: np.ndarray, p: Model, side: int, mode: int) -> float:
     """Net feathering moment [N m] on fin ``side`` if it sat at rest on the stop of ``mode``.
 
     Its sign decides whether a fin on a stop is held there (:func:`labriform.joint.held`).
+    For the Lagrangian fin it is the constraint moment along Lambda (inertia, water and the
+    bending included; :func:`labriform.fin.evaluate`).
     """
+    if p.general_fin:
+        return _general_state(t, y, p, side, mode).constraint
     gamma, gdot, _ = servo_angle(t, p.gaits[side])
     Lam = p.stop_angle(mode)
     loads = _hydro_loads(t, gamma, gdot, Lam, 0.0, y, p, side)
@@ -205,19 +286,75 @@ def moment_at_stop(t: float, y: np.ndarray, p: Model, side: int, mode: int) -> f
 
 
 def fin_centre_velocity(t: float, Lam: float, Ldot: float, p: Model, side: int) -> np.ndarray:
-    """Velocity of the fin centre (s = S/2, c = C/2) relative to the body [m/s], body frame.
+    """Velocity of the fin centre (s = S/2, c = C/2; the area centroid of another planform,
+    :func:`labriform.planform.fin_centre`) relative to the body [m/s], body frame.
 
     Used for the impulse ``-m_p * (jump of v_c)`` on the body at resets and impacts
     (DESIGN §3 item 7).
     """
     fin = p.fish.fin
     gamma, gdot, _ = servo_angle(t, p.gaits[side])
-    _, v, _ = fin_point_kinematics(0.5 * fin.S, 0.5 * fin.C, gamma, gdot, Lam, Ldot, fin.l1)
+    s_c, c_c = planform.fin_centre(fin)
+    _, v, _ = fin_point_kinematics(s_c, c_c, gamma, gdot, Lam, Ldot, fin.l1)
     return v if side == 0 else _mirror(v)
+
+
+def fin_q(y: np.ndarray, p: Model, side: int, mode: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(q, q_dot)`` of fin ``side`` (left-equivalent), Lambda at its stop where held."""
+    i, j, n = p.lam_index(side), p.ldot_index(side), p.n_q
+    q = np.array(y[i:i + n], dtype=float)
+    qd = np.array(y[j:j + n], dtype=float)
+    if mode != FREE:
+        q[0], qd[0] = p.stop_angle(mode), 0.0
+    return q, qd
+
+
+def _general_state(t: float, y: np.ndarray, p: Model, side: int, mode: int,
+                   qdd=None) -> fin_mod.FinState:
+    """The Lagrangian fin ``side`` (:func:`labriform.fin.evaluate`) in its left-equivalent
+    frame, Lambda held where ``mode`` is not FREE (and always for a rigid joint)."""
+    fish, opt = p.fish, p.options
+    gamma, gdot, gddot = servo_angle(t, p.gaits[side])
+    if not p.flexible:
+        mode = AT_STOP
+    q, qd = fin_q(y, p, side, mode)
+    base, yaw = _left_frame_motion(y, side, p)
+    sign = -1.0 if in_power_stroke(t, p.gaits[side]) else 1.0
+    j = fish.joint
+    K_S, K_D = (j.K_S, j.K_D) if p.flexible else (0.0, 0.0)
+    return fin_mod.evaluate(p.fin_geometry, gamma, gdot, gddot, q, qd, rho=fish.fluid.rho,
+                            C_n_max=fish.fin.C_n_max, aoa=opt.aoa, stroke_sign=sign, base=base,
+                            yaw=yaw, c_p=fish.body.c_p, K_S=K_S, K_D=K_D,
+                            lam_free=(mode == FREE), qdd=qdd)
+
+
+def _general_fin_terms(t: float, y: np.ndarray, p: Model, side: int) -> FinTerms:
+    """:func:`fin_terms` of the Lagrangian fin (DESIGN §7 items 2-4, :mod:`labriform.fin`)."""
+    gamma, gdot, gddot = servo_angle(t, p.gaits[side])
+    mode = p.modes[side] if p.flexible else AT_STOP
+    st = _general_state(t, y, p, side, mode)
+    q, qd = fin_q(y, p, side, mode)
+    loads = hydro.FinLoads(st.F_hp, st.feather_moment, st.water_power, st.hydro_servo_power,
+                           0.0)
+    inertial = st.inertial + st.water_force
+    transmitted = st.transmitted
+    if p.options.body_moment == "paper":
+        moment = -p.fish.body.c_p * float(transmitted[0])  # eq 19
+    else:
+        moment = st.moment_cm
+    jm = st.joint_moment if (p.flexible and mode == FREE) else 0.0
+    if side == 1:
+        loads = hydro.FinLoads(_mirror(loads.force), loads.feather_moment, loads.water_power,
+                               loads.servo_power, 0.0)
+        inertial, transmitted, moment = _mirror(inertial), _mirror(transmitted), -moment
+    return FinTerms(gamma, gdot, gddot, float(q[0]), float(qd[0]), float(st.qdd[0]), loads,
+                    inertial, transmitted, moment, jm, st.damper_power, st)
 
 
 def fin_terms(t: float, y: np.ndarray, p: Model, side: int) -> FinTerms:
     """Kinematics and loads of one fin (eqs 4–19)."""
+    if p.general_fin:
+        return _general_fin_terms(t, y, p, side)
     fish = p.fish
     fin = fish.fin
     gamma, gdot, gddot = servo_angle(t, p.gaits[side])
@@ -227,17 +364,19 @@ def fin_terms(t: float, y: np.ndarray, p: Model, side: int) -> FinTerms:
     else:
         Lam, Ldot = p.stop_angle(mode), 0.0
     loads = _hydro_loads(t, gamma, gdot, Lam, Ldot, y, p, side)
+    m_p, I_p = p.fin_mass
     if p.flexible:
         joint = fish.joint
         jm = net_moment(loads.feather_moment, Lam, Ldot, joint)
-        Lddot = feathering_acceleration(loads.feather_moment, Lam, Ldot, joint, fin) if mode == FREE else 0.0
+        Lddot = jm / I_p if mode == FREE else 0.0  # eq 17 (joint.feathering_acceleration)
         damper = joint.K_D * Ldot * Ldot
     else:
         jm, Lddot, damper = 0.0, 0.0, 0.0
-    # eq 14 / DESIGN item 7: F_A1 = F_hp - m_p a_c, a_c at the fin centre (s = S/2, c = C/2)
-    r_c, _, a_c = fin_point_kinematics(0.5 * fin.S, 0.5 * fin.C, gamma, gdot, Lam, Ldot, fin.l1,
-                                       gddot, Lddot)
-    inertial = -fin.m_p * a_c
+    # eq 14 / DESIGN item 7: F_A1 = F_hp - m_p a_c, a_c at the fin centre (s = S/2, c = C/2;
+    # the area centroid for another planform, DESIGN §7 item 1)
+    s_c, c_c = planform.fin_centre(fin)
+    r_c, _, a_c = fin_point_kinematics(s_c, c_c, gamma, gdot, Lam, Ldot, fin.l1, gddot, Lddot)
+    inertial = -m_p * a_c
     transmitted = loads.force + inertial
     c_p = fish.body.c_p
     if p.options.body_moment == "paper":
@@ -275,7 +414,7 @@ def derivative(t: float, y: np.ndarray, p: Model, tm: Terms) -> np.ndarray:
     equations in the relative velocity, :func:`labriform.body.current_transport`), and the
     state's ground velocity changes by ``dv_r/dt + d(R^T U)/dt``; eqs 29-31 add ``U`` to
     ``R(psi) v_r``, i.e. integrate ``R(psi) V``."""
-    dydt = np.zeros(N_STATE)
+    dydt = np.zeros(p.n_state)
     if not p.hold_body:
         Vx, Vy, om, psi = float(y[3]), float(y[4]), float(y[5]), float(y[2])
         fl = p.fish.fluid
@@ -292,6 +431,15 @@ def derivative(t: float, y: np.ndarray, p: Model, tm: Terms) -> np.ndarray:
                                                     tm.torque, p.fish.body)  # eqs 23-25 in v_r
             tx, ty = body_mod.current_transport(om, Ubx, Uby)
             dydt[3:6] = ax + tx, ay + ty, aw
+    if p.general_fin:
+        n = p.n_q
+        for side in (0, 1):
+            i, j = p.lam_index(side), p.ldot_index(side)
+            dydt[i:i + n] = y[j:j + n]
+            dydt[j:j + n] = tm.fins[side].general.qdd  # M(q) q_ddot = rhs (labriform.fin)
+            if not (p.flexible and p.modes[side] == FREE):
+                dydt[i] = dydt[j] = 0.0  # Lambda held
+        return dydt
     for side in (0, 1):
         if p.flexible and p.modes[side] == FREE:
             i = _LAM[side]

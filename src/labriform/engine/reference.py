@@ -25,9 +25,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL, held, impact_energy, joint_energy
+from .. import planform
+from ..joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL, held
 from ..kinematics import fin_point_kinematics, in_power_stroke, servo_angle, stroke_boundaries
-from ..model import (N_STATE, Model, derivative, fin_centre_velocity, initial_state,
+from .. import fin as fin_mod
+from ..model import (Model, derivative, fin_centre_velocity, fin_q, initial_state,
                      moment_at_stop, terms, water_velocity)
 
 __all__ = ["ACCUMULATORS", "Jump", "ReferenceRun", "simulate"]
@@ -46,7 +48,6 @@ ACCUMULATORS = (
     "heading_integral",   # rad s — int psi dt
 )
 NA = len(ACCUMULATORS)
-_LAM = (6, 8)
 #: With an ambient current (DESIGN §7 item 5) the energy integrals are taken in the water's
 #: frame (``v_r``, :func:`labriform.model.water_velocity`): the body audit then balances the
 #: kinetic energy relative to the water, which eqs 23-25 in ``v_r`` conserve as in still water.
@@ -58,7 +59,9 @@ class Jump:
 
     time [s]; side 0 = left, 1 = right; kind ``"reset" | "impact" | "limit"``;
     impulse ``(J_x, J_y, M_z)`` on the body [N s, N s, N m s]; energy_removed from the joint [J];
-    body_work: work of the impulse on the body [J]; lam_before: Lambda just before [rad].
+    body_work: work of the impulse on the body [J]; lam_before: Lambda just before [rad];
+    servo_work: the servo's impulsive work [J] (the Lagrangian fin of :mod:`labriform.fin`,
+    whose inertia couples to the servo; 0 for the paper's fin).
     """
 
     time: float
@@ -68,6 +71,7 @@ class Jump:
     energy_removed: float
     body_work: float
     lam_before: float = 0.0
+    servo_work: float = 0.0
 
 
 @dataclass
@@ -76,7 +80,10 @@ class ReferenceRun:
 
     t : (n,) sample times [s]; y : (n, 10) states; acc : (n, NA) running integrals
     (:data:`ACCUMULATORS`); jumps : list of :class:`Jump`; maxima : list of
-    ``(time, side, Lambda)`` local maxima of the feathering angle; nfev : rhs evaluations.
+    ``(time, side, Lambda)`` local maxima of the feathering angle; nfev : rhs evaluations;
+    tip_maxima : ``(time, side, |d|)`` the largest tip bending deflection of each fin in each
+    integration segment [m] (a segmented fin, :func:`labriform.fin.tip_deflection`; located
+    on the dense output: the solver's steps, then a golden-section refinement).
     """
 
     model: Model
@@ -86,6 +93,7 @@ class ReferenceRun:
     jumps: list[Jump] = field(default_factory=list)
     maxima: list[tuple[float, int, float]] = field(default_factory=list)
     nfev: int = 0
+    tip_maxima: list[tuple[float, int, float]] = field(default_factory=list)
 
     def at(self, time: float) -> int:
         """Index of the sample at ``time`` (which must be a sample time)."""
@@ -100,6 +108,7 @@ class ReferenceRun:
 
 
 def _augmented(t, ya, p: Model):
+    N_STATE = p.n_state
     y = ya[:N_STATE]
     tm = terms(t, y, p)
     d = np.empty(N_STATE + NA)
@@ -110,7 +119,7 @@ def _augmented(t, ya, p: Model):
     om = y[5]
     body = p.fish.body
     d[N_STATE + 0] = max(0.0, f0.loads.water_power) + max(0.0, f1.loads.water_power)
-    d[N_STATE + 1] = f0.loads.servo_power + f1.loads.servo_power
+    d[N_STATE + 1] = f0.servo_power + f1.servo_power
     d[N_STATE + 2] = f0.loads.water_power + f1.loads.water_power
     d[N_STATE + 3] = f0.damper_power + f1.damper_power
     d[N_STATE + 4] = ((f0.transmitted[0] + f1.transmitted[0]) * Vx
@@ -139,14 +148,14 @@ def _impulse(p: Model, t: float, side: int, before: tuple[float, float],
     """
     fin = p.fish.fin
     dv = (fin_centre_velocity(t, *after, p, side) - fin_centre_velocity(t, *before, p, side))
-    J = -fin.m_p * dv
+    J = -p.fin_mass[0] * dv
     sgn = 1.0 if side == 0 else -1.0
     c_p = p.fish.body.c_p
     if p.options.body_moment == "paper":
         Mz = -sgn * c_p * J[0]  # k . (+-c_p j x J)
     else:
         gamma, gdot, _ = servo_angle(t, p.gaits[side])
-        r, _, _ = fin_point_kinematics(0.5 * fin.S, 0.5 * fin.C, gamma, gdot, *after, fin.l1)
+        r, _, _ = fin_point_kinematics(*planform.fin_centre(fin), gamma, gdot, *after, fin.l1)
         rx, ry = r[0], sgn * (c_p + r[1])
         Mz = rx * J[1] - ry * J[0]
     return float(J[0]), float(J[1]), float(Mz)
@@ -171,9 +180,15 @@ def _apply_impulse(p: Model, y: np.ndarray, J: tuple[float, float, float]) -> fl
 
 
 def _auto_method(p: Model) -> str:
+    if p.options.fin_segments >= 2:
+        # the chain's higher bending modes are stiff (N = 4: 360 Hz, damped at 2.5e3 /s by the
+        # hinges' kappa_f k; N = 8: 1.6 kHz, 5e4 /s): an explicit method crawls at their
+        # stability limit. Measured on JF1's anchored cycle at 1.5 Hz, N = 4, rtol 1e-8: BDF
+        # 7.8e3 right-hand sides, LSODA 1.5e4, Radau 2.9e4, the three within 1e-7 relative.
+        return "BDF"
     j = p.fish.joint
-    if p.flexible and (j.K_D / p.fish.fin.I_p > 300.0
-                       or math.sqrt(j.K_S / p.fish.fin.I_p) > 300.0):
+    I_p = p.fin_mass[1]
+    if p.flexible and (j.K_D / I_p > 300.0 or math.sqrt(j.K_S / I_p) > 300.0):
         return "Radau"
     return "DOP853"
 
@@ -219,13 +234,15 @@ def _start(model: Model, t_end: float, samples_per_second: float, sample_times, 
     if sample_times is not None:
         grid = np.union1d(grid, np.asarray(sample_times, dtype=float))
     grid = grid[(grid >= 0) & (grid <= t_end)]
+    N_STATE = model.n_state
     ya = np.zeros(N_STATE + NA)
-    ya[:N_STATE] = initial_state() if y0 is None else np.asarray(y0, dtype=float)
+    ya[:N_STATE] = initial_state(N_STATE) if y0 is None else np.asarray(y0, dtype=float)
     atol_v = np.full(N_STATE + NA, atol)
     atol_v[N_STATE:] = atol * 1e-2
     # fins start on their stoppers (DESIGN §2) unless y0 puts them off it
-    modes = [FREE if model.flexible and (ya[i] > 0.0 or ya[i + 1] != 0.0) else AT_STOP
-             for i in _LAM]
+    modes = [FREE if model.flexible and (ya[model.lam_index(s)] > 0.0
+                                         or ya[model.ldot_index(s)] != 0.0) else AT_STOP
+             for s in (0, 1)]
     lim = model.fish.joint.max_feathering if model.flexible else None
     periods = [g.period for g in model.gaits if g is not None]
     max_step = min(periods) / 40.0 if periods else t_end / 40.0
@@ -249,7 +266,7 @@ def _stop_events(m: _March, p: Model, t_next: float) -> tuple[list, list[tuple[s
         return events, kinds
     lim = m.lim
     for side in (0, 1):
-        i = _LAM[side]
+        i, j = p.lam_index(side), p.ldot_index(side)
         if m.modes[side] == FREE:
             ev = (lambda tt, yy, _p, i=i: yy[i])
             ev.terminal, ev.direction = True, -1.0
@@ -260,7 +277,7 @@ def _stop_events(m: _March, p: Model, t_next: float) -> tuple[list, list[tuple[s
                 ev.terminal, ev.direction = True, 1.0
                 events.append(ev)
                 kinds.append(("limit", side))
-            ev = (lambda tt, yy, _p, i=i: yy[i + 1])
+            ev = (lambda tt, yy, _p, j=j: yy[j])
             ev.terminal, ev.direction = False, -1.0
             events.append(ev)
             kinds.append(("max", side))
@@ -268,7 +285,7 @@ def _stop_events(m: _March, p: Model, t_next: float) -> tuple[list, list[tuple[s
             mode = m.modes[side]
             off = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
             ev = (lambda tt, yy, _p, side=side, mode=mode, off=off:
-                  moment_at_stop(tt, yy[:N_STATE], _p, side, mode) - off)
+                  moment_at_stop(tt, yy[:_p.n_state], _p, side, mode) - off)
             ev.terminal = True
             ev.direction = 1.0 if mode == AT_STOP else -1.0
             events.append(ev)
@@ -295,13 +312,53 @@ def _advance(m: _March, t_next: float) -> tuple[str, int] | None:
         kind, side = kinds[k]
         if kind == "max":
             for tt, yy in zip(te, sol.y_events[k]):
-                m.run.maxima.append((float(tt), side, float(yy[_LAM[side]])))
+                m.run.maxima.append((float(tt), side, float(yy[p.lam_index(side)])))
         elif len(te) and sol.status == 1 and abs(te[-1] - t_stop) < 1e-12 * max(1, t_stop):
             hit = (kind, side)
     _sample(m, sol, t_stop)
+    if m.model.options.fin_segments > 0:
+        _tip_maxima(m, sol)
     m.ya = sol.y[:, -1].copy()
     m.t = t_stop
     return hit
+
+
+def _tip_maxima(m: _March, sol) -> None:
+    """The largest |tip deflection| of each fin over the segment just integrated: the maximum
+    over the solver's steps and their midpoints, refined by golden section on the dense
+    output (a smooth function between steps)."""
+    md = m.model
+    g = md.fin_geometry
+    N = md.options.fin_segments
+    ts = np.asarray(sol.t, dtype=float)
+    if ts.size > 1:
+        ts = np.sort(np.concatenate((ts, 0.5 * (ts[1:] + ts[:-1]))))
+    Y = sol.sol(ts) if ts.size > 1 else sol.y[:, -1:]
+    for side in (0, 1):
+        i = md.lam_index(side)
+
+        def d(yy, i=i):
+            return abs(fin_mod.tip_deflection(g, yy[i + 1:i + 1 + N]))
+
+        vals = np.array([d(Y[:, k]) for k in range(Y.shape[1])])
+        k = int(np.argmax(vals))
+        best_t, best = float(ts[k]), float(vals[k])
+        if 0 < k < ts.size - 1:
+            a, b = float(ts[k - 1]), float(ts[k + 1])
+            gr = 0.5 * (math.sqrt(5.0) - 1.0)
+            for _ in range(40):
+                x1, x2 = b - gr * (b - a), a + gr * (b - a)
+                if d(sol.sol(x1)) >= d(sol.sol(x2)):
+                    b = x2
+                else:
+                    a = x1
+                if b - a < 1e-12 * max(1.0, abs(b)):
+                    break
+            tm = 0.5 * (a + b)
+            dm = d(sol.sol(tm))
+            if dm > best:
+                best_t, best = tm, dm
+        m.run.tip_maxima.append((best_t, side, best))
 
 
 def _sample(m: _March, sol, t_stop: float) -> None:
@@ -311,6 +368,7 @@ def _sample(m: _March, sol, t_stop: float) -> None:
     while m.gi < len(m.grid) and m.grid[m.gi] < t_stop - 1e-13:
         m.gi += 1
     if m.gi > j0:
+        N_STATE = m.model.n_state
         vals = sol.sol(m.grid[j0:m.gi])
         m.out[0].append(m.grid[j0:m.gi])
         m.out[1].append(vals[:N_STATE].T)
@@ -325,12 +383,12 @@ def _contacts(m: _March, y: np.ndarray, hit) -> list[tuple[str, int]]:
     """
     contacts = [hit] if hit is not None and hit[0] in ("impact", "limit") else []
     for side in (0, 1):
-        i = _LAM[side]
+        i, j = m.model.lam_index(side), m.model.ldot_index(side)
         if m.modes[side] != FREE or (hit is not None and hit[1] == side):
             continue
-        if y[i] <= 1e-9 and y[i + 1] < 0.0:
+        if y[i] <= 1e-9 and y[j] < 0.0:
             contacts.append(("impact", side))
-        elif m.lim is not None and y[i] >= m.lim - 1e-9 and y[i + 1] > 0.0:
+        elif m.lim is not None and y[i] >= m.lim - 1e-9 and y[j] > 0.0:
             contacts.append(("limit", side))
     return contacts
 
@@ -340,15 +398,18 @@ def _impact(m: _March, p: Model, y: np.ndarray, kind: str, side: int) -> None:
     inelastic, Lambda_dot -> 0, with the body's impulse; the fin then stays on the stop while
     the net moment pushes it on (or the reset stopper forces it), else it is free again."""
     t = m.t
-    i = _LAM[side]
-    before = (float(y[i]), float(y[i + 1]))
+    i = p.lam_index(side)
     stop_mode = AT_STOP if kind == "impact" else AT_LIMIT
-    y[i] = p.stop_angle(stop_mode)
-    y[i + 1] = 0.0
-    J = _impulse(p, t, side, before, (float(y[i]), 0.0))
-    w = _apply_impulse(p, y, J)
-    m.run.jumps.append(Jump(t, side, kind, J, impact_energy(before[1], p.fish.fin), w,
-                            before[0]))
+    if p.general_fin:
+        _general_jump(m, p, y, side, kind, p.stop_angle(stop_mode), FREE)
+    else:
+        before = (float(y[i]), float(y[i + 1]))
+        y[i] = p.stop_angle(stop_mode)
+        y[i + 1] = 0.0
+        J = _impulse(p, t, side, before, (float(y[i]), 0.0))
+        w = _apply_impulse(p, y, J)
+        m.run.jumps.append(Jump(t, side, kind, J, 0.5 * p.fin_mass[1] * before[1] * before[1],
+                                w, before[0]))  # joint.impact_energy with the effective I_p
     pm = m.current()
     m_stop = moment_at_stop(t, y, pm, side, stop_mode)
     m.modes[side] = stop_mode if (held(stop_mode, m_stop) or _forced(pm, side, t + 1e-12)) \
@@ -358,15 +419,49 @@ def _impact(m: _March, p: Model, y: np.ndarray, kind: str, side: int) -> None:
 def _lift_off(m: _March, p: Model, y: np.ndarray, side: int) -> None:
     """A held fin whose net moment at the stop has turned: free, from rest on the stop."""
     m.modes[side] = FREE
-    y[_LAM[side]] = p.stop_angle(p.modes[side])
-    y[_LAM[side] + 1] = 0.0
+    y[p.lam_index(side)] = p.stop_angle(p.modes[side])
+    y[p.ldot_index(side)] = 0.0
+
+
+def _general_jump(m: _March, p: Model, y: np.ndarray, side: int, kind: str, lam_after: float,
+                  mode_before: int) -> None:
+    """A reset or an impact of the Lagrangian fin (DESIGN §7 item 4,
+    :func:`labriform.fin.stopper_jump`): Lambda := ``lam_after`` (the stop angle; unchanged at
+    an impact), Lambda_dot := 0, the bending momenta conserved; the body takes minus the jump
+    of the fin's (and its strip water's) linear momentum, with its z moment (about the centre
+    of mass, or the paper's lever ``c_p j``), the fin audit books the energy removed and the
+    servo's impulsive work."""
+    t = m.t
+    q, qd = fin_q(y, p, side, mode_before)
+    gamma, gdot, _ = servo_angle(t, p.gaits[side])
+    j = p.fish.joint
+    jump = fin_mod.stopper_jump(p.fin_geometry, gamma, gdot, q, qd, lam_after,
+                                j.K_S if p.flexible else 0.0)
+    i, k, n = p.lam_index(side), p.ldot_index(side), p.n_q
+    y[i:i + n] = jump["q"]
+    y[k:k + n] = jump["qd"]
+    dP = jump["dP"]
+    c_p = p.fish.body.c_p
+    if p.options.body_moment == "paper":
+        Mz = c_p * float(dP[0])          # k . (c_p j x (-dP))
+    else:
+        Mz = -(jump["dLz"] - c_p * float(dP[0]))   # minus the jump of k . ((c_p j + r) x P)
+    sgn = 1.0 if side == 0 else -1.0
+    J = (-float(dP[0]), -sgn * float(dP[1]), sgn * Mz)
+    w = _apply_impulse(p, y, J)
+    m.run.jumps.append(Jump(t, side, kind, J, jump["energy_removed"], w, float(q[0]),
+                            jump["servo_work"]))
 
 
 def _reset(m: _March, p: Model, y: np.ndarray, side: int) -> None:
     """Reset stopper at the start of a power stroke: Lambda, Lambda_dot -> 0 and the fin held;
     the joint's spring and kinetic energy are removed, the body takes the impulse."""
     t, model = m.t, m.model
-    i = _LAM[side]
+    if model.general_fin:
+        _general_jump(m, p, y, side, "reset", 0.0, m.modes[side])
+        m.modes[side] = AT_STOP
+        return
+    i = model.lam_index(side)
     free = m.modes[side] == FREE
     before = ((float(y[i]) if free else p.stop_angle(m.modes[side])),
               float(y[i + 1]) if free else 0.0)
@@ -374,8 +469,10 @@ def _reset(m: _March, p: Model, y: np.ndarray, side: int) -> None:
     y[i + 1] = 0.0
     J = _impulse(p, t, side, before, (0.0, 0.0))
     w = _apply_impulse(p, y, J)
+    I_p = model.fin_mass[1]  # joint.joint_energy with the effective I_p
     m.run.jumps.append(Jump(t, side, "reset", J,
-                            joint_energy(*before, model.fish.joint, model.fish.fin), w,
+                            0.5 * I_p * before[1] * before[1]
+                            + 0.5 * model.fish.joint.K_S * before[0] * before[0], w,
                             before[0]))
     m.modes[side] = AT_STOP
 
@@ -405,8 +502,8 @@ def _release_turned(m: _March, y: np.ndarray) -> None:
         pm = m.current()
         if m.modes[side] != FREE and not _forced(pm, side, t + 1e-12):
             if not held(m.modes[side], moment_at_stop(t + 1e-9, y, pm, side, m.modes[side])):
-                y[_LAM[side]] = pm.stop_angle(m.modes[side])
-                y[_LAM[side] + 1] = 0.0
+                y[pm.lam_index(side)] = pm.stop_angle(m.modes[side])
+                y[pm.ldot_index(side)] = 0.0
                 m.modes[side] = FREE
 
 
@@ -414,7 +511,7 @@ def _transitions(m: _March, hit) -> None:
     """The discrete logic of DESIGN §3 items 6-7 at a segment's end, in place on ``m.ya``:
     impacts, a lift-off, the scheduled stroke changes, then any fin no longer held."""
     p = m.current()            # the modes the segment ran with
-    y = m.ya[:N_STATE]         # a view: the jumps change the state carried on
+    y = m.ya[:p.n_state]       # a view: the jumps change the state carried on
     for kind, side in _contacts(m, y, hit):
         _impact(m, p, y, kind, side)
     if hit is not None and hit[0] == "liftoff":
@@ -429,8 +526,8 @@ def _finish(m: _March) -> ReferenceRun:
     k = len(m.grid) - m.gi
     if k > 0:
         out_t.append(m.grid[m.gi:])
-        out_y.append(np.tile(m.ya[:N_STATE], (k, 1)))
-        out_acc.append(np.tile(m.ya[N_STATE:], (k, 1)))
+        out_y.append(np.tile(m.ya[:m.model.n_state], (k, 1)))
+        out_acc.append(np.tile(m.ya[m.model.n_state:], (k, 1)))
     run = m.run
     run.t = np.concatenate(out_t)
     run.y = np.concatenate(out_y)
