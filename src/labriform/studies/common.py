@@ -174,8 +174,9 @@ def study_attrs(key: str, options: ModelOptions, engine: str, **extra) -> dict:
     """Provenance shared by every study Dataset: study, version, engine, gait amplitude, the
     model options (``option_*``) and the robot's body, fin and fluid parameters (SI)."""
     fish = paper_fish("JF1")
+    # the scalar parameters (the planform's name and chord table are the fin study's to record)
     robot = {k: float(v) for group in (fish.body, fish.fin, fish.fluid)
-             for k, v in asdict(group).items()}
+             for k, v in asdict(group).items() if k not in ("planform", "chord_table")}
     return {"study": key, "labriform_version": __version__, "engine": engine,
             "amplitude_deg": AMPLITUDE_DEG, **robot, **options_attrs(options), **extra}
 

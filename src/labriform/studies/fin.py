@@ -33,6 +33,7 @@ from dataclasses import replace
 import numpy as np
 import xarray as xr
 
+from .. import planform
 from ..params import Fish, ModelOptions, paper_fish
 from ..sweep import evaluate, evaluate_points
 from . import figures as F
@@ -331,9 +332,17 @@ def _check_taper(results):
     holds = bool(all(b == ds["taper"].values[k1] or m <= r * (1 + _TOL) for _, b, m, r in best))
     model = "; ".join(f"{f:g} Hz: fastest at taper {b:g} ({cm(m)}, rectangle {cm(r)})"
                       for f, b, m, r in best)
-    return holds, model, "" if holds else (
-        "at equal area, moving chord toward the tip raises the power stroke's thrust "
-        "(int c (l1 + s)^2 ds grows) faster than it raises the recovery stroke's drag")
+    if holds:
+        return holds, model, ""
+    # the power stroke's thrust scales with int c (l1 + s)^2 ds (eqs 4-7 with the local chord)
+    lam = max(best, key=lambda x: x[2] / x[3])[1]
+    fin = paper_fish("JF1").fin
+    q2 = [planform.integrals(replace(fin, planform="trapezoid", C_root=2 * fin.C / (1 + t),
+                                     C_tip=2 * fin.C * t / (1 + t))).Q2 for t in (lam, 1.0)]
+    return holds, model, (
+        f"at equal area the taper-{lam:g} fin carries {q2[0] / q2[1]:.2f} x the rectangle's "
+        f"int c (l1 + s)^2 ds, the power stroke's thrust moment (eqs 4-7): chord nearer the "
+        f"tip sweeps faster")
 
 
 def _check_readings(results):
