@@ -17,7 +17,7 @@ from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_
                      O_EXPERIMENT, O_FLOW, O_METHOD, O_ORBIT_MAXCYC, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
                      P_LIFT, P_OK, P_TP, P_TR, P_UX, P_UY, PATH_INVALID, R_PATH,
                      STOPPER_RESET)
-from .loads import quad_nodes
+from .loads import quad_nodes_fin
 from .march import march
 from .orbit import contact_orbit
 from .periodic import anchored_periodic, forward_periodic
@@ -34,7 +34,7 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
     if prm[P_OK] != 1.0:
         out[R_PATH] = PATH_INVALID
         return
-    Q = quad_nodes(prm, xs, ws, xc, wc)
+    Q = quad_nodes_fin(prm, xs, ws, xc, wc)
     a21 = -prm[P_KS] / prm[P_IP]
     a22 = -prm[P_KD] / prm[P_IP]
     coef_p = np.zeros(N_COEF)

@@ -27,13 +27,14 @@ from ... import body as _body
 from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
+from ... import planform as _planform
 from ... import servo as _servo
 from ..kernel_cache import PHYSICS_MODULES, source_digest  # one digest, shared with the CLI
 
 __all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_cache", "jit", "kernel",
            "stroke_servo", "fin_frame", "frame_derivatives",
            "velocity_coefficients", "point_position", "fin_centre", "gauss_node", "gauss_weight",
-           "span_moments_of", "locked_terms", "held", "feathering_moment", "drag_loads", "inertial_rates",
+           "span_moments_of", "locked_terms", "locked_terms_of", "held", "feathering_moment", "drag_loads", "inertial_rates",
            "world_velocity", "piece_servo", "half_stroke", "rest_state", "wake", "reversal",
            "piece_end"]
 
@@ -123,6 +124,8 @@ gauss_node = jit(_hydro.gauss_node)
 gauss_weight = jit(_hydro.gauss_weight)
 span_moments_of = jit(_hydro.span_moments_of)
 locked_terms = jit(_hydro.locked_terms)
+# planform (DESIGN §7 item 1: the power stroke's closed form for any planform)
+locked_terms_of = jit(_planform.locked_terms_of)
 # joint (eq 17, stopper)
 held = jit(_joint.held)
 feathering_moment = jit(_joint.feathering_moment)

@@ -109,6 +109,7 @@ W_FY, W_Y, W_F, W_N, W_TMP, W_G, W_COEF, W_EXPM = range(8)
 def scratch_layout() -> dict[str, tuple[int, int]]:
     """``{region: (start, stop)}`` of ``tmp``; used by the tests to prove no two regions overlap."""
     return {"trig": (T_TRIG, T_TRIG + 8), "kin": (T_KIN, T_KIN + 8), "gd": (T_GD, T_GD + 2),
+            "gdd": (26, 28),
             "lam": (T_LAM, T_LAM + 2), "ld": (T_LD, T_LD + 2), "ys": (T_YS, T_YS + N_BODY),
             "a": (T_A, T_A + 4), "yi": (T_YI, T_YI + N_BODY),
             "loads": (T_LOADS, T_LOADS + N_LOADS), "sums": (T_SUMS, T_SUMS + N_SUMS)}
@@ -122,3 +123,42 @@ N_OUT = len(OUT_NAMES)
 #: ``O_METHOD`` value (appended): the shortcuts, with every transient replayed in full to the
 #: window start (no extrapolated transient): the twin the tests compare METHOD_AUTO with
 METHOD_REPLAY = 2
+
+# ----------------------------------------------------------------------------------------------
+# the fin options of issue 10 (DESIGN §7 items 1-3), appended so every index above is unchanged
+#: appended parameter columns (:func:`.table.design_table` fills them from
+#: :mod:`labriform.planform`; the paper's fin has ``planform = 0``, ``s_cen2 = S``,
+#: ``c_cen2 = C`` and zeros elsewhere, and its kernels take exactly the paper's branches):
+#:
+#: ``planform``: :data:`PLAN_RECTANGLE` .. :data:`PLAN_TABLE`; ``C_root``, ``C_tip`` [m];
+#: ``Q2f, Q3f, Q2ccf``: the planform integrals ``int c (l1+s)^2 ds``, ``int c (l1+s)^3 ds``,
+#: ``int (l1+s)^2 c^2/2 ds`` of the power stroke's closed form
+#: (:func:`labriform.planform.locked_terms_of`); ``s_cen2, c_cen2``: twice the area centroid
+#: ``(s_c, c_c)`` [m] (the fin-centre kernel takes the centre at half of each, so the rectangle's
+#: ``(S, C)`` gives eq 14's ``(S/2, C/2)`` exactly); ``gam_D`` [kg m^2], ``gam_J`` [kg m^2]: the
+#: feathering equation's servo-axis forcing ``-gam_D gamma_ddot cos L + gam_J gamma_dot^2 sin L
+#: cos L`` (:func:`.loads.axis_moment`); ``strip_A1`` [kg m], ``strip_A2h`` [kg m]: the strip
+#: water's momentum along n, ``-(gamma_dot cos L strip_A1 + Lambda_dot strip_A2h)``;
+#: ``strip_E`` [kg m^2], ``strip_D`` [kg m^2]: its angular impulse about the servo axis,
+#: ``cos L (gamma_dot cos L strip_E + Lambda_dot strip_D)`` (:func:`.loads.strip_momentum`).
+#: ``n_table``: the number of points of a ``table`` planform, whose ``(s_k, c_k)`` [m] follow the
+#: named columns, ``prm[N_PARAM + 2 k], prm[N_PARAM + 2 k + 1]`` (a table is fixed per map, so
+#: every row of a map has the same width); 0 for the other planforms.
+#: The column ``m_p`` is the mass carried at the area centroid: the effective ``m_p`` (paper's
+#: lumped reading) or the solid ``m_p - m_a`` (``fin_added_mass = "strip"``); ``I_p`` is always
+#: the total feathering inertia (solid + water), so the ETD linear part is unchanged.
+PARAM_NAMES = PARAM_NAMES + ("planform", "C_root", "C_tip", "Q2f", "Q3f", "Q2ccf", "s_cen2",
+                             "c_cen2", "gam_D", "gam_J", "strip_A1", "strip_A2h", "strip_E",
+                             "strip_D", "n_table")
+(P_PLAN, P_CROOT, P_CTIP, P_Q2F, P_Q3F, P_Q2CCF, P_SC2, P_CC2, P_GD, P_GJ, P_SA1, P_SA2H,
+ P_SE, P_SD, P_NTABLE) = range(N_PARAM, len(PARAM_NAMES))
+N_PARAM = len(PARAM_NAMES)
+PLAN_RECTANGLE, PLAN_TRAPEZOID, PLAN_ELLIPSE, PLAN_TABLE = 0, 1, 2, 3
+#: appended options: ``fin_added_mass`` (:data:`FINADD_NONE`, :data:`FINADD_STRIP`) and the
+#: resolved ``fin_inertia`` (:data:`FININ_PAPER`, :data:`FININ_FULL`)
+O_FINADD, O_FININERTIA = N_OPT, N_OPT + 1
+N_OPT = N_OPT + 2
+FINADD_NONE, FINADD_STRIP = 0, 1
+FININ_PAPER, FININ_FULL = 0, 1
+#: gamma_ddot of fin i at the current stage: ``tmp[T_GDD + i]`` (free slots of the scratch)
+T_GDD = 26

@@ -26,7 +26,7 @@ import numpy as np
 
 from ...joint import AT_LIMIT, FREE
 from .jit import (FASTMATH, feathering_moment, fin_frame, gauss_node, gauss_weight, kernel,
-                  locked_terms, piece_servo, span_moments_of, stroke_servo,
+                  locked_terms, locked_terms_of, piece_servo, span_moments_of, stroke_servo,
                   velocity_coefficients)
 from .jit import fin_centre as fin_centre_
 from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX,
@@ -34,9 +34,12 @@ from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, 
                      L_MCM, L_POWER, MOMENT_FULL, N_CH, N_LOADS, O_AOA, O_MOMENT, P_AMP, P_C,
                      P_CN, P_CP, P_IP, P_JZ, P_KD, P_KS, P_L1, P_LMAX, P_MP, P_MX, P_MY, P_RHO,
                      P_S, P_TP, P_TR, P_UX, P_UY, POWER, S_1, S_C, S_CC, S_CN, S_R, S_RC,
-                     S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP)
+                     S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP, FINADD_STRIP,
+                     FININ_FULL, N_PARAM, O_FINADD, O_FININERTIA, P_CC2, P_CROOT, P_CTIP,
+                     P_GD, P_GJ, P_NTABLE, P_PLAN, P_Q2CCF, P_Q2F, P_Q3F, P_SA1, P_SA2H, P_SC2,
+                     P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE, PLAN_TRAPEZOID, T_GDD)
 
-__all__ = ["quad_nodes", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
+__all__ = ["quad_nodes", "quad_nodes_fin", "axis_moment", "strip_momentum", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
            "store_fin_kin", "stop_moment", "fin_servo", "T_SERVO", "N_SERVO"]
 
 #: the stepped simulation's hook (:mod:`.stepping`, DESIGN §7 item 6): a scratch ``tmp`` longer
@@ -72,6 +75,156 @@ def quad_nodes(prm, xs, ws, xc, wc):
             Q[4, k] = c * c
             Q[5, k] = gauss_weight(ws[a], S) * gauss_weight(wc[b], C)
     return Q
+
+
+@kernel
+def quad_nodes_fin(prm, xs, ws, xc, wc):
+    """Per-design blade-element table ``Q`` (6, n) over the design's planform (DESIGN §7 item 1).
+
+    The rule of :func:`labriform.planform.quadrature`, built from the design row: the
+    rectangle's is :func:`quad_nodes` itself (the paper's fin, bitwise); otherwise span nodes on
+    the planform's span rule (:func:`labriform.planform.span_rule`: Gauss-Legendre on
+    ``[0, S]`` for the trapezoid, in ``theta`` with ``s = S sin(theta)`` for the ellipse,
+    ``n_span`` points per piece for a table), chord nodes ``c = c(s) (x + 1) / 2`` and weights
+    ``w_s c(s) w_c / 2`` [m^2]; rows ``R = l1 + s, c, R^2, R c, c^2, w``. The chord ``c(s)`` is
+    :func:`labriform.planform.chord` from the columns ``C_root, C_tip`` or the table's points
+    (:mod:`.layout`).
+    """
+    code = int(prm[P_PLAN])
+    if code == PLAN_RECTANGLE:
+        return quad_nodes(prm, xs, ws, xc, wc)
+    ns = xs.size
+    nc = xc.size
+    npc = int(prm[P_NTABLE]) - 1 if code == PLAN_TABLE else 1
+    Q = np.empty((6, npc * ns * nc))
+    S = prm[P_S]
+    l1 = prm[P_L1]
+    cr = prm[P_CROOT]
+    ct = prm[P_CTIP]
+    k = 0
+    for piece in range(npc):
+        for a in range(ns):
+            if code == PLAN_TRAPEZOID:
+                s = 0.5 * S * (xs[a] + 1.0)
+                wsp = 0.5 * S * ws[a]
+                cs = cr + (ct - cr) * (s / S)
+            elif code == PLAN_ELLIPSE:
+                th = 0.25 * math.pi * (xs[a] + 1.0)
+                s = S * math.sin(th)
+                wsp = 0.25 * math.pi * ws[a] * S * math.cos(th)
+                x = min(max(s / S, 0.0), 1.0)
+                cs = cr * math.sqrt(1.0 - x * x)
+            else:
+                o = N_PARAM + 2 * piece
+                s0 = prm[o]
+                c0 = prm[o + 1]
+                s1 = prm[o + 2]
+                c1 = prm[o + 3]
+                s = 0.5 * (s1 - s0) * (xs[a] + 1.0) + s0
+                wsp = 0.5 * (s1 - s0) * ws[a]
+                cs = c0 + (c1 - c0) * ((s - s0) / (s1 - s0))
+            R = l1 + s
+            for b in range(nc):
+                c = 0.5 * cs * (xc[b] + 1.0)
+                Q[0, k] = R
+                Q[1, k] = c
+                Q[2, k] = R * R
+                Q[3, k] = R * c
+                Q[4, k] = c * c
+                Q[5, k] = (wsp * 0.5 * cs) * wc[b]
+                k += 1
+    return Q
+
+
+@kernel(_nrt=False)
+def axis_moment(prm, gd, gdd, cL, sL):
+    """Moment about the feathering axis m [N m] that the turning servo axis adds to eq 17:
+    ``-gam_D gamma_ddot cos(Lambda) + gam_J gamma_dot^2 sin(Lambda) cos(Lambda)``.
+
+    ``gd, gdd``: servo rate [rad/s] and acceleration [rad/s^2]; ``(cL, sL)``: cos, sin of
+    Lambda; the columns ``gam_D``, ``gam_J`` [kg m^2] (:mod:`.layout`) gather the solid fin's
+    part (``fin_inertia = "full"``, DESIGN §7 item 3) and the strip water's
+    (``fin_added_mass = "strip"``, item 2), derived below; both are 0 for the paper's eq 17.
+
+    Notes
+    -----
+    *The solid fin* (``fin_inertia = "full"``). The fin turns about the servo axis k at
+    ``gamma_dot`` and about its span axis m at ``Lambda_dot``: ``omega = gamma_dot k +
+    Lambda_dot m`` with k perpendicular to m (``m_z = 0``). The servo base O is on the span axis
+    (``r = R m + c p``, ``R = l1 + s``) and held (the body's motion is not in the fin's dynamics,
+    as in eq 17). The joint transmits every force and every moment but the one along m, so the
+    fin obeys ``m . dH_O/dt = m . M_O`` = ``m . M_hp - K_S Lambda - K_D Lambda_dot`` (eq 17's
+    right-hand side, DESIGN §3 item 5). For a mass element ``dm`` at ``r`` with
+    ``a = omega_dot x r + omega x (omega x r)`` and ``omega_dot = gamma_ddot k + Lambda_ddot m
+    + Lambda_dot gamma_dot (k x m)``, using the frame of eqs 8-10 (``p_z = -cos L``,
+    ``n_z = -sin L``, ``(k x m) . p = sin L``, ``m x p = -n``)::
+
+        m . (r x omega_dot x r) = c^2 Lambda_ddot - R c gamma_ddot p_z
+                                  - R c Lambda_dot gamma_dot ((k x m) . p)
+        m . (r x omega x (omega x r)) = (m . (r x omega)) (omega . r)
+                                  = (-c gamma_dot n_z) (gamma_dot c p_z + Lambda_dot R)
+
+    whose ``Lambda_dot gamma_dot`` terms cancel, leaving per element
+    ``c^2 Lambda_ddot + R c cos(L) gamma_ddot - c^2 sin(L) cos(L) gamma_dot^2``. (The same from
+    Lagrange with gamma prescribed: ``T = 1/2 int [(R gamma_dot)^2 + c^2 (Lambda_dot^2 +
+    gamma_dot^2 sin^2 L) + 2 R c gamma_dot Lambda_dot cos L] dm``.) Integrated over a plate of
+    areal density ``sigma`` (:func:`labriform.planform.plate_distribution`) plus the inertia
+    ``I_axis`` on the feathering axis (axisymmetric about m: no gamma terms), the inertia about m
+    is ``sigma int c^3/3 ds + I_axis = I`` and eq 17 becomes::
+
+        I Lambda_ddot = m.M_hp - K_S Lambda - K_D Lambda_dot
+                        - D_s gamma_ddot cos L + J_s gamma_dot^2 sin L cos L,
+        D_s = sigma int (l1 + s) c^2/2 ds,   J_s = sigma int c^3/3 ds.
+
+    ``D_s gamma_ddot`` is the Euler (angular-acceleration) load of the chord's first moment
+    (``m_p (C/2) (l1 + S/2) gamma_ddot`` for the rectangle, DESIGN §7 item 3's 3e-4 N m at
+    2 Hz); ``J_s gamma_dot^2 sin L cos L`` is the centrifugal load, which swings the free edge
+    outward (toward Lambda = 90 deg).
+
+    *The strip water* (``fin_added_mass = "strip"``). Per unit span the plate carries the
+    2-D added mass ``m' = rho pi c^2/4`` with the normal velocity of its mid-chord,
+    ``w = v_n - c/2 Lambda_dot``, ``v_n = n . (R gamma_dot dm/dgamma) = -R gamma_dot cos L``, and
+    the pitch inertia ``rho pi c^4/128`` about mid-chord (Theodorsen's non-circulatory terms):
+    ``T_a = 1/2 int [m' w^2 + rho pi c^4/128 Lambda_dot^2] ds``, whose ``Lambda_dot^2`` part is
+    ``1/2 I_a Lambda_dot^2`` with ``I_a = int 9 rho pi c^4/128 ds``. Lagrange's term with gamma
+    prescribed, ``d/dt dT_a/dLambda_dot - dT_a/dLambda``, is::
+
+        I_a Lambda_ddot + D_a gamma_ddot cos L + E_a gamma_dot^2 sin L cos L,
+        D_a = int m' (l1 + s) c/2 ds,   E_a = int m' (l1 + s)^2 ds
+
+    (the ``gamma_dot Lambda_dot sin L`` terms cancel again). With the solid fin's inertia
+    ``I_p - I_a`` (:func:`labriform.planform.solid_mass`) the total is ``I_p``, so the
+    exponential integrator's linear part is unchanged and the rest is this forcing:
+    ``gam_D = D_s + D_a`` and ``gam_J = J_s - E_a`` (``D_s = J_s = 0`` under the paper's
+    inertia). ``E_a``'s moment is Munk's: the water turns the plate broadside to its motion.
+    """
+    return -prm[P_GD] * gdd * cL + prm[P_GJ] * (gd * gd) * (sL * cL)
+
+
+@kernel(_nrt=False)
+def strip_momentum(prm, gd, cL, ld):
+    """The strip water's momentum of a (left) fin, ``(P_a, L_a)``: ``P_a n`` [kg m/s] its
+    linear momentum (along the fin normal n) and ``L_a`` [kg m^2/s] the z component of its
+    moment about the servo axis (DESIGN §7 item 2; body frame, relative to the body).
+
+    Per unit span the water carries ``m' w n`` with ``m' = rho pi c^2/4`` and ``w`` the
+    mid-chord's normal velocity (:func:`axis_moment` notes), so, with ``r_mid = R m + c/2 p``
+    and ``(r_mid x n)_z = -R cos L``::
+
+        P_a = int m' w ds = -(gamma_dot cos L A_1 + Lambda_dot A_2 / 2),
+        L_a = int m' w (r_mid x n)_z ds = cos L (gamma_dot cos L E_a + Lambda_dot D_a),
+        A_1 = int m' (l1 + s) ds,  A_2 = int m' c ds
+
+    (columns ``strip_A1, strip_A2h = A_2/2, strip_E, strip_D``). The water's reaction on the
+    fin, ``-d(P_a n)/dt``, goes to the arm; the engine folds it into the body's momentum
+    variables with the fin's own (:mod:`.step` notes), so a jump of ``P_a`` at a reset or an
+    impact is the impulse on the body of DESIGN §3 item 7. On a fin held broadside
+    (Lambda = 0) the mid-chord moves along n, so ``P_a n = int m' v_mid ds``: for the
+    rectangle ``m_a`` times the fin centre's velocity, the lumped reading's momentum.
+    """
+    Pa = -(gd * cL * prm[P_SA1] + ld * prm[P_SA2H])
+    La = cL * (gd * cL * prm[P_SE] + ld * prm[P_SD])
+    return Pa, La
 
 
 @kernel(fastmath=FASTMATH, _nrt=False)
@@ -151,9 +304,14 @@ def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, 
     cn = prm[P_CN]
     cp = prm[P_CP]
     if locked and not moving:
-        # eqs 4-7 in closed form (labriform.hydro.locked_terms)
-        Q2, Q3 = span_moments_of(prm[P_L1], prm[P_S])
-        Fx, Fy, fm, pw, mcm = locked_terms(cg, sg, gd, rho, cn, prm[P_C], Q2, Q3, cp)
+        if prm[P_PLAN] == PLAN_RECTANGLE:
+            # eqs 4-7 in closed form (labriform.hydro.locked_terms)
+            Q2, Q3 = span_moments_of(prm[P_L1], prm[P_S])
+            Fx, Fy, fm, pw, mcm = locked_terms(cg, sg, gd, rho, cn, prm[P_C], Q2, Q3, cp)
+        else:
+            # any planform (labriform.planform.locked_terms_of, DESIGN §7 item 1)
+            Fx, Fy, fm, pw, mcm = locked_terms_of(cg, sg, gd, rho, cn, prm[P_Q2F], prm[P_Q3F],
+                                                  prm[P_Q2CCF], cp)
         buf[o + L_FX] = Fx
         buf[o + L_FY] = Fy
         buf[o + L_FEATHER] = fm
@@ -204,8 +362,10 @@ def fin_loads(cg, sg, gd, cL, sL, ld, locked, vbx, vby, om, moving, ssign, prm, 
 @kernel(_nrt=False)
 def fin_centre(cg, sg, gd, cL, sL, ld, prm):
     """Velocity and position ``(v_cx, v_cy, r_cx, r_cy)`` of the fin centre (s=S/2, c=C/2),
-    by :func:`labriform.kinematics.fin_centre` (eq 12, DESIGN §3 item 7)."""
-    return fin_centre_(cg, sg, gd, cL, sL, ld, prm[P_L1], prm[P_S], prm[P_C])
+    by :func:`labriform.kinematics.fin_centre` (eq 12, DESIGN §3 item 7): for any planform the
+    area centroid (:func:`labriform.planform.fin_centre`, DESIGN §7 item 1), given as twice its
+    coordinates (columns ``s_cen2, c_cen2``: ``S, C`` for the rectangle, the same numbers)."""
+    return fin_centre_(cg, sg, gd, cL, sL, ld, prm[P_L1], prm[P_SC2], prm[P_CC2])
 
 
 @kernel(_nrt=False)
@@ -245,11 +405,13 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     cp = prm[P_CP]
     full = opts[O_MOMENT] == MOMENT_FULL
     sched = tmp.shape[0] > N_TMP
+    strip = opts[O_FINADD] == FINADD_STRIP
+    axis = strip or opts[O_FININERTIA] == FININ_FULL
     for j in range(N_CH):
         F[r, j] = 0.0
     # fin-centre kinematics first: the body velocity needs them
     for i in range(nf):
-        g, gd, _ = fin_servo(prm, strokes[i], i, tau, tmp)
+        g, gd, gdd = fin_servo(prm, strokes[i], i, tau, tmp)
         cg = math.cos(g)
         sg = math.sin(g)
         cL, sL = trig(lam[i])
@@ -259,7 +421,12 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
         tmp[T_TRIG + 4 * i + K_CL] = cL
         tmp[T_TRIG + 4 * i + K_SL] = sL
         tmp[T_GD + i] = gd
+        tmp[T_GDD + i] = gdd
         F[r, F_WX] += mult * mp * vcx
+        if strip:
+            # the strip water's momentum P_a n (DESIGN §7 item 2), n = (sg cL, -cg cL, -sL)
+            Pa, La = strip_momentum(prm, gd, cL, ld[i])
+            F[r, F_WX] += mult * Pa * (sg * cL)
         if sym:
             continue
         sgn = 1.0 if i == 0 else -1.0
@@ -268,6 +435,13 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
             F[r, F_WH] += sgn * mp * (rcx * vcy - (cp + rcy) * vcx)
         else:
             F[r, F_WH] += -sgn * cp * mp * vcx
+        if strip:
+            F[r, F_WY] += sgn * Pa * (-cg * cL)
+            if full:
+                # about the centre of mass: (c_p j x P_a n)_z = -c_p n_x P_a, plus L_a
+                F[r, F_WH] += sgn * (La - cp * (sg * cL) * Pa)
+            else:
+                F[r, F_WH] += -sgn * cp * Pa * (sg * cL)
     Vx = 0.0
     Vy = 0.0
     om = 0.0
@@ -291,7 +465,13 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
                   ld[i], lam[i] == 0.0 and ld[i] == 0.0, Vx, sgn * Vy, sgn * om, moving, ssign,
                   prm, Q, opts[O_AOA], tmp, T_LOADS)
         Fx = tmp[T_LOADS + L_FX]
-        Nn[r, i] = tmp[T_LOADS + L_FEATHER] / prm[P_IP]
+        if axis:
+            # the turning servo axis's moments (DESIGN §7 items 2-3, axis_moment)
+            Nn[r, i] = (tmp[T_LOADS + L_FEATHER]
+                        + axis_moment(prm, tmp[T_GD + i], tmp[T_GDD + i], tmp[f + K_CL],
+                                      tmp[f + K_SL])) / prm[P_IP]
+        else:
+            Nn[r, i] = tmp[T_LOADS + L_FEATHER] / prm[P_IP]
         F[r, F_FX] += mult * Fx
         if sched:
             # the servo's power on fin i, -gamma_dot tau_z (labriform.hydro.fin_loads), with
@@ -333,7 +513,8 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
     other fins as stored by :func:`store_fin_kin`.
     """
     lam_s = prm[P_LMAX] if mode == AT_LIMIT else 0.0
-    g, gd, _ = fin_servo(prm, stroke, i, tau, tmp)
+    g, gd, gdd = fin_servo(prm, stroke, i, tau, tmp)
+    strip = opts[O_FINADD] == FINADD_STRIP
     cg = math.cos(g)
     sg = math.sin(g)
     cL, sL = trig(lam_s)
@@ -359,6 +540,9 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
             vcx, vcy, rcx, rcy = fin_centre(cgk, sgk, gdk, cLk, sLk, ldk, prm)
             sgn = 1.0 if k == 0 else -1.0
             wx += mult * prm[P_MP] * vcx
+            if strip:
+                Pa, La = strip_momentum(prm, gdk, cLk, ldk)
+                wx += mult * Pa * (sgk * cLk)
             if mult == 2.0:
                 continue
             wy += sgn * prm[P_MP] * vcy
@@ -366,6 +550,12 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
                 wh += sgn * prm[P_MP] * (rcx * vcy - (prm[P_CP] + rcy) * vcx)
             else:
                 wh += -sgn * prm[P_CP] * prm[P_MP] * vcx
+            if strip:
+                wy += sgn * Pa * (-cgk * cLk)
+                if opts[O_MOMENT] == MOMENT_FULL:
+                    wh += sgn * (La - prm[P_CP] * (sgk * cLk) * Pa)
+                else:
+                    wh += -sgn * prm[P_CP] * Pa * (sgk * cLk)
         Vx = (Y[B_PX] - wx) / prm[P_MX]
         Vy = (Y[B_PY] - wy) / prm[P_MY]
         om = (Y[B_H] - wh) / prm[P_JZ]
@@ -378,4 +568,8 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
     fin_loads(cg, sg, gd, cL, sL, 0.0, lam_s == 0.0, Vx, sgn * Vy, sgn * om, moving,
               -1.0 if stroke == POWER else 1.0, prm, Q, opts[O_AOA], tmp, T_LOADS)
     # eq 17's net moment at rest (labriform.joint.feathering_moment)
-    return feathering_moment(tmp[T_LOADS + L_FEATHER], lam_s, 0.0, prm[P_KS], prm[P_KD])
+    m = feathering_moment(tmp[T_LOADS + L_FEATHER], lam_s, 0.0, prm[P_KS], prm[P_KD])
+    if strip or opts[O_FININERTIA] == FININ_FULL:
+        # ... with the turning servo axis's moments at rest on the stop (axis_moment)
+        m += axis_moment(prm, gd, gdd, cL, sL)
+    return m

@@ -24,6 +24,7 @@ from ...params import Body, FeatheringJoint, Fish, Gait, ModelOptions, Parameter
 from . import layout as K
 from .warm import ensure_compiled
 from .drivers import run_batch, run_serial
+from .finrow import fin_columns
 from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
@@ -43,8 +44,10 @@ _EXPERIMENTS = {name: e.code for name, e in EXPERIMENTS.items()}
 
 
 def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
-    """Whether the fast engine covers this case: every fish, option and experiment."""
-    return experiment in _EXPERIMENTS
+    """Whether the fast engine covers this case: every fish, option and experiment of the rigid
+    fin -- every planform, ``fin_added_mass`` and ``fin_inertia`` (DESIGN §7 items 1-3) -- but
+    not the segmented fin (``fin_segments >= 1``, item 4), which takes the reference path."""
+    return experiment in _EXPERIMENTS and options.fin_segments == 0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -99,6 +102,10 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     if experiment not in _EXPERIMENTS:
         raise ParameterError(f"experiment = {experiment!r} is invalid: valid choices are "
                              f"{', '.join(_EXPERIMENTS)}")
+    if options.fin_segments > 0:
+        raise ParameterError(f"fin_segments = {options.fin_segments} is not covered by the fast "
+                             "engine: the segmented fin runs on the reference path "
+                             "(engine=reference)")
     st = dict(STEP_SETTINGS, **(steps or {}))
     named = {}
     for name, v in cols.items():
@@ -169,6 +176,9 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
         P[:, K.P_LIFT] = ((ux != 0.0) | (uy != 0.0)).astype(float)
     else:
         P[:, K.P_LIFT] = 1.0 if options.body_lift == "crossflow" else 0.0
+    # the fin beyond the paper's rectangle: planform, masses, servo-axis and strip-water terms
+    # (DESIGN §7 items 1-3; the paper's fin keeps the paper's columns)
+    P = fin_columns(P, named, valid, fish, options)
     freq = col("freq", np.full(n, gait.frequency))
     amp = np.radians(named["amplitude"]) if "amplitude" in named else np.full(n, gait.amplitude)
     pr = col("pr", np.full(n, gait.pr))
@@ -180,7 +190,7 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
         P[:, K.P_T0] = T0
         P[:, K.P_TP] = Tp
         P[:, K.P_TR] = TR
-        finite = np.isfinite(np.delete(P, K.P_LMAX, axis=1)).all(axis=1)
+        finite = np.isfinite(np.delete(P[:, :K.N_PARAM], K.P_LMAX, axis=1)).all(axis=1)
         valid &= finite
         servo = valid & ModelOptions.exceeds_rate_limit(Gait.peak_rate_of(amp, Tp, TR),
                                                         options.servo_rate_limit)
@@ -212,6 +222,9 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
     opts[K.O_NCHORD] = options.n_chord
     opts[K.O_METHOD] = K.METHOD_AUTO
     opts[K.O_ORBIT_MAXCYC] = ORBIT_MAXCYC
+    opts[K.O_FINADD] = {"none": K.FINADD_NONE, "strip": K.FINADD_STRIP}[options.fin_added_mass]
+    opts[K.O_FININERTIA] = {"paper": K.FININ_PAPER,
+                            "full": K.FININ_FULL}[options.resolved_fin_inertia()]
     return P, opts
 
 
