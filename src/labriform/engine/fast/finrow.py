@@ -64,7 +64,7 @@ def fin_row_values(fin, rho: float, fin_added_mass: str, fin_inertia: str) -> di
         sigma, _ = pf.plate_distribution(fin, rho, fin_added_mass)
         gam_D += sigma * pf.span_integral(fin, lambda s, c: (l1 + s) * c * c / 2.0)
         gam_J += sigma * ig.J3
-    A1 = A2h = E_a = D_a = 0.0
+    A1 = A2h = E_a = D_a = B4 = 0.0
     if strip:
         # the strip water, m' = rho pi c^2 / 4 per unit span (.loads.strip_momentum notes)
         q = rho * math.pi / 4.0
@@ -72,10 +72,11 @@ def fin_row_values(fin, rho: float, fin_added_mass: str, fin_inertia: str) -> di
         A2h = 0.5 * q * pf.span_integral(fin, lambda s, c: c ** 3)
         E_a = q * pf.span_integral(fin, lambda s, c: c * c * (l1 + s) ** 2)
         D_a = 0.5 * q * pf.span_integral(fin, lambda s, c: c ** 3 * (l1 + s))
+        B4 = 0.25 * q * pf.span_integral(fin, lambda s, c: c ** 4)
         gam_D += D_a
         gam_J -= E_a
     v.update({K.P_GD: gam_D, K.P_GJ: gam_J, K.P_SA1: A1, K.P_SA2H: A2h, K.P_SE: E_a,
-              K.P_SD: D_a})
+              K.P_SD: D_a, K.P_SB4: B4})
     return v
 
 

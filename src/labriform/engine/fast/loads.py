@@ -37,9 +37,10 @@ from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, 
                      S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP, FINADD_STRIP,
                      FININ_FULL, N_PARAM, O_FINADD, O_FININERTIA, P_CC2, P_CROOT, P_CTIP,
                      P_GD, P_GJ, P_NTABLE, P_PLAN, P_Q2CCF, P_Q2F, P_Q3F, P_SA1, P_SA2H, P_SC2,
-                     P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE, PLAN_TRAPEZOID, T_GDD)
+                     P_SB4, P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE, PLAN_TRAPEZOID, T_GDD)
 
-__all__ = ["quad_nodes", "quad_nodes_fin", "axis_moment", "strip_momentum", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
+__all__ = ["quad_nodes", "quad_nodes_fin", "axis_moment", "strip_momentum",
+           "strip_moment_correction", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
            "store_fin_kin", "stop_moment", "fin_servo", "T_SERVO", "N_SERVO"]
 
 #: the stepped simulation's hook (:mod:`.stepping`, DESIGN §7 item 6): a scratch ``tmp`` longer
@@ -225,6 +226,29 @@ def strip_momentum(prm, gd, cL, ld):
     Pa = -(gd * cL * prm[P_SA1] + ld * prm[P_SA2H])
     La = cL * (gd * cL * prm[P_SE] + ld * prm[P_SD])
     return Pa, La
+
+
+@kernel(_nrt=False)
+def strip_moment_correction(prm, gd, cL, sL, ld):
+    """The strip water's z moment on the body [N m] that its folded angular impulse misses
+    (``body_moment = "full"``; a left fin).
+
+    The water acts on the fin with ``-d(P n)/dt`` at each strip's mid-chord ``r_mid``, whose
+    moment is ``-d/dt (r_mid x P n) + v_mid x P n``. The momentum form folds
+    ``L_a = int (r_mid x m' w n)_z ds`` into the body's angular momentum
+    (:func:`strip_momentum`), which accounts for the first term only; unlike a mass point's
+    (``v x m v = 0``), the water's momentum is not along its point's velocity once the fin
+    feathers: with ``v_mid = R gamma_dot (-cos L n + sin L p) - c/2 (gamma_dot sin L m +
+    Lambda_dot n)``, ``(v_mid x n)_z = c/2 gamma_dot sin L cos L``, so the moment adds::
+
+        int m' w (c/2) gamma_dot sin L cos L ds
+            = -gamma_dot sin L cos L (gamma_dot cos L D_a + Lambda_dot B_4),
+        B_4 = int m' c^2/4 ds = int rho pi c^4/16 ds   (column ``strip_B4``).
+
+    Zero on the stopper (Lambda = 0) and under the paper's body moment (``-c_p F_x``, whose
+    momentum form is exact).
+    """
+    return -gd * (sL * cL) * (gd * cL * prm[P_SD] + ld * prm[P_SB4])
 
 
 @kernel(fastmath=FASTMATH, _nrt=False)
@@ -485,6 +509,9 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
         F[r, F_FY] += sgn * tmp[T_LOADS + L_FY]
         if full:
             F[r, F_M] += sgn * tmp[T_LOADS + L_MCM]
+            if strip:
+                F[r, F_M] += sgn * strip_moment_correction(prm, tmp[T_GD + i], tmp[f + K_CL],
+                                                           tmp[f + K_SL], ld[i])
         else:
             F[r, F_M] += -sgn * cp * Fx
 
