@@ -30,6 +30,22 @@ What it computes, and how:
   whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
   fixed-step exponential integrator and event handling.
 
+*The rigid fin's options* (issue 10, DESIGN §7 items 1-3) run on every path above: any
+planform (the per-design blade-element table of :func:`.loads.quad_nodes_fin`, the power
+stroke's closed form :func:`labriform.planform.locked_terms_of`, the inertial load at the area
+centroid, ``m_p, I_p`` from an areal density; ``C_root``, ``C_tip``, ``areal_density`` are design
+columns, a ``table`` planform is fixed per map), ``fin_inertia = "full"`` (the servo axis's
+moments about m, :func:`.loads.axis_moment`, a forcing beside the exponential integrator's
+unchanged linear part) and ``fin_added_mass = "strip"`` (the water's Lagrange terms in the
+feathering equation and its momentum folded into the body's momentum variables,
+:func:`.loads.strip_momentum`, so its jumps at resets and impacts are impulses on the body);
+the fin columns come from :mod:`labriform.planform` (:mod:`.finrow`). The paper's fin takes
+exactly the paper's branches (bitwise). The segmented fin (``fin_segments >= 1``, item 4) is not
+covered: :func:`supports` says no and the sweep takes the reference path. Agreement with the
+reference path on these options (``tests/engine/test_fast_fin_reference.py``): ~1e-7 .. 1e-5 on
+forward and anchored runs, up to ~2e-4 on turning and contact-stopper runs, within the
+tolerances above.
+
 Every design is evaluated independently and deterministically, so results are bitwise the same
 whatever the batch size, the chunking or the number of threads.
 
@@ -49,6 +65,9 @@ Modules (each one concern)
 --------------------------
 :mod:`.table`
     the Python API: designs -> parameter table -> kernels -> metrics.
+:mod:`.finrow`
+    the fin columns of the design rows (planform, masses, servo-axis and strip-water terms)
+    from :mod:`labriform.planform`.
 :mod:`.layout`
     indices of the parameter row, option vector, output row, forcing channels, body state and
     the named offsets of the per-design scratch.
