@@ -16,6 +16,7 @@ that an edit anywhere recompiles all of them (what one kernel file gave before t
 from __future__ import annotations
 
 import functools
+import hashlib
 import types
 
 from pathlib import Path
@@ -44,10 +45,28 @@ CACHE = True
 FASTMATH = {"reassoc", "contract", "nsz"}
 
 
+#: physics modules the kernels are compiled from that :data:`PHYSICS_MODULES` (shared with the
+#: CLI's stamps) does not list: their sources join this module's stale-cache digest, so an edit
+#: of them recompiles the kernels too
+EXTRA_MODULES = tuple(m for m in ("planform",) if m not in PHYSICS_MODULES)
+
+
+def _kernel_digest() -> str:
+    digest = source_digest()
+    if not EXTRA_MODULES:
+        return digest
+    core = Path(__file__).resolve().parents[2]
+    h = hashlib.sha256(digest.encode())
+    for m in EXTRA_MODULES:
+        h.update((core / f"{m}.py").read_bytes())
+    return h.hexdigest()
+
+
 def drop_stale_cache() -> bool:
     """Delete the cached kernels if any source they are compiled from changed; True if it did.
 
-    Sources: this package's modules and :data:`PHYSICS_MODULES`. The digest is kept in
+    Sources: this package's modules, :data:`PHYSICS_MODULES` and :data:`EXTRA_MODULES`. The
+    digest is kept in
     ``engine/fast/__pycache__/kernel-sources.sha256``. A relocated cache (``NUMBA_CACHE_DIR``)
     or an unwritable tree is left alone.
     """
@@ -55,7 +74,7 @@ def drop_stale_cache() -> bool:
         return False
     here = Path(__file__).resolve().parent
     core = here.parents[1]
-    digest = source_digest()
+    digest = _kernel_digest()
     stamp = here / "__pycache__" / "kernel-sources.sha256"
     try:
         if stamp.is_file() and stamp.read_text() == digest:
@@ -63,7 +82,7 @@ def drop_stale_cache() -> bool:
         for f in (here / "__pycache__").glob("*.nb[ic]"):
             f.unlink(missing_ok=True)
         for f in (core / "__pycache__").glob("*.nb[ic]"):
-            if f.name.split(".", 1)[0] in PHYSICS_MODULES:
+            if f.name.split(".", 1)[0] in PHYSICS_MODULES + EXTRA_MODULES:
                 f.unlink(missing_ok=True)
         stamp.parent.mkdir(exist_ok=True)
         stamp.write_text(digest)
