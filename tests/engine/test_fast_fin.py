@@ -348,3 +348,23 @@ def test_supports_the_rigid_fins_options_but_not_the_segmented_fin(experiment):
     assert not fast.supports(FISH, seg, experiment)
     with pytest.raises(ParameterError, match="fin_segments"):
         fast.design_table({}, 1, fish=FISH, gait=Gait(), options=seg, experiment=experiment)
+
+
+# ----------------------------------------------------------------------------------------------
+# quadrature convergence per planform (must-show 2), on the fast path
+
+@pytest.mark.parametrize("shape", list(PLANFORMS))
+def test_blade_element_quadrature_converges_per_planform(shape):
+    """The anchored fin's metrics with n_span x n_chord = 4x2 .. 32x16 points approach the
+    finest rule: the error of each refinement is below the previous one's and the 16 x 8 rule
+    is within 1e-4 of the 32 x 16 one."""
+    fish = _with_fin(FISH, **PLANFORMS[shape])
+    rules = [(4, 2), (8, 4), (16, 8), (32, 16)]
+    vals = []
+    for ns, nc in rules:
+        out = _metrics(fish, ModelOptions(n_span=ns, n_chord=nc), "anchored")
+        vals.append(np.array([out["max_feathering_deg"][0], out["mean_thrust_n"][0]]))
+    best = vals[-1]
+    errs = [float(np.max(np.abs(v - best) / np.abs(best))) for v in vals[:-1]]
+    assert errs[0] > errs[1] > errs[2], errs
+    assert errs[2] < 1e-4, errs
