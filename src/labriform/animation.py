@@ -24,10 +24,12 @@ are those of a left fin at the right fin's own (gamma, Lambda, theta), with y ->
 State between samples: the series holds the states at its sample times (the reference path's
 dense output). A frame at a sample time takes the sample exactly; between samples the angles
 are interpolated linearly, never across a stroke change (where the reset stopper sets Lambda
-to 0: a jump), so a frame just after a reset reads the held fin, not a blend; near a stroke's
-ends the two nearest samples inside the stroke extrapolate. The error is O(h^2) in the sample
-spacing h; :func:`anchored_frames` samples the run at 32 points per frame interval, which keeps
-it below 1e-4 rad for the paper's joints (``tests/analysis/test_animation.py`` measures it).
+to 0: a jump), so a frame at or just after a reset shows the held fin (the state just after
+the jump), not a blend; near a stroke's ends the two nearest samples inside the stroke
+extrapolate. The error is O(h^2) in the sample spacing h; :func:`anchored_frames` samples the
+run at 32 points per frame interval: measured against a run sampled at the frame times,
+4e-7 rad for JF1 at 2 Hz with P/R = 1.3 and 1e-6 rad for JF2 at 4 Hz (with P/R = 1 the
+frames fall on samples; ``tests/analysis/test_animation.py`` holds it below 1e-5 rad).
 """
 
 from __future__ import annotations
@@ -38,7 +40,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import experiments as ex
-from .kinematics import fin_frame, in_power_stroke, point_position, servo_angle, stroke_boundaries
+from .kinematics import (
+    fin_frame,
+    in_power_stroke,
+    point_position,
+    servo_angle,
+    stroke_boundaries,
+)
 from .params import Fish, Gait, ModelOptions, ParameterError
 from .planform import chord, pieces
 
@@ -69,6 +77,8 @@ class FinFrames:
     hinges : (n, N + 1, 3) the hinges r_1..r_N and the tip on the axis (rigid: root, tip) [m]
     tip : (n, 3) the tip on the span axis (s = S, c = 0) [m]; corner : (n, 3) the free edge's
     tip (s = S, c = c(S)) [m]
+    bend : (n,) the tip's bending deflection along the fin normal n, from where the rigid fin's
+    tip ``(l1 + S) m`` would be [m] (0 for the rigid fin)
     """
 
     side: str
@@ -86,6 +96,7 @@ class FinFrames:
     hinges: np.ndarray
     tip: np.ndarray
     corner: np.ndarray
+    bend: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -248,7 +259,9 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
     -------
     Frames
         Frame k at ``t_start + k T0 / n``, where ``t_start`` is the last power-stroke start
-        (of the first beating fin) whose cycle ends within the series.
+        (of the first beating fin) whose cycle ends within the series (a series shorter than
+        that: the cycle that ends at its last sample). A frame at a stroke
+        change shows the state just after it (a reset: the fin on its stopper).
     """
     n = _check_n_frames(n_frames)
     if fins not in ("left", "both"):
@@ -265,12 +278,16 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
     t = np.asarray(series["time"].values, dtype=float)
     if t.size < 2 or not np.all(np.diff(t) > 0):
         raise ParameterError("the series' time must hold at least two increasing samples")
-    # the last whole cycle from a power-stroke start (t = k T0 - T_p / 2) inside the series
+    # the last whole cycle from a power-stroke start (t = k T0 - T_p / 2) inside the series,
+    # else the cycle that ends at the series' last sample
+    tol = 1e-12 * max(1.0, abs(t[0]))
     k = math.floor((t[-1] + 0.5 * g0.T_p) / T0 + 1e-9) - 1
     t_start = k * T0 - 0.5 * g0.T_p
-    if t_start < t[0] - 1e-12 * max(1.0, abs(t[0])):
+    if t_start < t[0] - tol:
+        t_start = float(t[-1]) - T0
+    if t_start < t[0] - tol:
         raise ParameterError(f"the series spans [{t[0]:.6g}, {t[-1]:.6g}] s: shorter than one "
-                             f"whole fin-beat cycle from a power-stroke start (T0 = {T0:.6g} s)")
+                             f"fin-beat cycle (T0 = {T0:.6g} s)")
     times = t_start + np.arange(n) * (T0 / n)
     N = int(options.fin_segments)
     fin, body = fish.fin, fish.body
@@ -293,6 +310,7 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
         hinges = chain_points(sh, np.zeros_like(sh), gam, Lam, theta, fin.l1, fin.S)
         arm = chain_points(np.array([-fin.l1, 0.0]), np.zeros(2), gam, Lam,
                            np.zeros((n, 0)), fin.l1, fin.S)   # base and arm end, on m
+        bend = _bend(axis[:, -1], gam, Lam, fin.l1 + fin.S)
         base = np.array([0.0, body.c_p, 0.0])
         pts = [arm, axis, edge, hinges]
         if side == "right":                                          # mirror: y -> -y
@@ -303,9 +321,20 @@ def fin_frames(result_or_series, fish: Fish, options: ModelOptions | None = None
         out.append(FinFrames(side=side, base=base, gamma=gam, Lambda=Lam, theta=theta,
                              stroke=stroke, s=s, chord=c_edge, arm=arm, span=axis, edge=edge,
                              outline=outline, hinges=hinges, tip=axis[:, -1].copy(),
-                             corner=edge[:, -1].copy()))
+                             corner=edge[:, -1].copy(), bend=bend))
     return Frames(times=times, t_start=float(t_start), period=float(T0), fins=tuple(out),
                   n_segments=N, limits=_limits(out), title=title)
+
+
+def _bend(tip, gamma, Lam, R: float) -> np.ndarray:
+    """``(tip - R m) . n`` [m] per frame (left-fin coordinates, before the mirror)."""
+    out = np.empty(gamma.size)
+    for i in range(gamma.size):
+        mx, my, nx, ny, nz, *_ = fin_frame(math.cos(gamma[i]), math.sin(gamma[i]),
+                                           math.cos(Lam[i]), math.sin(Lam[i]))
+        d = tip[i] - R * np.array([mx, my, 0.0])
+        out[i] = d[0] * nx + d[1] * ny + d[2] * nz
+    return out
 
 
 def _variable(series, name: str) -> np.ndarray:
@@ -344,8 +373,8 @@ def anchored_frames(fish: Fish, gait: Gait, options: ModelOptions | None = None,
     which keeps the series) and return the frames of its last whole cycle.
 
     The run's output grid has :data:`SAMPLES_PER_FRAME` samples per frame interval (at least the
-    reference path's default 200 per second), so the frames' interpolation error is O(1e-6)
-    rad at 2 Hz (see the module docstring). ``solver`` keywords go to the reference path.
+    reference path's default 200 per second), so the frames' interpolation error is about
+    1e-6 rad or less (see the module docstring). ``solver`` keywords go to the reference path.
     """
     n = _check_n_frames(n_frames)
     solver.setdefault("samples_per_second", max(200.0, SAMPLES_PER_FRAME * n / gait.period))
