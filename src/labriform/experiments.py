@@ -271,6 +271,13 @@ class AnchoredResult(_Result):
 
     _PLOT = "plot_anchored"
 
+    def metrics(self) -> dict[str, float]:
+        """The CLI's metrics, plus ``max_tip_deflection_m`` for a segmented fin."""
+        out = super().metrics()
+        if self.model.options.fin_segments > 0:
+            out["max_tip_deflection_m"] = float(self.max_tip_deflection_m)
+        return out
+
 
 def _run(model: Model, t2: float, t1: float, **kw) -> ReferenceRun:
     return simulate(model, t2, sample_times=np.array([t1, t2]), **kw)

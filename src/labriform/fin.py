@@ -337,7 +337,7 @@ def geometry(fin: Fin, rho: float, n_span: int, n_chord: int, N: int = 0,
         mass = np.zeros(u.size)
         I_axis = I_s
     else:
-        sigma, I_axis = planform.plate_distribution(fin, rho, added_mass)
+        sigma, I_axis = planform.plate_distribution(fin, rho, added_mass, segments=N)
         mass = sigma * w
     k_h = hinge_stiffness(fin, N)
     tip = float(planform.chord(fin, np.array([fin.S]))[0])

@@ -87,7 +87,9 @@ class Model:
                         f"{math.degrees(g.peak_rate):.1f} deg/s exceeds servo_rate_limit "
                         f"{math.degrees(lim):.1f} deg/s (lower the frequency, amplitude or P/R)")
         if self.general_fin:
-            self.fin_geometry  # refuses invalid combinations (strip with too small m_p, I_p)
+            # refuse, before any work, a fin whose mass cannot carry the chosen readings
+            planform.check_fin_options(self.fish.fin, self.fish.fluid.rho, self.options)
+            self.fin_geometry
 
     @property
     def flexible(self) -> bool:
