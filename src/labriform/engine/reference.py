@@ -12,6 +12,14 @@ At each segment end the discrete logic of DESIGN §3 items 6–7 is applied:
 * every jump of the fin centre's velocity ``v_c`` gives the body the impulse ``-m_p * jump``
   (item 7), so the fin's inertial load has zero mean over a cycle.
 
+The Lagrangian fin of :mod:`labriform.fin` (strip added mass, the full inertia, N segments;
+DESIGN §7 items 2-4) carries ``(q, q_dot)`` per fin (:class:`labriform.model.Model`); its
+stoppers act on Lambda only, as an impulse along Lambda (:func:`labriform.fin.stopper_jump`:
+at a reset Lambda := 0; Lambda_dot := 0 with the bending momenta conserved); the body takes
+minus the jump of the fin's and its strip water's linear momentum; the energy removed and the
+servo's impulsive work are booked in each :class:`Jump`. A segmented fin (N >= 2) is
+integrated with BDF (its higher bending modes are stiff, see :func:`_auto_method`).
+
 Alongside the state, the integrator carries the running integrals that the metrics and energy
 audits need (fin power, damper dissipation, body drag work, ...), so that they are exact to the
 integration tolerance rather than sampled.
@@ -566,7 +574,8 @@ def simulate(model: Model, t_end: float, *, samples_per_second: float = 200.0,
         solve_ivp tolerances (``atol`` scaled per component: angles and velocities as given,
         the running integrals 100 times finer).
     method : str
-        ``"auto"`` (DOP853, or Radau for stiff joints such as JF4), or any solve_ivp method.
+        ``"auto"`` (DOP853, or Radau for stiff joints such as JF4, BDF for a fin of two or
+        more segments), or any solve_ivp method.
 
     Returns
     -------
