@@ -158,13 +158,18 @@ def test_free_vibration_without_water_conserves_energy():
     assert np.ptp(sol.y[1]) > 0.05   # it does vibrate
 
 
-@pytest.mark.parametrize("N, strip, inertia", [(0, "none", "full"), (0, "strip", "full"),
-                                                (0, "strip", "paper"), (3, "strip", "full")])
-def test_fin_energy_balance_with_the_servo_turning_and_the_water(N, strip, inertia):
+ELLIPSE = replace(FIN, planform="ellipse", C_root=0.025, m_p=0.02)
+
+
+@pytest.mark.parametrize("fin, N, strip, inertia", [
+    (FIN, 0, "none", "full"), (FIN, 0, "strip", "full"), (FIN, 0, "strip", "paper"),
+    (FIN, 3, "strip", "full"), (TRAP, 0, "strip", "full"), (ELLIPSE, 2, "none", "full")],
+    ids=["full", "strip-full", "strip-paper", "N3-strip", "trapezoid-strip", "ellipse-N2"])
+def test_fin_energy_balance_with_the_servo_turning_and_the_water(fin, N, strip, inertia):
     """Servo work = work on the water + dampers + change of T (solid and water) + V, along a
     free trajectory (no stop) with the blade-element loads: the servo torque is the Lagrange
     equation of gamma, so the balance closes to the integration tolerance (1e-7)."""
-    g = F.geometry(FIN, RHO, 8, 8, N, inertia, strip)
+    g = F.geometry(fin, RHO, 8, 8, N, inertia, strip)
     servo = _servo(0.4, 2 * math.pi * 1.5)
     n = N + 1
     q0 = np.zeros(n)
