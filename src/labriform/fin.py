@@ -150,6 +150,17 @@ body receives ``-(jump of sum m_i v_i + sum mu2 w n_k)``, the servo does the imp
 ``gamma_dot (jump of p_gamma)``, and the energy removed is ``E- - E+ + gamma_dot jump(p_gamma)``
 (Carnot's ``1/2 dq^T M dq >= 0`` at an impact).
 
+Quadrature: the rigid fin's points are :func:`labriform.planform.quadrature`'s (``n_span x
+n_chord``); a chain's are ``max(2, ceil(n_span / N))`` Gauss points along each segment (and
+each piece of a table inside it; ``theta``-substituted for the ellipse) times ``n_chord``
+across, so about as many as the rigid fin's. The same points carry the blade-element loads and
+the solid's mass; the strips are the span nodes (:func:`geometry`).
+
+Implementation: numpy arrays over the points, no Python objects in the arithmetic (the
+:class:`Geometry` is a bag of arrays), but ``einsum`` and broadcasting, which numba does not
+compile as written: a compiled kernel needs its own loops, held equal to :func:`evaluate` by
+a twin test.
+
 Units: SI throughout (m, s, rad, kg, N, N m, W, J). Vectors are in the body frame of the left
 fin (the model mirrors the right one).
 """
@@ -406,23 +417,38 @@ def point_kinematics(N: int, ds: float, l1: float, seg: np.ndarray, u: np.ndarra
     bd = Bd[seg] + u * Td * cT
     add = Add[seg] - u * Td * Td * cT
     bdd = Bdd[seg] - u * Td * Td * sT
-    r = a[:, None] * m + b[:, None] * n + c[:, None] * p
-    rel = ad[:, None] * m + bd[:, None] * n
+    # every vector is a combination of the frame (m, n, p): r = X @ F with X = (a, b, c) and
+    # F the frame's rows; a cross product with m or k is X @ (m x F) (products of the frame
+    # vectors, computed once), which saves the per-point cross products
+    Fr = np.array([m, n, p])
+    Cm = np.array([np.zeros(3), p, -n])                   # m x (m, n, p)
+    Ck = _cross(_K, Fr)                                   # k x (m, n, p)
+    km = Ck[0]
+    Ckm = _cross(km, Fr)                                  # (k x m) x (m, n, p)
+    X = np.empty((a.size, 3))
+    X[:, 0], X[:, 1], X[:, 2] = a, b, c
+    Xd = np.zeros((a.size, 3))
+    Xd[:, 0], Xd[:, 1] = ad, bd
+    r = X @ Fr
+    rel = Xd @ Fr
+    mxr = X @ Cm
+    kxr = X @ Ck
     om = gdot * _K + Ldot * m
-    km = _cross(_K, m)
-    omd0 = gddot * _K + Ldot * gdot * km
-    v = rel + _cross(om, r)
-    a0 = (add[:, None] * m + bdd[:, None] * n + 2.0 * _cross(om, rel) + _cross(omd0, r)
-          + _cross(om, _cross(om, r)))
+    v = rel + gdot * kxr + Ldot * mxr                     # rel + omega x r
+    om_rel = gdot * (Xd @ Ck) + Ldot * (Xd @ Cm)          # omega x rel
+    omd0_r = gddot * kxr + (Ldot * gdot) * (X @ Ckm)      # omega_dot0 x r
+    omr = r @ om
+    om_om_r = omr[:, None] * om[None, :] - (om @ om) * r  # omega x (omega x r)
+    a0 = (add[:, None] * m + bdd[:, None] * n + 2.0 * om_rel + omd0_r + om_om_r)
     P = r.shape[0]
     J = np.zeros((P, 3, N + 2))
-    J[:, :, 0] = _cross(m, r)
+    J[:, :, 0] = mxr
     if N > 0:
         inb = np.arange(N)[None, :] <= seg[:, None]           # hinge j inboard of the point
         dA = np.where(inb, -(b[:, None] - B[None, :]), 0.0)
         dB = np.where(inb, a[:, None] - A[None, :], 0.0)
         J[:, :, 1:N + 1] = dA[:, None, :] * m[None, :, None] + dB[:, None, :] * n[None, :, None]
-    J[:, :, N + 1] = _cross(_K, r)
+    J[:, :, N + 1] = kxr
     return r, v, a0, J, T, (m, n, p, Thd)
 
 
