@@ -238,7 +238,7 @@ class Geometry:
         strip's ``rho pi c^2/4 ds`` [kg], ``rho pi c^4/128 ds`` [kg m^2] (zeros without
         ``strip``)
     k_h, d_h : (N,) hinge stiffness [N m/rad] and damping [N m s/rad]
-    S : span [m]; tip_chord : c(S) [m]
+    S : span [m]; tip_chord : c(S) [m]; strip : whether the strip water is on
     """
 
     N: int
