@@ -302,3 +302,16 @@ def test_jacobian_and_accelerations_match_finite_differences():
     np.testing.assert_allclose(acc, a_fd, atol=2e-5)
     np.testing.assert_allclose(np.einsum("pia,a->pi", J, np.concatenate((qd, [gd]))), v,
                                atol=1e-14)
+
+
+@pytest.mark.parametrize("fin", [FIN, TRAP], ids=["rectangle", "trapezoid"])
+@pytest.mark.parametrize("inertia", ["paper", "full"])
+def test_strip_redistributes_the_lumped_inertia_without_adding_any(fin, inertia):
+    """With ``strip`` the solid is I_p - I_a and the water adds I_a: in still water, the servo
+    at rest and the fin broadside, the feathering inertia is the effective I_p, as without
+    strip (DESIGN §7 item 2: the strip reading redistributes the water, it adds none)."""
+    m_p, I_p = planform.effective_mass(fin, RHO)
+    for strip in ("none", "strip"):
+        g = F.geometry(fin, RHO, 8, 8, 0, inertia, strip)
+        M = F.momenta(g, math.pi / 2, 0.0, [0.0], [0.0])["M"][0, 0]
+        assert M == pytest.approx(I_p, rel=1e-12), strip
