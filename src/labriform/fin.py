@@ -21,6 +21,8 @@ Public API
     The bent tip's distance from the rigid fin's tip along ``n`` [m].
 :func:`hinge_stiffness`
     The Hencky bar-chain stiffnesses (DESIGN §7 item 4).
+:func:`span_nodes`
+    The Gauss rule on a span interval (``theta``-substituted for the ellipse).
 
 Coordinates and frames (DESIGN §7 item 4, common conventions)
 ------------------------------------------------------------
