@@ -1,0 +1,813 @@
+"""The segmented flexible fin, compiled: the chain's equations of motion and one step of them.
+
+DESIGN §7 item 4 (with items 1-3): a pseudo-rigid-body chain of N equal segments on the
+feathering joint, the servo angle prescribed, under the anchored flow. The driver that marches
+it to its periodic orbit and drives the body is :mod:`.flexfin`.
+
+Derivation (Lagrange, written with the partial velocities of Kane's form)
+-------------------------------------------------------------------------
+*Frames.* (m, n, p) is the rigid fin frame of eqs 8-10 at (gamma, Lambda)
+(:func:`labriform.kinematics.fin_frame`); it is right-handed (``m x n = p``), ``dn/dLambda =
+p``, ``dp/dLambda = -n``, and it turns with the angular velocity ``omega = gamma_dot k +
+Lambda_dot m``. Every vector below is written by its components in (m, n, p), where
+``k = -sin(Lambda) n - cos(Lambda) p``, so::
+
+    omega     = (Lambda_dot, -gamma_dot sL, -gamma_dot cL),
+    omega_dot = (Lambda_ddot, -gamma_ddot sL - gamma_dot Lambda_dot cL,
+                 -gamma_ddot cL + gamma_dot Lambda_dot sL)
+
+(the inertial derivative of ``omega`` equals the derivative of its components, since
+``omega x omega = 0``). The servo base is the origin (it is fixed: anchored flow).
+
+*Chain.* Generalised coordinates ``q = (Lambda, theta_1 .. theta_N)``; ``Theta_k = theta_1 +
+.. + theta_k``; segment k's span direction ``m_k = (cos Theta_k, sin Theta_k, 0)``, its normal
+``n_k = (-sin Theta_k, cos Theta_k, 0)``, the chord direction ``p = (0, 0, 1)`` shared by all;
+``ds = S / N``; hinge k at ``r_k = l1 m + sum_{j<k} ds m_j``; a point of segment k at local
+span ``u`` in ``[0, ds]`` and depth ``c`` in ``[0, c(s_k + u)]`` is ``r = r_k + u m_k + c p``
+(the shared conventions of issue 10). Segment k is a rigid body with the angular velocity
+``omega_k = omega + Theta_dot_k p``, so a point of it moves with ``v = V_k + omega_k x (u m_k
++ c p)``, with the hinge velocities ``V_1 = omega x r_1``, ``V_{k+1} = V_k + omega_k x ds
+m_k``, and accelerates with ``a = A_k + alpha_k x r' + omega_k x (omega_k x r')`` (``r' = u
+m_k + c p``), ``alpha_k = omega_dot + Theta_ddot_k p + Theta_dot_k omega x p``, ``A_1 =
+omega_dot x r_1 + omega x (omega x r_1)``, ``A_{k+1} = A_k + alpha_k x d_k + omega_k x
+(omega_k x d_k)``, ``d_k = ds m_k``.
+
+*Mass* (DESIGN §7 items 3-4): segment k is the uniform plate piece of areal density ``sigma``
+over its part of the planform (:func:`labriform.planform.plate_distribution`), with the mass
+``m_k = sigma int c ds``, the first moment about its hinge ``s_k = sigma int int r' dA = Su m_k
++ Sc p`` (``Su = sigma int u c du``, ``Sc = sigma int c^2/2 du``) and the inertia tensor about
+its hinge ``I_k = (Juu + Jcc) 1 - E``, ``E = Juu m_k m_k + Juc (m_k p + p m_k) + Jcc p p``
+(``Juu = sigma int u^2 c du``, ``Juc = sigma int u c^2/2 du``, ``Jcc = sigma int c^3/3 du``;
+a plate of no thickness). The excess ``I_ex`` of the fin's inertia over the plate's sits on
+the feathering axis: its kinetic energy is ``1/2 I_ex (omega . m)^2 = 1/2 I_ex Lambda_dot^2``.
+So ``T = sum_k 1/2 int sigma |v|^2 dA + 1/2 I_ex Lambda_dot^2``.
+
+*Springs and dampers.* ``V = 1/2 K_S Lambda^2 + sum_k 1/2 k_k theta_k^2`` with ``k_k = E_f I_k /
+ds``, ``I_k = c(s_k) h_f^3 / 12`` (the root's doubled, ``2 E_f I_1 / ds``: Hencky's bar-chain,
+DESIGN §7 item 4), and the Rayleigh function ``R = 1/2 K_D Lambda_dot^2 + sum_k 1/2 kappa_f k_k
+theta_dot_k^2``.
+
+*Equations.* For coordinate i the partial velocities of segment k are
+``g_i = d omega_k / d qdot_i`` and ``e_i = d V_k / d qdot_i``:
+``g_Lambda = m``, ``e_Lambda = m x r_k``; ``g_theta_j = p`` and ``e_theta_j = p x (r_k - r_j)``
+for ``j <= k`` (0 for ``j > k``). Lagrange's equations ``d/dt dT/dqdot_i - dT/dq_i = Q_i -
+dV/dq_i - dR/dqdot_i`` for a system of rigid bodies read (Kane's identity)::
+
+    sum_k [ e_i . (m_k A_k + alpha_k x s_k + omega_k x (omega_k x s_k))          (1)
+          + g_i . (s_k x A_k + I_k alpha_k + omega_k x I_k omega_k) ]
+          + I_ex Lambda_ddot delta_{i,Lambda} = Q_i - dV/dq_i - dR/dqdot_i,
+
+and since ``A_k``, ``alpha_k`` are affine in ``q_ddot``, (1) is ``M(q) q_ddot + b(q, q_dot,
+t) = Q + f_s`` with the mass matrix ``M_il = sum_k [m_k e_i . e_l + e_i . (g_l x s_k) + e_l .
+(g_i x s_k) + g_i . I_k g_l] + I_ex delta`` (:func:`mass_matrix`; it depends on the bending
+angles only: the chain turned about m by Lambda is the same body) and ``b`` the same sums at
+``q_ddot = 0`` (the Coriolis, centrifugal and servo-driven terms: ``gamma_ddot`` and
+``gamma_dot^2``, the ``full`` inertia of item 3). A load ``F`` at a point ``r`` of segment k
+and a couple ``T`` give ``Q_Lambda = m . (r x F + T)`` and ``Q_theta_j = p . ((r - r_j) x F
++ T)`` for ``j <= k``: the moments about each joint's axis of everything outboard, summed by
+one backward recursion (:func:`chain_forces`), the inertial terms of ``b`` folded in as
+d'Alembert loads (``-m_k a_Gk`` at the hinge with its couple).
+
+*Water* (DESIGN §3 items 1-3, §7 item 1 per segment): the blade elements of segment k take its
+own frame ``(m_k, n_k, p)`` and their own velocities; ``dF = -1/2 rho C_n |v| v dA`` with
+``C_n = C_n_max sin(alpha)`` in the ``aoa`` reading of :func:`labriform.hydro.fin_loads`
+(``tan(alpha) = (v . n_k) / (v . m_k)``, ``|v . n_k| / |v|`` for ``3d``, signed by the stroke
+for ``signed``). The velocity is affine in ``(u, c)``, ``v = V_k + u (omega_k x m_k) + c
+(omega_k x p)``, so the segment's force and its moment about the hinge are fixed combinations
+of seven quadrature sums (:func:`seg_sums2`). On the stopper (``Lambda = Lambda_dot = 0``)
+``omega_k x p = 0``: the velocity does not depend on the depth, and the chord integrals are
+done exactly (:func:`seg_sums1`, the same numbers as the 2-D rule to round-off).
+
+*Stopper* (DESIGN §3 item 6 on Lambda only): held on the stop, ``Lambda = Lambda_dot =
+Lambda_ddot = 0`` and the chain moves in its bending coordinates with the ``theta`` block of
+(1); the stop's reaction is ``r = (M q_ddot + b - Q - f_s)_Lambda``, and the fin stays while
+``-r <= HOLD_TOL`` (the net moment pushing it off, :func:`labriform.joint.held`). At a reset
+or an impact ``Lambda_dot := 0`` with the bending momenta ``p_theta = M_thth theta_dot +
+M_thLambda Lambda_dot`` conserved (an impulse along Lambda only): ``theta_dot+ = theta_dot- +
+M_thth^-1 M_thLambda Lambda_dot-`` (:func:`stop_impulse`); the kinetic energy removed,
+``1/2 Lambda_dot^2 / (M^-1)_LambdaLambda``, is >= 0.
+
+Numerics
+--------
+The bending modes are stiff (the paper's fin's first one near 14 Hz, the highest of N
+segments growing as ~N^2) and the hinge dampers of the high modes stiffer still. The step is
+ETDRK4 (Cox & Matthews, as :mod:`.etd` for the rigid joint) in the modal coordinates of the
+chain straight, ``q = Phi x`` with ``Phi^T M_0 Phi = 1``, ``Phi^T K Phi = diag(mu)`` (``M_0 =
+M(theta = 0)``, ``K = diag(K_S, k_1 .. k_N)``): each mode's linear part ``x_ddot = -mu x -
+c x_dot`` (``c`` the diagonal of ``Phi^T D Phi``, exact for the bending dampers, whose matrix is
+``kappa_f`` times the bending stiffness) is integrated exactly by :func:`.etd.etd_coefficients`,
+and the rest -- the mass matrix's change with the bending, the water, the servo-driven
+inertia, the off-diagonal damping -- is the nonlinear term, evaluated from the full equations
+at each stage. With the stopper holding Lambda the same is done for the bending block alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
+from .etd import C_B1, C_B4, C_B23, C_E, C_EH, C_PHI1H
+from .jit import FASTMATH, fin_frame, kernel, stroke_servo
+from .layout import (AOA_3D, AOA_PAPER, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY,
+                     MOMENT_FULL, N_CH, O_AOA, O_MOMENT, P_AMP, P_CN, P_CP, P_KD, P_KS, P_L1, P_RHO, P_TP, P_TR)
+
+__all__ = ["G_N", "G_DS", "G_IEX", "G_NQ2", "G_NQ1", "G_QTEST", "G_SEG", "SB", "N_MAX",
+           "row_size", "mass_matrix", "chain_forces", "solve_active", "stop_reaction",
+           "stop_impulse", "modal_system", "modal_coefficients", "eval_stage", "chain_step",
+           "new_chain", "energy"]
+
+# ----------------------------------------------------------------------------------------------
+# the chain's row: per-design geometry, mass, springs and quadrature (built by .flexfin)
+#: number of segments, segment length [m], inertia on the feathering axis [kg m^2],
+#: quadrature points per segment of the 2-D rule and of the span rule, a test-only uniform
+#: load per unit span along each segment's normal [N/m] (0 in every experiment)
+G_N, G_DS, G_IEX, G_NQ2, G_NQ1, G_QTEST = range(6)
+#: first segment block; each block holds SB floats:
+#: m, Su, Sc, Juu, Juc, Jcc (kg, kg m, kg m, kg m^2 x3), hinge stiffness [N m], damping [N m s]
+G_SEG = 8
+SB = 8
+B_M, B_SU, B_SC, B_JUU, B_JUC, B_JCC, B_K, B_D = range(SB)
+#: the most segments the fast engine takes (ParameterError beyond, see .flexfin)
+N_MAX = 64
+
+
+def row_size(N: int, nq2: int, nq1: int) -> int:
+    """Length of a chain row for N segments with ``nq2`` 2-D and ``nq1`` span points each."""
+    return G_SEG + SB * N + 3 * nq2 * N + 4 * nq1 * N
+
+
+# scratch columns of the per-segment kinematics ``wk[s, :]``
+(W_C, W_S, W_A, W_B, W_VX, W_VY, W_VZ, W_AX, W_AY, W_AZ, W_OX, W_OY, W_OZ, W_LX, W_LY, W_LZ,
+ W_FX, W_FY, W_FZ, W_MX, W_MY, W_MZ) = range(22)
+N_WK = 24
+#: output channels of :func:`chain_forces` (left fin, body frame): water force x, y [N],
+#: water power [W], momentum sum m_k v_Gk x, y [kg m/s], water moment about the servo axis z
+#: [N m], angular momentum of the segment centres about the servo base z [kg m^2/s], tip
+#: deflection along n [m] and its rate [m/s]
+C_FX, C_FY, C_PW, C_WX, C_WY, C_TZ, C_HZ, C_TIP, C_TIPD = range(9)
+N_CC = 10
+
+
+@kernel(_nrt=False)
+def _cross(ax, ay, az, bx, by, bz):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@kernel(_nrt=False)
+def mass_matrix(G, l1, q, Mm, wk, eg):
+    """Mass matrix ``Mm[(N+1), (N+1)]`` of the chain at ``q`` (module notes, eq 1); writes the
+    segments' ``cos, sin`` of ``Theta_k`` and hinge positions into ``wk``. ``eg`` is an
+    ``(N+1, 6)`` scratch of partial velocities."""
+    N = int(G[G_N])
+    ds = G[G_DS]
+    n = N + 1
+    for i in range(n):
+        for j in range(n):
+            Mm[i, j] = 0.0
+    Mm[0, 0] = G[G_IEX]
+    Th = 0.0
+    a = l1
+    b = 0.0
+    for s in range(N):
+        Th += q[s + 1]
+        C = math.cos(Th)
+        S = math.sin(Th)
+        wk[s, W_C] = C
+        wk[s, W_S] = S
+        wk[s, W_A] = a
+        wk[s, W_B] = b
+        a += ds * C
+        b += ds * S
+    for s in range(N):
+        o = G_SEG + SB * s
+        m = G[o + B_M]
+        Su = G[o + B_SU]
+        Sc = G[o + B_SC]
+        Juu = G[o + B_JUU]
+        Juc = G[o + B_JUC]
+        Jcc = G[o + B_JCC]
+        C = wk[s, W_C]
+        S = wk[s, W_S]
+        a_s = wk[s, W_A]
+        b_s = wk[s, W_B]
+        sx = Su * C
+        sy = Su * S
+        sz = Sc
+        I00 = Juu + Jcc - Juu * C * C
+        I01 = -Juu * C * S
+        I02 = -Juc * C
+        I11 = Juu + Jcc - Juu * S * S
+        I12 = -Juc * S
+        I22 = Juu
+        # partial velocities of this segment: Lambda, then theta_1 .. theta_{s+1}
+        eg[0, 0] = 0.0
+        eg[0, 1] = 0.0
+        eg[0, 2] = b_s
+        eg[0, 3] = 1.0
+        eg[0, 4] = 0.0
+        eg[0, 5] = 0.0
+        for j in range(s + 1):
+            eg[j + 1, 0] = -(b_s - wk[j, W_B])
+            eg[j + 1, 1] = a_s - wk[j, W_A]
+            eg[j + 1, 2] = 0.0
+            eg[j + 1, 3] = 0.0
+            eg[j + 1, 4] = 0.0
+            eg[j + 1, 5] = 1.0
+        for i in range(s + 2):
+            ex = eg[i, 0]
+            ey = eg[i, 1]
+            ez = eg[i, 2]
+            gx = eg[i, 3]
+            gy = eg[i, 4]
+            gz = eg[i, 5]
+            # g_i x s and I g_i
+            gsx, gsy, gsz = _cross(gx, gy, gz, sx, sy, sz)
+            igx = I00 * gx + I01 * gy + I02 * gz
+            igy = I01 * gx + I11 * gy + I12 * gz
+            igz = I02 * gx + I12 * gy + I22 * gz
+            for l in range(i, s + 2):
+                fx = eg[l, 0]
+                fy = eg[l, 1]
+                fz = eg[l, 2]
+                hx = eg[l, 3]
+                hy = eg[l, 4]
+                hz = eg[l, 5]
+                hsx, hsy, hsz = _cross(hx, hy, hz, sx, sy, sz)
+                Mm[i, l] += (m * (ex * fx + ey * fy + ez * fz)
+                             + ex * hsx + ey * hsy + ez * hsz
+                             + fx * gsx + fy * gsy + fz * gsz
+                             + hx * igx + hy * igy + hz * igz)
+    for i in range(n):
+        for j in range(i + 1, n):
+            Mm[j, i] = Mm[i, j]
+
+
+@kernel(fastmath=FASTMATH, _nrt=False)
+def seg_sums2(G, o, nq, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2, VB2, AB2, aoa, ssign, out):
+    """Blade-element sums of one segment on its 2-D rule (points ``(u, c, w)`` at ``G[o:]``)
+    for the velocity ``v = V + u A + c B``: ``out[0:7] = sum kk (1, u, c, u^2, u c, c^2,
+    |v|^2)``, ``kk = w sin(alpha) |v|`` (eq 11's weight without ``-rho C_n_max / 2``)."""
+    S1 = 0.0
+    Su = 0.0
+    Sc = 0.0
+    Suu = 0.0
+    Suc = 0.0
+    Scc = 0.0
+    Sv2 = 0.0
+    for k in range(nq):
+        u = G[o + 3 * k]
+        c = G[o + 3 * k + 1]
+        w = G[o + 3 * k + 2]
+        vn = Vn + u * An + c * Bn
+        vm = Vm + u * Am + c * Bm
+        v2 = max(0.0, VV + u * u * AA + c * c * BB + u * VA2 + c * VB2 + u * c * AB2)
+        h2 = vn * vn + vm * vm
+        if aoa == AOA_3D:
+            kk = w * abs(vn)
+        elif aoa == AOA_PAPER:
+            kk = w * abs(vn) * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        else:
+            kk = w * ssign * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        S1 += kk
+        Su += kk * u
+        Sc += kk * c
+        Suu += kk * u * u
+        Suc += kk * u * c
+        Scc += kk * c * c
+        Sv2 += kk * v2
+    out[0] = S1
+    out[1] = Su
+    out[2] = Sc
+    out[3] = Suu
+    out[4] = Suc
+    out[5] = Scc
+    out[6] = Sv2
+
+
+@kernel(fastmath=FASTMATH, _nrt=False)
+def seg_sums1(G, o, nq, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign, out):
+    """:func:`seg_sums2` for a velocity that does not depend on the depth (``B = 0``: the fin
+    on its stopper), on the span rule (``(u, w0, w1, w2)`` at ``G[o:]``, ``w_j`` the span
+    weight times ``int c^j dc`` over the local chord): the chord integrals exactly."""
+    S1 = 0.0
+    Su = 0.0
+    Sc = 0.0
+    Suu = 0.0
+    Suc = 0.0
+    Scc = 0.0
+    Sv2 = 0.0
+    for k in range(nq):
+        u = G[o + 4 * k]
+        w0 = G[o + 4 * k + 1]
+        w1 = G[o + 4 * k + 2]
+        w2 = G[o + 4 * k + 3]
+        vn = Vn + u * An
+        vm = Vm + u * Am
+        v2 = max(0.0, VV + u * u * AA + u * VA2)
+        h2 = vn * vn + vm * vm
+        if aoa == AOA_3D:
+            kk = abs(vn)
+        elif aoa == AOA_PAPER:
+            kk = abs(vn) * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        else:
+            kk = ssign * vn * math.sqrt(v2 / h2) if h2 > 0.0 else 0.0
+        S1 += kk * w0
+        Su += kk * u * w0
+        Sc += kk * w1
+        Suu += kk * u * u * w0
+        Suc += kk * u * w1
+        Scc += kk * w2
+        Sv2 += kk * v2 * w0
+    out[0] = S1
+    out[1] = Su
+    out[2] = Sc
+    out[3] = Suu
+    out[4] = Suc
+    out[5] = Scc
+    out[6] = Sv2
+
+
+@kernel(_nrt=False)
+def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water):
+    """The right-hand side of eq 1 at ``q_ddot = 0``: ``f = Q - b + f_s`` (water, d'Alembert
+    loads of the motion at zero ``q_ddot``, springs and dampers), generalised, into
+    ``f[0:N+1]``; the left fin's body-frame channels ``ch[C_*]``.
+
+    :func:`mass_matrix` must have been called at the same ``q`` (it leaves the segment
+    geometry in ``wk``). ``cg, sg``: cos, sin of the servo angle; ``gd, gdd``: its rate and acceleration [rad/s, rad/s^2];
+    ``water`` False leaves the water out (free vibration tests).
+    """
+    N = int(G[G_N])
+    ds = G[G_DS]
+    l1 = prm[P_L1]
+    rho = prm[P_RHO]
+    K0 = -0.5 * rho * prm[P_CN]
+    qt = G[G_QTEST]
+    Lam = q[0]
+    Ld = qd[0]
+    if Lam == 0.0:
+        cL = 1.0
+        sL = 0.0
+    else:
+        cL = math.cos(Lam)
+        sL = math.sin(Lam)
+    w1 = Ld
+    w2 = -gd * sL
+    w3 = -gd * cL
+    dw1 = 0.0
+    dw2 = -gdd * sL - gd * Ld * cL
+    dw3 = -gdd * cL + gd * Ld * sL
+    # hinge 1 at r_1 = l1 m: V = omega x r_1, A = omega_dot x r_1 + omega x (omega x r_1)
+    Vx, Vy, Vz = _cross(w1, w2, w3, l1, 0.0, 0.0)
+    ax_, ay_, az_ = _cross(dw1, dw2, dw3, l1, 0.0, 0.0)
+    bx_, by_, bz_ = _cross(w1, w2, w3, Vx, Vy, Vz)
+    Ax = ax_ + bx_
+    Ay = ay_ + by_
+    Az = az_ + bz_
+    Thd = 0.0
+    Fwx = 0.0
+    Fwy = 0.0
+    Fwz = 0.0
+    Mbx = 0.0
+    Mby = 0.0
+    Mbz = 0.0
+    Pw = 0.0
+    Px = 0.0
+    Py = 0.0
+    Pz = 0.0
+    Hx = 0.0
+    Hy = 0.0
+    Hz = 0.0
+    tip_d = 0.0
+    held = Lam == 0.0 and Ld == 0.0
+    o2 = G_SEG + SB * N
+    nq2 = int(G[G_NQ2])
+    nq1 = int(G[G_NQ1])
+    o1 = o2 + 3 * nq2 * N
+    for s in range(N):
+        Thd += qd[s + 1]
+        C = wk[s, W_C]
+        S = wk[s, W_S]
+        ox = w1
+        oy = w2
+        oz = w3 + Thd
+        # alpha_k at q_ddot = 0: omega_dot + Theta_dot omega x p
+        lx = dw1 + w2 * Thd
+        ly = dw2 - w1 * Thd
+        lz = dw3
+        o = G_SEG + SB * s
+        m = G[o + B_M]
+        Su = G[o + B_SU]
+        Sc = G[o + B_SC]
+        Juu = G[o + B_JUU]
+        Juc = G[o + B_JUC]
+        Jcc = G[o + B_JCC]
+        sx = Su * C
+        sy = Su * S
+        sz = Sc
+        I00 = Juu + Jcc - Juu * C * C
+        I01 = -Juu * C * S
+        I02 = -Juc * C
+        I11 = Juu + Jcc - Juu * S * S
+        I12 = -Juc * S
+        I22 = Juu
+        # d'Alembert load of the segment at q_ddot = 0: -(m A + alpha x s + w x (w x s)) and
+        # the couple about its hinge -(s x A + I alpha + w x I w)
+        t1x, t1y, t1z = _cross(lx, ly, lz, sx, sy, sz)
+        u1x, u1y, u1z = _cross(ox, oy, oz, sx, sy, sz)
+        u2x, u2y, u2z = _cross(ox, oy, oz, u1x, u1y, u1z)
+        Fx = -(m * Ax + t1x + u2x)
+        Fy = -(m * Ay + t1y + u2y)
+        Fz = -(m * Az + t1z + u2z)
+        c1x, c1y, c1z = _cross(sx, sy, sz, Ax, Ay, Az)
+        iax = I00 * lx + I01 * ly + I02 * lz
+        iay = I01 * lx + I11 * ly + I12 * lz
+        iaz = I02 * lx + I12 * ly + I22 * lz
+        iox = I00 * ox + I01 * oy + I02 * oz
+        ioy = I01 * ox + I11 * oy + I12 * oz
+        ioz = I02 * ox + I12 * oy + I22 * oz
+        c2x, c2y, c2z = _cross(ox, oy, oz, iox, ioy, ioz)
+        Mx = -(c1x + iax + c2x)
+        My = -(c1y + iay + c2y)
+        Mz = -(c1z + iaz + c2z)
+        # the segment's momentum m v_G = m V + w x s, about the base r_k x m V + ...
+        pmx = m * Vx + u1x
+        pmy = m * Vy + u1y
+        pmz = m * Vz + u1z
+        Px += pmx
+        Py += pmy
+        Pz += pmz
+        a_s = wk[s, W_A]
+        b_s = wk[s, W_B]
+        if m > 0.0:
+            gx_ = a_s + sx / m
+            gy_ = b_s + sy / m
+            gz_ = sz / m
+            hx, hy, hz = _cross(gx_, gy_, gz_, pmx, pmy, pmz)
+            Hx += hx
+            Hy += hy
+            Hz += hz
+        if water and rho > 0.0:
+            # v = V + u A + c B with A = w_k x m_k, B = w_k x p (module notes)
+            Avx, Avy, Avz = _cross(ox, oy, oz, C, S, 0.0)
+            Bvx = oy
+            Bvy = -ox
+            Vn = -S * Vx + C * Vy
+            Vm = C * Vx + S * Vy
+            An = -S * Avx + C * Avy
+            Am = C * Avx + S * Avy
+            VV = Vx * Vx + Vy * Vy + Vz * Vz
+            AA = Avx * Avx + Avy * Avy + Avz * Avz
+            VA2 = 2.0 * (Vx * Avx + Vy * Avy + Vz * Avz)
+            if held:
+                seg_sums1(G, o1 + 4 * nq1 * s, nq1, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign,
+                          sums)
+            else:
+                Bn = -S * Bvx + C * Bvy
+                Bm = C * Bvx + S * Bvy
+                BB = Bvx * Bvx + Bvy * Bvy
+                VB2 = 2.0 * (Vx * Bvx + Vy * Bvy)
+                AB2 = 2.0 * (Avx * Bvx + Avy * Bvy)
+                seg_sums2(G, o2 + 3 * nq2 * s, nq2, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2,
+                          VB2, AB2, aoa, ssign, sums)
+                # (B has no p component)
+            S1 = sums[0]
+            Su_ = sums[1]
+            Sc_ = sums[2]
+            Suu = sums[3]
+            Suc = sums[4]
+            Scc = sums[5]
+            Bx_ = oy
+            By_ = -ox
+            fwx = K0 * (Vx * S1 + Avx * Su_ + Bx_ * Sc_)
+            fwy = K0 * (Vy * S1 + Avy * Su_ + By_ * Sc_)
+            fwz = K0 * (Vz * S1 + Avz * Su_)
+            # moment about the hinge: m_k x (V Su + A Suu + B Suc) + p x (V Sc + A Suc + B Scc)
+            qx = Vx * Su_ + Avx * Suu + Bx_ * Suc
+            qy = Vy * Su_ + Avy * Suu + By_ * Suc
+            qz = Vz * Su_ + Avz * Suu
+            rx = Vx * Sc_ + Avx * Suc + Bx_ * Scc
+            ry = Vy * Sc_ + Avy * Suc + By_ * Scc
+            m1x, m1y, m1z = _cross(C, S, 0.0, qx, qy, qz)
+            mwx = K0 * (m1x - ry)
+            mwy = K0 * (m1y + rx)
+            mwz = K0 * m1z
+            Pw += -K0 * sums[6]
+            Fwx += fwx
+            Fwy += fwy
+            Fwz += fwz
+            bmx, bmy, bmz = _cross(a_s, b_s, 0.0, fwx, fwy, fwz)
+            Mbx += bmx + mwx
+            Mby += bmy + mwy
+            Mbz += bmz + mwz
+            Fx += fwx
+            Fy += fwy
+            Fz += fwz
+            Mx += mwx
+            My += mwy
+            Mz += mwz
+        if qt != 0.0:
+            # test-only load: q_test per unit span along n_k, uniform over the segment
+            Fx += -qt * ds * S
+            Fy += qt * ds * C
+            Mz += 0.5 * qt * ds * ds
+        wk[s, W_FX] = Fx
+        wk[s, W_FY] = Fy
+        wk[s, W_FZ] = Fz
+        wk[s, W_MX] = Mx
+        wk[s, W_MY] = My
+        wk[s, W_MZ] = Mz
+        tip_d += ds * C * Thd
+        # next hinge
+        dx = ds * C
+        dy = ds * S
+        vx_, vy_, vz_ = _cross(ox, oy, oz, dx, dy, 0.0)
+        e1x, e1y, e1z = _cross(lx, ly, lz, dx, dy, 0.0)
+        e2x, e2y, e2z = _cross(ox, oy, oz, vx_, vy_, vz_)
+        Vx += vx_
+        Vy += vy_
+        Vz += vz_
+        Ax += e1x + e2x
+        Ay += e1y + e2y
+        Az += e1z + e2z
+    # backward: the moments about each hinge of everything outboard (module notes)
+    FAx = 0.0
+    FAy = 0.0
+    FAz = 0.0
+    MAx = 0.0
+    MAy = 0.0
+    MAz = 0.0
+    for s in range(N - 1, -1, -1):
+        if s < N - 1:
+            dx = wk[s + 1, W_A] - wk[s, W_A]
+            dy = wk[s + 1, W_B] - wk[s, W_B]
+            tx, ty, tz = _cross(dx, dy, 0.0, FAx, FAy, FAz)
+            MAx += tx
+            MAy += ty
+            MAz += tz
+        MAx += wk[s, W_MX]
+        MAy += wk[s, W_MY]
+        MAz += wk[s, W_MZ]
+        FAx += wk[s, W_FX]
+        FAy += wk[s, W_FY]
+        FAz += wk[s, W_FZ]
+        o = G_SEG + SB * s
+        f[s + 1] = MAz - G[o + B_K] * q[s + 1] - G[o + B_D] * qd[s + 1]
+    # Lambda: m . (r_1 x F + M) about the base, r_1 on the axis
+    f[0] = MAx - prm[P_KS] * Lam - prm[P_KD] * Ld
+    # channels in the body frame (left fin): a vector (v1, v2, v3) in (m, n, p)
+    mx_, my_, nx_, ny_, nz_, px_, py_, pz_ = fin_frame(cg, sg, cL, sL)
+    ch[C_FX] = Fwx * mx_ + Fwy * nx_ + Fwz * px_
+    ch[C_FY] = Fwx * my_ + Fwy * ny_ + Fwz * py_
+    ch[C_PW] = Pw
+    ch[C_WX] = Px * mx_ + Py * nx_ + Pz * px_
+    ch[C_WY] = Px * my_ + Py * ny_ + Pz * py_
+    ch[C_TZ] = -sL * Mby - cL * Mbz          # k = -sin(L) n - cos(L) p
+    ch[C_HZ] = -sL * Hy - cL * Hz
+    ch[C_TIP] = wk[N - 1, W_B] + ds * wk[N - 1, W_S]
+    ch[C_TIPD] = tip_d
+
+
+# ----------------------------------------------------------------------------------------------
+# linear algebra on the active block (no allocation)
+
+@kernel(_nrt=False)
+def solve_active(Mm, f, off, n, x, Lw):
+    """Solve ``Mm[off:, off:] x[off:] = f[off:]`` (``n`` unknowns, Cholesky in ``Lw``); ``x[:off]
+    = 0``. ``off = 1`` is the chain held on its stopper (Lambda fixed), ``0`` the free one."""
+    for i in range(off):
+        x[i] = 0.0
+    for i in range(n):
+        for j in range(i + 1):
+            s = Mm[off + i, off + j]
+            for k in range(j):
+                s -= Lw[i, k] * Lw[j, k]
+            if i == j:
+                Lw[i, i] = math.sqrt(s) if s > 0.0 else 1e-300
+            else:
+                Lw[i, j] = s / Lw[j, j]
+    for i in range(n):
+        s = f[off + i]
+        for k in range(i):
+            s -= Lw[i, k] * x[off + k]
+        x[off + i] = s / Lw[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[off + i]
+        for k in range(i + 1, n):
+            s -= Lw[k, i] * x[off + k]
+        x[off + i] = s / Lw[i, i]
+
+
+@kernel(_nrt=False)
+def stop_reaction(Mm, f, qdd, n1):
+    """Net moment pushing a held chain off its stopper [N m] (``-`` the stop's reaction),
+    ``f_Lambda - sum_j M_Lambda,j theta_ddot_j`` with the held accelerations ``qdd``; the fin
+    stays while it is ``<= HOLD_TOL`` (:func:`labriform.joint.held`)."""
+    r = f[0]
+    for j in range(1, n1):
+        r -= Mm[0, j] * qdd[j]
+    return r
+
+
+@kernel(_nrt=False)
+def stop_impulse(Mm, qd, n1, rhs, dx, Lw):
+    """An impulse along Lambda only (reset or impact, DESIGN §7 item 4): ``Lambda_dot := 0``
+    with the bending momenta conserved, ``theta_dot += M_thth^-1 M_thLambda Lambda_dot``.
+    Returns the kinetic energy removed, ``1/2 Lambda_dot^2 (M_LL - M_Lth M_thth^-1 M_thL)``."""
+    Ld = qd[0]
+    if Ld == 0.0:
+        return 0.0
+    rhs[0] = 0.0
+    for j in range(1, n1):
+        rhs[j] = Mm[j, 0] * Ld
+    solve_active(Mm, rhs, 1, n1 - 1, dx, Lw)
+    schur = Mm[0, 0]
+    for j in range(1, n1):
+        qd[j] += dx[j]
+        schur -= Mm[0, j] * dx[j] / Ld
+    qd[0] = 0.0
+    return 0.5 * Ld * Ld * schur
+
+
+@kernel
+def modal_system(M0, Kd, Dd, off, n):
+    """Modal coordinates of the straight chain's active block (module notes): ``(Phi, Psi,
+    mu, c)`` with ``q = Phi x``, ``x = Psi q`` (``Psi = Phi^T M_0``), ``Phi^T M_0 Phi = 1``,
+    ``Phi^T K Phi = diag(mu)`` and ``c`` the diagonal of ``Phi^T D Phi``. ``Kd, Dd``: the
+    diagonal stiffness and damping of all N + 1 coordinates."""
+    Ms = np.ascontiguousarray(M0[off:off + n, off:off + n])
+    Lc = np.linalg.cholesky(Ms)
+    Li = np.linalg.inv(Lc)
+    A = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += Li[i, k] * Kd[off + k] * Li[j, k]
+            A[i, j] = s
+    mu, U = np.linalg.eigh(A)
+    Phi = np.ascontiguousarray(Li.T) @ np.ascontiguousarray(U)
+    Psi = np.ascontiguousarray(Phi.T) @ Ms
+    cd = np.zeros(n)
+    for i in range(n):
+        mu[i] = max(mu[i], 0.0)
+        s = 0.0
+        for j in range(n):
+            s += Phi[j, i] * Phi[j, i] * Dd[off + j]
+        cd[i] = s
+    return Phi, Psi, mu, cd
+
+
+@kernel
+def modal_coefficients(mu, cd, h, n):
+    """ETDRK4 coefficients (:func:`.etd.etd_coefficients`) of each mode for the step ``h``."""
+    coef = np.zeros((max(n, 1), N_COEF))
+    scratch = np.zeros(EXPM_SCRATCH)
+    for i in range(n):
+        etd_coefficients(-mu[i], -cd[i], h, coef[i], scratch)
+    return coef
+
+
+@kernel
+def new_chain(N):
+    """Scratch of one chain: ``(Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qs, qds, rhs, dx)``."""
+    n1 = N + 1
+    return (np.zeros((n1, n1)), np.zeros(n1), np.zeros(n1), np.zeros((n1, n1)),
+            np.zeros((max(N, 1), N_WK)), np.zeros((n1, 6)), np.zeros(8), np.zeros(N_CC),
+            np.zeros((6, n1)), np.zeros((4, n1)), np.zeros(n1), np.zeros(n1), np.zeros(n1),
+            np.zeros(n1))
+
+
+@kernel(_nrt=False)
+def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult):
+    """Everything at one stage: the accelerations ``qdd`` (in ``ws``) and the body forcing
+    channels ``F[r, :]`` (:mod:`.layout`; ``mult = 2``: the mirrored pair, one fin counted
+    twice)."""
+    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qa, qb, rhs, dx = ws
+    N = int(G[G_N])
+    g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
+    cg = math.cos(g)
+    sg = math.sin(g)
+    mass_matrix(G, prm[P_L1], qs, Mm, wk, eg)
+    ssign = -1.0 if stroke == 0 else 1.0
+    chain_forces(G, prm, opts[O_AOA], ssign, cg, sg, gd, gdd, qs, qds, f, ch, wk, sums, True)
+    off = 0 if free else 1
+    solve_active(Mm, f, off, N + 1 - off, qdd, Lw)
+    cp = prm[P_CP]
+    for j in range(N_CH):
+        F[r, j] = 0.0
+    Fx = ch[C_FX]
+    F[r, F_FX] = mult * Fx
+    F[r, F_WX] = mult * ch[C_WX]
+    F[r, F_PW] = mult * max(0.0, ch[C_PW])
+    F[r, F_TH] = mult * Fx
+    if mult != 2.0:
+        F[r, F_FY] = ch[C_FY]
+        F[r, F_WY] = ch[C_WY]
+        if opts[O_MOMENT] == MOMENT_FULL:
+            F[r, F_M] = ch[C_TZ] - cp * Fx
+            F[r, F_WH] = ch[C_HZ] - cp * ch[C_WX]
+        else:
+            F[r, F_M] = -cp * Fx
+            F[r, F_WH] = -cp * ch[C_WX]
+
+
+@kernel(_nrt=False)
+def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
+               Fst, mult, ws):
+    """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
+    coordinates of the active block (module notes); writes ``q1, qd1`` and the stage forcing
+    ``Fst[4, N_CH]``. ``free``: Lambda is a coordinate; else it is held at 0."""
+    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qs, qds, rhs, dx = ws
+    N = int(G[G_N])
+    off = 0 if free else 1
+    n = N + 1 - off
+    x0 = X[0]
+    v0 = X[1]
+    xa = X[2]
+    va = X[3]
+    xs = X[4]
+    vs = X[5]
+    for i in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(n):
+            s0 += Psi[i, j] * q[off + j]
+            s1 += Psi[i, j] * qd[off + j]
+        x0[i] = s0
+        v0[i] = s1
+    for st in range(4):
+        if st == 0:
+            for i in range(n):
+                xs[i] = x0[i]
+                vs[i] = v0[i]
+        else:
+            for i in range(n):
+                c = coef[i]
+                if st < 3:
+                    nn = Nst[st - 1, i]
+                    b0 = c[C_EH + 0] * x0[i] + c[C_EH + 1] * v0[i]
+                    b1 = c[C_EH + 2] * x0[i] + c[C_EH + 3] * v0[i]
+                else:
+                    nn = 2.0 * Nst[2, i] - Nst[0, i]
+                    b0 = c[C_EH + 0] * xa[i] + c[C_EH + 1] * va[i]
+                    b1 = c[C_EH + 2] * xa[i] + c[C_EH + 3] * va[i]
+                xs[i] = b0 + 0.5 * h * c[C_PHI1H + 0] * nn
+                vs[i] = b1 + 0.5 * h * c[C_PHI1H + 1] * nn
+                if st == 1:
+                    xa[i] = xs[i]
+                    va[i] = vs[i]
+        qs[0] = 0.0
+        qds[0] = 0.0
+        for j in range(n):
+            s0 = 0.0
+            s1 = 0.0
+            for i in range(n):
+                s0 += Phi[j, i] * xs[i]
+                s1 += Phi[j, i] * vs[i]
+            qs[off + j] = s0
+            qds[off + j] = s1
+        ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
+        eval_stage(G, prm, opts, stroke, ts, free, qs, qds, ws, Fst, st, mult)
+        for i in range(n):
+            s0 = 0.0
+            for j in range(n):
+                s0 += Psi[i, j] * qdd[off + j]
+            Nst[st, i] = s0 + mu[i] * xs[i] + cd[i] * vs[i]
+    for i in range(n):
+        c = coef[i]
+        n1_ = Nst[0, i]
+        n23 = Nst[1, i] + Nst[2, i]
+        n4 = Nst[3, i]
+        xs[i] = (c[C_E + 0] * x0[i] + c[C_E + 1] * v0[i]
+                 + h * (c[C_B1 + 0] * n1_ + 2.0 * c[C_B23 + 0] * n23 + c[C_B4 + 0] * n4))
+        vs[i] = (c[C_E + 2] * x0[i] + c[C_E + 3] * v0[i]
+                 + h * (c[C_B1 + 1] * n1_ + 2.0 * c[C_B23 + 1] * n23 + c[C_B4 + 1] * n4))
+    q1[0] = 0.0
+    qd1[0] = 0.0
+    for j in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for i in range(n):
+            s0 += Phi[j, i] * xs[i]
+            s1 += Phi[j, i] * vs[i]
+        q1[off + j] = s0
+        qd1[off + j] = s1
+
+
+@kernel(_nrt=False)
+def energy(G, prm, q, qd, ws):
+    """Kinetic plus spring energy [J] of the chain with the servo at rest (free-vibration
+    tests): ``1/2 qd^T M qd + 1/2 K_S Lambda^2 + sum 1/2 k theta^2``."""
+    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qs, qds, rhs, dx = ws
+    N = int(G[G_N])
+    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
+    e = 0.5 * prm[P_KS] * q[0] * q[0]
+    for i in range(N + 1):
+        for j in range(N + 1):
+            e += 0.5 * qd[i] * Mm[i, j] * qd[j]
+    for s in range(N):
+        e += 0.5 * G[G_SEG + SB * s + B_K] * q[s + 1] * q[s + 1]
+    return e

@@ -1,0 +1,666 @@
+"""The fast engine for the segmented flexible fin (DESIGN §7 item 4, issue 10): the driver.
+
+Under the anchored flow the fin subsystem does not depend on the body (DESIGN §4, §7 item 4),
+whatever the stopper: the chain (:mod:`.chain`) is marched alone from rest (DESIGN §2: t = 0 in
+the middle of the first power stroke, the fin straight and at rest on its stopper), one
+fin-beat cycle ``[k T0, (k+1) T0]`` at a time, and its state at each cycle start -- the
+stopper mode, ``q = (Lambda, theta_1..theta_N)`` and ``q_dot`` -- is compared with the previous
+one. With a flexible fin even the reset stopper does not restart the fin: the reset takes
+Lambda and Lambda_dot only, the bending coordinates keep their momenta. The orbit is accepted,
+as the contact stopper's (:mod:`.orbit`), when the state repeats exactly or to
+:data:`ORBIT_TOL` while still contracting, before the metric window: the march from rest
+reaches it, and its period is the fin-beat period. Every cycle marched so far drives the body
+(the same RK4 over the same stages as the coupled march, :func:`.periodic.replay_1d`,
+:func:`.turning.replay_turn`), and from the orbit on the last cycle is the forcing table of
+every later cycle: the body's own shortcuts (:func:`.periodic.forward_body`,
+:func:`.turning.turn_body`: Newton where the transient has provably died, the protocol
+replayed or extrapolated where not). Where the fin does not repeat its cycle in time the march
+goes on through the window, each cycle's table driving the body (exact, slower). The anchored
+experiment is the reference protocol itself: ``n_cycles`` cycles from rest, the metrics over
+the last one, from the recovery start ``(n - 1) T0 + T_p / 2``.
+
+The forcing channels are those of the rigid fin (:mod:`.layout`): the water's force (and, for
+the turn, its yaw moment), the water power's positive part, and the fins' momenta
+``w = sum_k m_k v_Gk`` over the segment centres, so the momentum-form body state absorbs the
+momentum jumps at resets and impacts (DESIGN §3 item 7 per segment).
+
+Outputs: the rigid engine's raw row (:data:`.layout.OUT_NAMES`) plus ``max_tip_deflection``
+(:data:`R_TIP`, m): the largest distance of the bent tip (s = S, mid-chord) from the rigid
+fin's tip along the fin normal n, ``|sum_k ds sin Theta_k|``, over the window (the Hermite
+cubic of each step, as the feathering angle's maximum).
+
+Coverage (:func:`supports`): fin_segments >= 1 under the anchored flow, rigid and feathering
+joints without an upper feathering limit, both stoppers, every planform, forward / turn /
+anchored, ``fin_added_mass = "none"``, still water. Not covered: the relative flow, an
+ambient current, ``max_feathering``, ``fin_added_mass = "strip"`` (the chain with the strip's
+water is not written yet).
+
+Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
+:data:`STEP_SETTINGS` per stroke (events split it), chosen by the refinement study of
+``tests/engine/test_fast_chain.py``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from numba import prange
+
+from ... import metrics as mt
+from ... import planform as pf
+from ...designspace import STATUS_CODES
+from ...joint import AT_STOP, FREE, HOLD_TOL
+from ...params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
+from . import layout as K
+from .chain import (B_D, B_JCC, B_JUC, B_JUU, B_K, B_M, B_SC, B_SU, G_DS, G_IEX, G_N, G_NQ1,
+                    G_NQ2, G_QTEST, G_SEG, N_MAX, SB, W_B, W_S, chain_step, eval_stage,
+                    mass_matrix, modal_coefficients, modal_system, new_chain, row_size,
+                    solve_active, stop_impulse, stop_reaction, chain_forces)
+from .events import hermite_cross, hermite_max
+from .jit import kernel, stroke_servo
+from .layout import (EXP_ANCHORED, EXP_TURN, F_PW, F_TH, F_WH, F_WX, F_WY, METHOD_AUTO,
+                     N_CH, N_TAB, N_TAB_CH, O_EXPERIMENT, O_METHOD, O_NCYCLES, O_STOPPER,
+                     P_AMP, P_FLEX, P_K, P_KD, P_KS, P_L1, P_MX, P_NP, P_NR, P_OK, P_T0, P_TP,
+                     P_TR, PATH_INVALID, PATH_MARCH, POWER, R_FINCYC, R_LMAX, R_PATH,
+                     R_SPEED, R_THRUST, R_WORK, R_DPSI, R_ARC, R_DUR, STOPPER_RESET)
+from .periodic import forward_body, replay_1d, surge_table
+from .step import segment
+from .turning import replay_turn, turn_body
+
+__all__ = ["ORBIT_TOL", "STEP_SETTINGS", "R_TIP", "N_OUT", "supports", "chain_row",
+           "design_rows", "run_design", "run_rows", "evaluate_points", "segment_rule"]
+
+#: the fin's state at a cycle start repeats when it moved by at most this much since the
+#: previous cycle start (angles [rad]; rates times T0 / 2 pi)
+ORBIT_TOL = 1e-11
+#: events per regular step before the step is finished without them (chattering guard)
+MAX_EVENTS = 40
+#: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
+#: per recovery, and the longest step [s]
+STEP_SETTINGS = {"n_power": 48, "n_recovery": 64, "max_step": 0.005}
+#: output ``max_tip_deflection`` [m], appended to the rigid engine's raw row
+R_TIP = K.N_OUT
+N_OUT = K.N_OUT + 1
+# kinds of event inside a step
+_IMPACT, _LIFT = 1, 2
+
+
+# ----------------------------------------------------------------------------------------------
+# the chain's row: geometry from the planform (Python, once per fin)
+
+def segment_rule(N: int, n_span: int) -> int:
+    """Span points per segment of the blade-element rule: the fin's ``n_span`` shared out
+    over the segments, at least 2 per segment (Gauss-Legendre on each segment)."""
+    return max(2, -(-n_span // N))
+
+
+def _segment_nodes(fin, a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss nodes ``s`` and weights on the span interval ``[a, b]`` for smooth integrands of
+    the planform: ``s = S sin(theta)`` for the ellipse (its chord's square-root zero at the
+    tip), composite over the chord table's kinks, plain Gauss-Legendre otherwise."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    if fin.planform == "ellipse":
+        t0, t1 = math.asin(min(1.0, a / fin.S)), math.asin(min(1.0, b / fin.S))
+        th = 0.5 * (t1 - t0) * (x + 1.0) + t0
+        return fin.S * np.sin(th), 0.5 * (t1 - t0) * w * fin.S * np.cos(th)
+    cuts = [a, b]
+    if fin.planform == "table":
+        cuts = sorted({a, b, *[p[0] for p in fin.chord_table if a < p[0] < b]})
+    ss, ws = [], []
+    for lo, hi in zip(cuts[:-1], cuts[1:]):
+        ss.append(0.5 * (hi - lo) * (x + 1.0) + lo)
+        ws.append(0.5 * (hi - lo) * w)
+    return np.concatenate(ss), np.concatenate(ws)
+
+
+@functools.lru_cache(maxsize=256)
+def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord: int
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The chain row without its springs ``(row, root chords c(s_k))``."""
+    sigma, I_ex = pf.plate_distribution(fin, rho, fin_added_mass, segments=N)
+    ds = fin.S / N
+    ns = segment_rule(N, n_span)
+    nq2 = ns * n_chord
+    row = np.zeros(row_size(N, nq2, ns))
+    row[G_N] = N
+    row[G_DS] = ds
+    row[G_IEX] = I_ex
+    row[G_NQ2] = nq2
+    row[G_NQ1] = ns
+    xc, wc = np.polynomial.legendre.leggauss(n_chord)
+    o2 = G_SEG + SB * N
+    o1 = o2 + 3 * nq2 * N
+    croot = np.zeros(N)
+    for k in range(N):
+        a, b = k * ds, (k + 1) * ds if k < N - 1 else fin.S
+        s, w = _segment_nodes(fin, a, b, 32)
+        c = np.asarray(pf.chord(fin, s), dtype=float)
+        u = s - a
+        o = G_SEG + SB * k
+        row[o + B_M] = sigma * np.sum(w * c)
+        row[o + B_SU] = sigma * np.sum(w * u * c)
+        row[o + B_SC] = sigma * np.sum(w * c * c / 2.0)
+        row[o + B_JUU] = sigma * np.sum(w * u * u * c)
+        row[o + B_JUC] = sigma * np.sum(w * u * c * c / 2.0)
+        row[o + B_JCC] = sigma * np.sum(w * c ** 3 / 3.0)
+        croot[k] = float(pf.chord(fin, a))
+        # blade elements: ns span points on the segment x n_chord on [0, c(s)]
+        x, wx = np.polynomial.legendre.leggauss(ns)
+        if fin.planform == "ellipse":
+            sq, wq = _segment_nodes(fin, a, b, ns)
+        else:
+            sq, wq = 0.5 * (b - a) * (x + 1.0) + a, 0.5 * (b - a) * wx
+        cq = np.asarray(pf.chord(fin, sq), dtype=float)
+        uq = sq - a
+        for i in range(ns):
+            for j in range(n_chord):
+                r = o2 + 3 * (nq2 * k + i * n_chord + j)
+                row[r] = uq[i]
+                row[r + 1] = 0.5 * cq[i] * (xc[j] + 1.0)
+                row[r + 2] = wq[i] * 0.5 * cq[i] * wc[j]
+            r = o1 + 4 * (ns * k + i)
+            row[r] = uq[i]
+            row[r + 1] = wq[i] * cq[i]
+            row[r + 2] = wq[i] * cq[i] ** 2 / 2.0
+            row[r + 3] = wq[i] * cq[i] ** 3 / 3.0
+    row.setflags(write=False)
+    croot.setflags(write=False)
+    return row, croot
+
+
+def chain_row(fin, rho: float, options: ModelOptions, *, q_test: float = 0.0) -> np.ndarray:
+    """The chain row of one fin (:mod:`.chain` layout): geometry, mass, springs and
+    quadrature. ``q_test`` [N/m]: a test-only uniform load on every segment."""
+    N = options.fin_segments
+    row, croot = _geometry(fin, float(rho), options.fin_added_mass, N, options.n_span,
+                           options.n_chord)
+    row = row.copy()
+    ds = fin.S / N
+    for k in range(N):
+        kk = fin.E_f * croot[k] * fin.h_f ** 3 / 12.0 / ds * (2.0 if k == 0 else 1.0)
+        row[G_SEG + SB * k + B_K] = kk
+        row[G_SEG + SB * k + B_D] = fin.kappa_f * kk
+    row[G_QTEST] = q_test
+    return row
+
+
+def _unsupported(fish: Fish, options: ModelOptions, experiment: str) -> str | None:
+    if options.fin_segments < 1:
+        return "fin_segments = 0 (the rigid fin: the rigid engine's)"
+    if options.fin_segments > N_MAX:
+        return f"fin_segments = {options.fin_segments} (at most {N_MAX})"
+    if options.flow != "anchored":
+        return "flow = 'relative' with a segmented fin"
+    if options.fin_added_mass != "none":
+        return "fin_added_mass = 'strip' with a segmented fin"
+    if isinstance(fish.joint, FeatheringJoint) and fish.joint.max_feathering is not None:
+        return "max_feathering with a segmented fin"
+    if fish.fluid.current_x != 0.0 or fish.fluid.current_y != 0.0:
+        return "an ambient current with a segmented fin"
+    if experiment not in ("forward", "turn", "anchored"):
+        return f"experiment {experiment!r}"
+    return None
+
+
+def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
+    """Whether this engine covers the case (module notes, Coverage)."""
+    return _unsupported(fish, options, experiment) is None
+
+
+#: design columns that change the chain's geometry (its row is rebuilt per distinct value)
+_GEOMETRY = ("S", "C", "l1", "m_p", "I_p", "C_root", "C_tip", "areal_density", "rho")
+#: design columns that change only its springs
+_SPRINGS = ("E_f", "h_f", "kappa_f")
+
+
+def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: ModelOptions,
+                valid: np.ndarray) -> np.ndarray:
+    """Chain rows ``(n, row_size)`` of the designs (invalid designs get the base fin's)."""
+    named = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in cols.items()}
+    for k in ("max_feathering", "current_x", "current_y"):
+        if k in named:
+            raise ParameterError(f"design parameter {k!r} is not supported by the fast engine "
+                                 "with fin_segments >= 1: use engine='reference'")
+    geo = [k for k in _GEOMETRY if k in named]
+    base = chain_row(fish.fin, fish.fluid.rho, options)
+    rows = np.tile(base, (n, 1))
+    if geo:
+        keys = np.stack([named[k] for k in geo], axis=1)
+        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        for u, vals in enumerate(uniq):
+            idx = np.flatnonzero((inv == u) & valid)
+            if idx.size == 0:
+                continue
+            kw = dict(zip(geo, map(float, vals)))
+            rho = kw.pop("rho", fish.fluid.rho)
+            try:
+                fin = fish.replace(**kw).fin if kw else fish.fin
+                r = chain_row(fin, rho, options)
+            except ParameterError:
+                valid[idx] = False
+                continue
+            if r.size != rows.shape[1]:
+                raise ParameterError("a design changes the chain's quadrature size")
+            rows[idx] = r
+    if any(k in named for k in _SPRINGS):
+        fin = fish.fin
+        N = options.fin_segments
+        ds_ = rows[:, G_DS]
+        E = named.get("E_f", np.full(n, fin.E_f))
+        h = named.get("h_f", np.full(n, fin.h_f))
+        kap = named.get("kappa_f", np.full(n, fin.kappa_f))
+        base_k = base[[G_SEG + SB * k + B_K for k in range(N)]]
+        for k in range(N):
+            croot = base_k[k] / (fin.E_f * fin.h_f ** 3 / 12.0 / base[G_DS] * (2.0 if k == 0 else 1.0))
+            kk = E * croot * h ** 3 / 12.0 / ds_ * (2.0 if k == 0 else 1.0)
+            rows[:, G_SEG + SB * k + B_K] = kk
+            rows[:, G_SEG + SB * k + B_D] = kap * kk
+    return rows
+
+
+# ----------------------------------------------------------------------------------------------
+# the kernels
+
+@kernel(_nrt=False)
+def tip_of(G, q, qd):
+    """Tip deflection along n [m] and its rate [m/s]: ``sum ds sin Theta_k``, its derivative."""
+    N = int(G[G_N])
+    ds = G[G_DS]
+    Th = 0.0
+    Thd = 0.0
+    d = 0.0
+    dd = 0.0
+    for s in range(N):
+        Th += q[s + 1]
+        Thd += qd[s + 1]
+        d += ds * math.sin(Th)
+        dd += ds * math.cos(Th) * Thd
+    return d, dd
+
+
+@kernel(_nrt=False)
+def held_moment(G, prm, opts, stroke, t, q, qd, ws):
+    """Net moment pushing the chain held on its stopper (``q[0] = qd[0] = 0``) off it [N m]."""
+    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qa, qb, rhs, dx = ws
+    N = int(G[G_N])
+    g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
+    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
+    chain_forces(G, prm, opts[K.O_AOA], -1.0 if stroke == POWER else 1.0, math.cos(g),
+                 math.sin(g), gd, gdd, q, qd, f, ch, wk, sums, True)
+    solve_active(Mm, f, 1, N, qdd, Lw)
+    return stop_reaction(Mm, f, qdd, N + 1)
+
+
+@kernel
+def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, qd, mode, acc,
+                  track, tab, ntab, mult, ws, q1, qd1, Fst):
+    """Advance one regular step ``[tau0, tau0 + H]`` of a stroke with every event inside
+    (impact on the stopper, lift-off), as :func:`.step.advance` does for the rigid fin.
+
+    ``mode[0]``: FREE or AT_STOP; ``forced``: held whatever the moment (reset stopper in the
+    power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
+    impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
+    are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
+    """
+    PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF = sysd
+    Mm = ws[0]
+    rhs = ws[12]
+    dx = ws[13]
+    Lw = ws[3]
+    N = int(G[G_N])
+    flex = prm[P_FLEX] != 0.0
+    done = 0.0
+    it = 0
+    while True:
+        it += 1
+        h = H - done
+        if h <= 1e-14 * H:
+            break
+        tau = tau0 + done
+        last = it > MAX_EVENTS
+        if flex and mode[0] == AT_STOP and not forced:
+            if held_moment(G, prm, opts, stroke, tau, q, qd, ws) > HOLD_TOL:
+                mode[0] = FREE
+        free = mode[0] == FREE
+        if free:
+            Phi, Psi, mu, cd, n = PhiF, PsiF, muF, cdF, N + 1
+        else:
+            Phi, Psi, mu, cd, n = PhiH, PsiH, muH, cdH, N
+        if done == 0.0:
+            cf = coefF if free else coefH
+        else:
+            cf = modal_coefficients(mu, cd, h, n)
+        chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1, qd1,
+                   Fst, mult, ws)
+        kind = 0
+        th = 2.0
+        if flex and not last:
+            if free:
+                if q1[0] < 0.0:
+                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, 0.0, 1.0)
+                    kind = _IMPACT
+            elif not forced:
+                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws)
+                if m1 > HOLD_TOL:
+                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws)
+                    th = (HOLD_TOL - m0) / (m1 - m0) if m1 > m0 else 1.0
+                    th = min(1.0, max(0.0, th))
+                    kind = _LIFT
+        if kind != 0 and th * h < 1e-13 * H:
+            th = 0.0
+        if kind != 0 and th > 0.0:
+            h = th * h
+            cf = modal_coefficients(mu, cd, h, n)
+            chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1,
+                       qd1, Fst, mult, ws)
+            if free and q1[0] < 0.0:
+                q1[0] = 0.0          # the located crossing, to round-off
+        if kind == 0 or th > 0.0:
+            if track[2] != 0.0:
+                if free:
+                    lm = hermite_max(q[0], qd[0], q1[0], qd1[0], h)
+                    if lm > track[0]:
+                        track[0] = lm
+                d0, dd0 = tip_of(G, q, qd)
+                d1, dd1 = tip_of(G, q1, qd1)
+                tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
+                if tm > track[1]:
+                    track[1] = tm
+            h6 = h / 6.0
+            acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
+            acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
+            if tab.shape[0] > 0:
+                r = ntab[0]
+                if r < tab.shape[0]:
+                    tab[r, 0] = h
+                    for s_ in range(4):
+                        for c_ in range(N_TAB_CH):
+                            tab[r, 1 + N_TAB_CH * s_ + c_] = Fst[s_, c_]
+                ntab[0] = r + 1
+            for j in range(N + 1):
+                q[j] = q1[j]
+                qd[j] = qd1[j]
+            done += h
+        if kind == _IMPACT:
+            # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes)
+            q[0] = 0.0
+            mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
+            acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
+            if forced or held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws) <= HOLD_TOL:
+                mode[0] = AT_STOP
+            else:
+                mode[0] = FREE
+        elif kind == _LIFT:
+            mode[0] = FREE
+        if kind == 0:
+            break
+
+
+@kernel
+def reset_chain(G, prm, q, qd, mode, acc, ws):
+    """The reset stopper at a power stroke's start (DESIGN §3 item 6, §7 item 4): Lambda := 0,
+    Lambda_dot := 0, the bending momenta conserved."""
+    N = int(G[G_N])
+    if mode[0] == AT_STOP and q[0] == 0.0 and qd[0] == 0.0:
+        return
+    q[0] = 0.0
+    mass_matrix(G, prm[P_L1], q, ws[0], ws[4], ws[5])
+    acc[2] += stop_impulse(ws[0], qd, N + 1, ws[12], ws[13], ws[3])
+    mode[0] = AT_STOP
+
+
+@kernel
+def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab, mult,
+                  ws, q1, qd1, Fst):
+    """Segment ``seg`` (:func:`.step.segment`) of a cycle, the reset at a power stroke's start
+    included. ``coefs = (held power, held recovery, free power, free recovery)``."""
+    flex = prm[P_FLEX] != 0.0
+    reset = opts[O_STOPPER] == STOPPER_RESET
+    stroke, tau0, dur, nst, _ = segment(prm, seg)
+    forced = (reset and stroke == POWER) or not flex
+    if seg == 2 and reset and flex:
+        reset_chain(G, prm, q, qd, mode, acc, ws)
+    H = dur / nst
+    cH = coefs[0] if stroke == POWER else coefs[1]
+    cF = coefs[2] if stroke == POWER else coefs[3]
+    for j in range(nst):
+        chain_advance(G, prm, opts, stroke, forced, tau0 + j * H, H, sysd, cH, cF, q, qd,
+                      mode, acc, track, tab, ntab, mult, ws, q1, qd1, Fst)
+
+
+@kernel
+def chain_setup(G, prm):
+    """Per design: the modal systems (held, free) and their coefficients for the regular
+    power and recovery steps."""
+    N = int(G[G_N])
+    ws = new_chain(N)
+    q0 = np.zeros(N + 1)
+    mass_matrix(G, prm[P_L1], q0, ws[0], ws[4], ws[5])
+    M0 = ws[0].copy()
+    Kd = np.zeros(N + 1)
+    Dd = np.zeros(N + 1)
+    Kd[0] = prm[P_KS]
+    Dd[0] = prm[P_KD]
+    for s in range(N):
+        Kd[s + 1] = G[G_SEG + SB * s + B_K]
+        Dd[s + 1] = G[G_SEG + SB * s + B_D]
+    PhiH, PsiH, muH, cdH = modal_system(M0, Kd, Dd, 1, N)
+    if prm[P_FLEX] != 0.0:
+        PhiF, PsiF, muF, cdF = modal_system(M0, Kd, Dd, 0, N + 1)
+    else:
+        PhiF, PsiF, muF, cdF = PhiH, PsiH, muH, cdH
+    hp = 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2)
+    hr = prm[P_TR] / int(prm[P_NR])
+    coefs = (modal_coefficients(muH, cdH, hp, N), modal_coefficients(muH, cdH, hr, N),
+             modal_coefficients(muF, cdF, hp, N + 1), modal_coefficients(muF, cdF, hr, N + 1))
+    return ws, (PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF), coefs
+
+
+@kernel
+def run_design(prm, G, opts, out):
+    """Evaluate one design (rows ``prm`` of :data:`.layout.PARAM_NAMES`, ``G`` of :mod:`.chain`)
+    into ``out`` (:data:`.layout.OUT_NAMES` + ``max_tip_deflection``)."""
+    for k in range(out.shape[0]):
+        out[k] = np.nan
+    if prm[P_OK] != 1.0:
+        out[R_PATH] = PATH_INVALID
+        return
+    N = int(G[G_N])
+    ws, sysd, coefs = chain_setup(G, prm)
+    q = np.zeros(N + 1)
+    qd = np.zeros(N + 1)
+    q1 = np.zeros(N + 1)
+    qd1 = np.zeros(N + 1)
+    Fst = np.zeros((4, N_CH))
+    mode = np.full(1, AT_STOP, dtype=np.int64)
+    acc = np.zeros(3)
+    track = np.zeros(3)
+    exp = opts[O_EXPERIMENT]
+    T0 = prm[P_T0]
+    Nw = opts[O_NCYCLES]
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    if exp == EXP_ANCHORED:
+        # the reference protocol: Nw cycles from rest, the last one from its recovery start
+        for c in range(Nw + 1):
+            for seg in range(3):
+                if c == Nw and seg == 1:
+                    break
+                if c == Nw - 1 and seg == 1:
+                    a0 = acc[0]
+                    a1 = acc[1]
+                    track[2] = 1.0
+                    track[0] = q[0] if mode[0] == FREE else 0.0
+                    d, _ = tip_of(G, q, qd)
+                    track[1] = abs(d)
+                chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab,
+                              ntab, 2.0, ws, q1, qd1, Fst)
+        out[R_LMAX] = track[0]
+        out[R_THRUST] = (acc[1] - a1) / T0
+        out[R_WORK] = acc[0] - a0
+        out[R_TIP] = track[1]
+        out[R_PATH] = PATH_MARCH
+        return
+    turn = exp == EXP_TURN
+    mult = 1.0 if turn else 2.0
+    Kc = int(prm[P_K])
+    cap = int(prm[P_NP]) + int(prm[P_NR]) + 16 * MAX_EVENTS
+    tab = np.zeros((cap, N_TAB))
+    # body: forward u = P_x / m_x, turn x = (P_x, P_y, H) (momentum form, .step notes)
+    u = 0.0
+    x = np.zeros(3)
+    Jc = np.zeros((3, 3))
+    Ds = np.zeros((4, 3, 3))
+    A3 = np.zeros((3, 3))
+    prev = math.inf
+    Xs = 0.0
+    psi_w = 0.0
+    arc_w = 0.0
+    w_w = 0.0
+    th_w = 0.0
+    lmax_w = 0.0
+    tip_w = 0.0
+    qs0 = np.zeros(N + 1)
+    qds0 = np.zeros(N + 1)
+    st = np.zeros((0, 9))
+    for c in range(Kc + Nw):
+        m0 = mode[0]
+        for j in range(N + 1):
+            qs0[j] = q[j]
+            qds0[j] = qd[j]
+        a0 = acc[0]
+        a1 = acc[1]
+        track[2] = 1.0
+        track[0] = q[0] if mode[0] == FREE else 0.0
+        d, _ = tip_of(G, q, qd)
+        track[1] = abs(d)
+        ntab[0] = 0
+        for seg in range(3):
+            chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab,
+                          mult, ws, q1, qd1, Fst)
+        ns = ntab[0]
+        if ns > cap:
+            out[R_PATH] = PATH_INVALID
+            return
+        if turn:
+            if c == 0:
+                x[0] = tab[0, 1 + F_WX]
+                x[1] = tab[0, 1 + F_WY]
+                x[2] = tab[0, 1 + F_WH]
+            dpsi, arc = replay_turn(x, tab, ns, prm, False, Jc, Ds, A3)
+        else:
+            st = surge_table(tab, ns, prm)
+            if c == 0:
+                u = st[0, 5]
+            u, X, _ = replay_1d(u, st, prm, False)
+        if c >= Kc:
+            # the window, marched
+            if turn:
+                psi_w += dpsi
+                arc_w += arc
+            else:
+                Xs += X
+            w_w += acc[0] - a0
+            th_w += acc[1] - a1
+            lmax_w = max(lmax_w, track[0])
+            tip_w = max(tip_w, track[1])
+            continue
+        # the fin's orbit: its state at this cycle start against the last one
+        if mode[0] != m0:
+            prev = math.inf
+            continue
+        dev = 0.0
+        for j in range(N + 1):
+            dev = max(dev, abs(q[j] - qs0[j]), abs(qd[j] - qds0[j]) * T0 / (2.0 * math.pi))
+        if dev == 0.0 or (dev <= ORBIT_TOL and dev <= 0.5 * prev):
+            K_left = Kc - (c + 1)
+            out[R_FINCYC] = c + 1
+            out[R_LMAX] = track[0]
+            out[R_TIP] = track[1]
+            out[R_WORK] = acc[0] - a0
+            out[R_THRUST] = (acc[1] - a1) / T0
+            extrap = opts[O_METHOD] == METHOD_AUTO
+            if turn:
+                Y = np.zeros(K.N_BODY)
+                Y[K.B_PX] = x[0]
+                Y[K.B_PY] = x[1]
+                Y[K.B_H] = x[2]
+                turn_body(tab, ns, prm, opts, Y, K_left, out, extrap)
+            else:
+                forward_body(st, prm, opts, u, K_left, out, extrap)
+            return
+        prev = dev
+    out[R_LMAX] = lmax_w
+    out[R_TIP] = tip_w
+    out[R_WORK] = w_w / Nw
+    out[R_THRUST] = th_w / (Nw * T0)
+    if turn:
+        out[R_DPSI] = psi_w
+        out[R_ARC] = arc_w
+        out[R_DUR] = Nw * T0
+    else:
+        out[R_SPEED] = Xs / (Nw * T0)
+    out[R_PATH] = PATH_MARCH
+
+
+@kernel(parallel=True)
+def run_rows(P, G, opts, out):
+    """:func:`run_design` over every design, in parallel; each design's result is independent
+    of the batch and the threads."""
+    for d in prange(P.shape[0]):
+        run_design(P[d], G[d], opts, out[d])
+
+
+# ----------------------------------------------------------------------------------------------
+# the Python API (the contract of labriform.engine.fast.evaluate_points)
+
+def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
+                    options: ModelOptions, experiment: str,
+                    progress: Callable[[int, int], None] | None = None, chunk: int = 1024,
+                    settle: float = mt.SETTLE_TIME, n_cycles: int | None = None,
+                    steps: Mapping[str, float] | None = None, raw_out: list | None = None
+                    ) -> dict[str, np.ndarray]:
+    """Metrics of ``n`` designs with a segmented fin (the contract of
+    :func:`labriform.engine.fast.evaluate_points`); the anchored experiment adds
+    ``max_tip_deflection_m``. ``steps`` overrides :data:`STEP_SETTINGS`; ``raw_out``, a list,
+    receives ``(P, G, raw)`` (tests)."""
+    from .table import design_status, design_table, metrics_from_raw
+
+    why = _unsupported(fish, options, experiment)
+    if why is not None:
+        raise ParameterError(f"the fast engine does not cover {why}: use engine='reference'")
+    pf.check_fin_options(fish.fin, fish.fluid.rho, options)
+    P, opts = design_table(cols, n, fish=fish, gait=gait, options=options,
+                           experiment=experiment, settle=settle, n_cycles=n_cycles,
+                           steps=dict(STEP_SETTINGS, **(steps or {})))
+    valid = P[:, K.P_OK] == 1.0
+    G = design_rows(cols, n, fish=fish, options=options, valid=valid)
+    P[~valid, K.P_OK] = 0.0
+    st = P[:, K.P_STATUS]
+    st[(~valid) & (st == STATUS_CODES["ok"])] = STATUS_CODES["invalid_parameter"]
+    raw = np.full((n, N_OUT), np.nan)
+    chunk = max(1, int(chunk))
+    for a in range(0, n, chunk):
+        b = min(n, a + chunk)
+        run_rows(np.ascontiguousarray(P[a:b]), np.ascontiguousarray(G[a:b]), opts, raw[a:b])
+        if progress is not None:
+            progress(b, n)
+    if raw_out is not None:
+        raw_out.extend([P, G, raw])
+    length = cols.get("length")
+    length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
+              else np.full(n, fish.body.length))
+    out = metrics_from_raw(raw[:, :K.N_OUT], P, experiment, length)
+    if experiment == "anchored":
+        tip = raw[:, R_TIP].copy()
+        tip[P[:, K.P_OK] != 1.0] = np.nan
+        out["max_tip_deflection_m"] = tip
+    status = design_status(raw[:, :K.N_OUT], P, experiment)
+    for v in out.values():
+        v[status != STATUS_CODES["ok"]] = np.nan
+    out["status"] = status
+    return out
