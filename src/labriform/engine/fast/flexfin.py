@@ -70,7 +70,7 @@ from .periodic import forward_body, replay_1d, surge_table
 from .step import segment
 from .turning import replay_turn, turn_body
 
-__all__ = ["ORBIT_TOL", "STEP_SETTINGS", "R_TIP", "N_OUT", "supports", "chain_row",
+__all__ = ["ORBIT_TOL", "STEP_SETTINGS", "STEP_REFINE", "step_settings", "R_TIP", "N_OUT", "supports", "chain_row",
            "design_rows", "run_design", "run_rows", "evaluate_points", "segment_rule"]
 
 #: the fin's state at a cycle start repeats when it moved by at most this much since the
@@ -79,8 +79,21 @@ ORBIT_TOL = 1e-11
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
 #: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
-#: per recovery, and the longest step [s]
+#: per recovery, and the longest step [s], for the forward and turning runs with the reset
+#: stopper; :func:`step_settings` refines it where the refinement study of
+#: ``tests/engine/test_fast_chain.py`` needs it for 1e-4 (the contact stopper's impacts; the
+#: anchored experiment's tip deflection, a maximum over the bending modes' ringing)
 STEP_SETTINGS = {"n_power": 48, "n_recovery": 64, "max_step": 0.005}
+#: the refinement factor of :data:`STEP_SETTINGS` per (experiment, stopper)
+STEP_REFINE = {("forward", "reset"): 1, ("turn", "reset"): 1, ("forward", "contact"): 4,
+               ("turn", "contact"): 4, ("anchored", "reset"): 4, ("anchored", "contact"): 4}
+
+
+def step_settings(experiment: str, stopper: str) -> dict[str, float]:
+    """The step settings of a run (:data:`STEP_SETTINGS` refined by :data:`STEP_REFINE`)."""
+    m = STEP_REFINE.get((experiment, stopper), 1)
+    return {"n_power": STEP_SETTINGS["n_power"] * m, "n_recovery": STEP_SETTINGS["n_recovery"] * m,
+            "max_step": STEP_SETTINGS["max_step"] / m}
 #: output ``max_tip_deflection`` [m], appended to the rigid engine's raw row
 R_TIP = K.N_OUT
 N_OUT = K.N_OUT + 1
@@ -626,7 +639,7 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
                     ) -> dict[str, np.ndarray]:
     """Metrics of ``n`` designs with a segmented fin (the contract of
     :func:`labriform.engine.fast.evaluate_points`); the anchored experiment adds
-    ``max_tip_deflection_m``. ``steps`` overrides :data:`STEP_SETTINGS`; ``raw_out``, a list,
+    ``max_tip_deflection_m``. ``steps`` overrides :func:`step_settings`; ``raw_out``, a list,
     receives ``(P, G, raw)`` (tests)."""
     from .table import design_status, design_table, metrics_from_raw
 
@@ -636,7 +649,7 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     pf.check_fin_options(fish.fin, fish.fluid.rho, options)
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=options,
                            experiment=experiment, settle=settle, n_cycles=n_cycles,
-                           steps=dict(STEP_SETTINGS, **(steps or {})))
+                           steps=dict(step_settings(experiment, options.stopper), **(steps or {})))
     valid = P[:, K.P_OK] == 1.0
     G = design_rows(cols, n, fish=fish, options=options, valid=valid)
     P[~valid, K.P_OK] = 0.0

@@ -1,0 +1,297 @@
+"""The fast engine's segmented flexible fin (DESIGN §7 item 4; engine/fast/chain.py, flexfin.py).
+
+Physics by invariants and limits: free vibration without water conserves the chain's energy to
+the integrator's order; the static cantilever (a test-only uniform load applied to the chain)
+reproduces Euler-Bernoulli's q L^4 / 8 E I within 1 % at N = 16 and converges as 1/N^2; the
+equations of motion against a second derivation (the Lagrangian differentiated numerically);
+the time-step refinement of the default settings; a stiff fin tends to the rigid plate under
+the full inertia at the rate 1/E_f; the stopper's impulse removes energy >= 0 and keeps the
+bending momenta; results are bitwise the same whatever the batch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from numba import njit
+
+from labriform.engine.fast import chain as ch
+from labriform.engine.fast import flexfin as ff
+from labriform.engine.fast import layout as K
+from labriform.engine.fast.table import design_table
+from labriform.params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError, RigidJoint
+
+
+def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test: float = 0.0):
+    """(G, prm, opts) of one design: the chain row and the rigid engine's parameter row."""
+    opt = ModelOptions(fin_segments=N)
+    P, opts = design_table({}, 1, fish=fish, gait=Gait(), options=opt, experiment="anchored",
+                           steps=ff.STEP_SETTINGS)
+    prm = P[0].copy()
+    if not water:
+        prm[K.P_RHO] = 0.0
+    if not servo:
+        prm[K.P_AMP] = 0.0
+    return ff.chain_row(fish.fin, fish.fluid.rho, opt, q_test=q_test), prm, opts
+
+
+@njit
+def _free_run(G, prm, opts, q, qd, h, nsteps, Phi, Psi, mu, cd, coef):
+    """March the free chain (Lambda a coordinate) ``nsteps`` steps in the recovery stroke's
+    servo law; return the largest energy change relative to the start."""
+    N = int(G[0])
+    ws = ch.new_chain(N)
+    q1 = np.zeros(N + 1)
+    qd1 = np.zeros(N + 1)
+    Fst = np.zeros((4, 8))
+    E0 = ch.energy(G, prm, q, qd, ws)
+    worst = 0.0
+    for k in range(nsteps):
+        ch.chain_step(G, prm, opts, 1, k * h, h, True, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
+                      Fst, 2.0, ws)
+        q[:] = q1
+        qd[:] = qd1
+        worst = max(worst, abs(ch.energy(G, prm, q, qd, ws) - E0))
+    return worst / E0
+
+
+def test_free_vibration_conserves_energy_to_fourth_order():
+    # no water, servo at rest, no dampers: T + V is conserved; ETDRK4's error ~ h^4
+    fish = Fish()
+    fish = replace(fish, fin=replace(fish.fin, kappa_f=0.0),
+                   joint=FeatheringJoint(K_S=1.31e-4, K_D=0.0))
+    N = 4
+    G, prm, opts = _rows(fish, N, water=False, servo=False)
+    _, sysd, _ = ff.chain_setup(G, prm)
+    Phi, Psi, mu, cd = sysd[4:]
+    errs = []
+    for h in (2.5e-4, 1.25e-4, 6.25e-5):
+        q = np.zeros(N + 1)
+        qd = np.zeros(N + 1)
+        q[0] = 0.3
+        q[1:] = 0.02
+        qd[0] = 1.0
+        coef = ch.modal_coefficients(mu, cd, h, N + 1)
+        errs.append(_free_run(G, prm, opts, q, qd, h, int(round(0.2 / h)), Phi, Psi, mu, cd,
+                              coef))
+    assert errs[-1] < 1e-9
+    for a, b in zip(errs, errs[1:]):
+        assert a / b > 10.0           # order 4: 16 per halving
+
+
+def _cantilever_tip(N: int, qload: float) -> float:
+    # the chain straight, at rest, no water, no servo motion: f = Q_load at theta = 0, so the
+    # linear static deflection is theta = K^-1 Q (the springs are diagonal)
+    fish = Fish(joint=RigidJoint())
+    G, prm, opts = _rows(fish, N, water=False, servo=False, q_test=qload)
+    ws = ch.new_chain(N)
+    Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
+    q = np.zeros(N + 1)
+    ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
+    ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False)
+    k = np.array([G[ch.G_SEG + ch.SB * s + ch.B_K] for s in range(N)])
+    theta = f[1:] / k
+    ds = fish.fin.S / N
+    return float(np.sum(ds * np.cumsum(theta)))
+
+
+def test_static_cantilever_matches_euler_bernoulli_and_converges_as_one_over_n_squared():
+    fin = Fish().fin
+    qload = 1e-3                                              # N/m, linear regime
+    EI = fin.E_f * fin.C * fin.h_f ** 3 / 12.0
+    exact = qload * fin.S ** 4 / (8.0 * EI)
+    err = {N: abs(_cantilever_tip(N, qload) / exact - 1.0) for N in (4, 8, 16, 32)}
+    assert err[16] < 0.01
+    for N in (4, 8, 16):
+        assert 3.5 < err[N] / err[2 * N] < 4.5                # 1/N^2
+
+
+def _dalembert_residual(G, prm, q, qd, qdd, gam, gd, gdd):
+    """Residual of d'Alembert's principle for the chain (independent of the kernel's
+    Kane/recursive form): mass points on a Gauss grid of each segment's plate, positions in
+    the BODY frame from the shared chain conventions (eqs 8-10 and the bending angles), their
+    accelerations by a second difference along ``q(t) = q + qd t + qdd t^2/2``, ``gamma(t) =
+    gam + gd t + gdd t^2/2``, the Jacobians ``dr/dq_j`` by central differences:
+    ``sum_i m_i a_i . dr_i/dq_j + I_ex Lambda_ddot delta_j0 + k_j q_j + d_j qd_j`` (no water).
+    Returns (residual, the springs' generalised force for scale)."""
+    N = int(G[ch.G_N])
+    ds = G[ch.G_DS]
+    l1 = prm[K.P_L1]
+    fin = Fish().fin
+    xu, wu = np.polynomial.legendre.leggauss(6)
+    sigma = G[ch.G_SEG + ch.B_M] / (fin.C * ds)
+    u = 0.5 * ds * (xu + 1.0)
+    c = 0.5 * fin.C * (xu + 1.0)
+    U, Cc = (a.ravel() for a in np.meshgrid(u, c, indexing="ij"))
+    W = np.tile((np.outer(0.5 * ds * wu, 0.5 * fin.C * wu) * sigma).ravel(), N)
+
+    def pos(qq, g):
+        th = np.cumsum(qq[1:])
+        cg, sg, cL, sL = math.cos(g), math.sin(g), math.cos(qq[0]), math.sin(qq[0])
+        m = np.array([cg, sg, 0.0])
+        n = np.array([sg * cL, -cg * cL, -sL])
+        p = np.array([-sg * sL, cg * sL, -cL])
+        out, hinge = [], l1 * m
+        for k in range(N):
+            mk = math.cos(th[k]) * m + math.sin(th[k]) * n
+            out.append(hinge + U[:, None] * mk + Cc[:, None] * p)
+            hinge = hinge + ds * mk
+        return np.concatenate(out)
+
+    def at(t):
+        return pos(q + qd * t + 0.5 * qdd * t * t, gam + gd * t + 0.5 * gdd * t * t)
+
+    def second_difference(dt):
+        return (at(dt) - 2.0 * at(0.0) + at(-dt)) / dt ** 2
+
+    # the second difference's error ~ dt^2: Richardson's extrapolation leaves ~dt^4
+    acc = (4.0 * second_difference(5e-5) - second_difference(1e-4)) / 3.0
+    res = np.zeros(N + 1)
+    for j in range(N + 1):
+        e = np.zeros(N + 1)
+        e[j] = 1e-6
+        J = (pos(q + e, gam) - pos(q - e, gam)) / 2e-6
+        res[j] = np.sum(W * np.sum(acc * J, axis=1))
+    res[0] += G[ch.G_IEX] * qdd[0]
+    kk = np.array([prm[K.P_KS]] + [G[ch.G_SEG + ch.SB * s + ch.B_K] for s in range(N)])
+    dd = np.array([prm[K.P_KD]] + [G[ch.G_SEG + ch.SB * s + ch.B_D] for s in range(N)])
+    return res + kk * q + dd * qd, np.abs(kk * q).max()
+
+
+@pytest.mark.parametrize("N", [1, 3])
+def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
+    # the kernel's mass matrix and d'Alembert loads (Kane's form, recursive, in the fin frame)
+    # against point accelerations differentiated numerically in the body frame: the servo's
+    # gamma_dot, gamma_ddot (the full inertia's terms), Coriolis and centrifugal terms
+    fish = Fish()
+    G, prm, opts = _rows(fish, N, water=False)
+    rng = np.random.default_rng(N)
+    q = np.concatenate([[0.4], rng.normal(0.0, 0.15, N)])
+    qd = np.concatenate([[3.0], rng.normal(0.0, 4.0, N)])
+    gam, gd, gdd = 1.2, 5.0, -40.0
+    ws = ch.new_chain(N)
+    Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
+    ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
+    ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f, chn, wk,
+                    sums, False)
+    ch.solve_active(Mm, f, 0, N + 1, qdd, Lw)
+    res, springs = _dalembert_residual(G, prm, q, qd, qdd.copy(), gam, gd, gdd)
+    scale = max(springs, np.abs(Mm @ qdd).max())     # the largest term of the balance
+    assert np.max(np.abs(res)) < 1e-5 * scale
+    # ... and the residual is not small by accident: 1 % off in q_ddot is seen
+    res2, _ = _dalembert_residual(G, prm, q, qd, 1.01 * qdd, gam, gd, gdd)
+    assert np.max(np.abs(res2)) > 1e-3 * scale
+
+
+def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
+    N = 4
+    G, prm, opts = _rows(Fish(), N, water=False, servo=False)
+    ws = ch.new_chain(N)
+    Mm, f, qdd, Lw, wk, eg = ws[:6]
+    rng = np.random.default_rng(3)
+    q = np.concatenate([[0.0], rng.normal(0.0, 0.1, N)])
+    qd = np.concatenate([[-5.0], rng.normal(0.0, 3.0, N)])
+    ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
+    M = Mm.copy()
+    p_before = M @ qd
+    E_before = 0.5 * qd @ M @ qd
+    qd2 = qd.copy()
+    removed = ch.stop_impulse(Mm, qd2, N + 1, ws[12], ws[13], Lw)
+    assert qd2[0] == 0.0
+    np.testing.assert_allclose((M @ qd2)[1:], p_before[1:], rtol=0, atol=1e-12 * np.abs(p_before).max())
+    E_after = 0.5 * qd2 @ M @ qd2
+    assert removed > 0.0
+    assert abs(E_before - E_after - removed) < 1e-12 * E_before
+
+
+def _eval(N, exp, freq, *, stopper="reset", fish=None, steps=None, **fin):
+    fish = fish or Fish()
+    if fin:
+        fish = replace(fish, fin=replace(fish.fin, **fin))
+    opt = ModelOptions(fin_segments=N, stopper=stopper)
+    return ff.evaluate_points({"freq": np.atleast_1d(np.asarray(freq, dtype=float))},
+                              np.size(freq), fish=fish, gait=Gait(), options=opt,
+                              experiment=exp, steps=steps)
+
+
+_KEYS = {"forward": ("speed_m_s", "efficiency", "max_feathering_deg"),
+         "anchored": ("max_feathering_deg", "mean_thrust_n", "max_tip_deflection_m")}
+
+
+@pytest.mark.parametrize("stopper", ["reset", "contact"])
+@pytest.mark.parametrize("exp", ["forward", "anchored"])
+def test_time_step_refinement_of_the_default_settings(exp, stopper):
+    # ETDRK4 with events: each halving of the step shrinks the metrics' change (order >= 2.5
+    # measured: 3-6); the default settings are within 1e-4 of a run with 8x the steps
+    # (relative to each metric's largest value over the designs: a speed near 0 m/s is
+    # compared with the others' scale)
+    freq = np.array([1.0, 2.0])
+    base = ff.step_settings(exp, stopper)
+
+    def run(m):
+        st = {k: (v * m if k != "max_step" else v / m) for k, v in base.items()}
+        r = _eval(4, exp, freq, stopper=stopper, steps=st)
+        return np.stack([r[k] for k in _KEYS[exp]])
+
+    ref = run(8)
+    scale = np.nanmax(np.abs(ref), axis=1, keepdims=True)
+    d1 = np.nanmax(np.abs(run(1) - ref) / scale)
+    d2 = np.nanmax(np.abs(run(2) - ref) / scale)
+    assert d1 < 1e-4
+    assert d2 < d1 / 4.0
+
+
+def test_a_stiff_fin_tends_to_the_rigid_plate_at_the_rate_one_over_E():
+    # E_f -> large: the chain locks into the rigid plate under the full inertia (DESIGN §7
+    # item 3); the gap to the locked chain closes as 1/E_f (~10 per decade, measured from
+    # 1e4 x the paper's modulus on; below, the deflection's higher powers add), and the locked
+    # 4-segment chain is the rigid plate of one locked segment up to their blade-element
+    # rules (2 points on each of 4 segments vs 8 on one: measured 5e-5)
+    freq = 2.0
+    base = Fish().fin.E_f
+
+    def metrics(N, scale):
+        r = _eval(N, "anchored", freq, E_f=base * scale)
+        return np.concatenate([r["max_feathering_deg"], r["mean_thrust_n"]])
+
+    locked = metrics(4, 1e9)
+    gaps = [np.max(np.abs(metrics(4, s) - locked) / np.abs(locked)) for s in (1e4, 1e5, 1e6)]
+    for a, b in zip(gaps, gaps[1:]):
+        assert 7.0 < a / b < 13.0
+    assert np.max(np.abs(locked - metrics(1, 1e9)) / np.abs(locked)) < 1e-4
+
+
+def test_results_do_not_depend_on_the_batch():
+    f = np.array([1.0, 1.3, 1.7, 2.0, 1.1, 1.9, 1.5, 1.2])
+    opt = ModelOptions(fin_segments=2, stopper="contact")
+    kw = dict(fish=Fish(), gait=Gait(), options=opt, experiment="forward")
+    whole = ff.evaluate_points({"freq": f}, f.size, **kw)
+    one = ff.evaluate_points({"freq": f[5:6]}, 1, **kw)
+    chunked = ff.evaluate_points({"freq": f}, f.size, chunk=3, **kw)
+    for k in whole:
+        assert whole[k][5] == one[k][0] or (np.isnan(whole[k][5]) and np.isnan(one[k][0]))
+        np.testing.assert_array_equal(whole[k], chunked[k])
+
+
+def test_rigid_joint_holds_lambda_and_a_flexible_fin_bends():
+    a = _eval(4, "anchored", 2.0, fish=Fish(joint=RigidJoint()))
+    assert a["max_feathering_deg"][0] == 0.0
+    assert a["max_tip_deflection_m"][0] > 1e-5
+
+
+def test_supports_and_refusals():
+    fish = Fish()
+    assert ff.supports(fish, ModelOptions(fin_segments=4), "forward")
+    assert not ff.supports(fish, ModelOptions(fin_segments=0), "forward")
+    assert not ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "forward")
+    assert not ff.supports(fish, ModelOptions(fin_segments=4, fin_added_mass="strip"), "forward")
+    with pytest.raises(ParameterError, match="relative"):
+        ff.evaluate_points({"freq": np.array([1.0])}, 1, fish=fish, gait=Gait(),
+                           options=ModelOptions(fin_segments=4, flow="relative"),
+                           experiment="forward")
+    with pytest.raises(ParameterError, match="max_feathering"):
+        ff.evaluate_points({"max_feathering": np.array([0.5])}, 1, fish=fish, gait=Gait(),
+                           options=ModelOptions(fin_segments=4), experiment="forward")
