@@ -180,6 +180,13 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
         wk[s, W_B] = b
         a += ds * C
         b += ds * S
+    # the partial velocities of segment s (module notes): Lambda: g = m = e1, e = e1 x r_s =
+    # (0, 0, b_s); theta_j (j <= s): g = p = e3, e = e3 x (r_s - r_j), in the chain's plane.
+    # With s = (sx, sy, sz), I the inertia about the hinge, the terms
+    # m e_i.e_l + e_i.(g_l x s) + e_l.(g_i x s) + g_i.I g_l reduce to:
+    #   theta-theta: m (e_i.e_l) + (ex_i + ex_l)(-sy) + (ey_i + ey_l) sx + I_pp (I_pp = Juu)
+    #   Lambda-theta: -ey_l sz + I_mp                      (I_mp = -Juc cos Theta)
+    #   Lambda-Lambda: m b^2 + 2 b sy + I_mm              (I_mm = Juu sin^2 Theta + Jcc)
     for s in range(N):
         o = G_SEG + SB * s
         m = G[o + B_M]
@@ -194,51 +201,20 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
         b_s = wk[s, W_B]
         sx = Su * C
         sy = Su * S
-        sz = Sc
-        I00 = Juu + Jcc - Juu * C * C
-        I01 = -Juu * C * S
-        I02 = -Juc * C
-        I11 = Juu + Jcc - Juu * S * S
-        I12 = -Juc * S
-        I22 = Juu
-        # partial velocities of this segment: Lambda, then theta_1 .. theta_{s+1}
-        eg[0, 0] = 0.0
-        eg[0, 1] = 0.0
-        eg[0, 2] = b_s
-        eg[0, 3] = 1.0
-        eg[0, 4] = 0.0
-        eg[0, 5] = 0.0
+        Mm[0, 0] += m * b_s * b_s + 2.0 * b_s * sy + Juu * S * S + Jcc
+        Imp = -Juc * C
         for j in range(s + 1):
-            eg[j + 1, 0] = -(b_s - wk[j, W_B])
-            eg[j + 1, 1] = a_s - wk[j, W_A]
-            eg[j + 1, 2] = 0.0
-            eg[j + 1, 3] = 0.0
-            eg[j + 1, 4] = 0.0
-            eg[j + 1, 5] = 1.0
-        for i in range(s + 2):
-            ex = eg[i, 0]
-            ey = eg[i, 1]
-            ez = eg[i, 2]
-            gx = eg[i, 3]
-            gy = eg[i, 4]
-            gz = eg[i, 5]
-            # g_i x s and I g_i
-            gsx, gsy, gsz = _cross(gx, gy, gz, sx, sy, sz)
-            igx = I00 * gx + I01 * gy + I02 * gz
-            igy = I01 * gx + I11 * gy + I12 * gz
-            igz = I02 * gx + I12 * gy + I22 * gz
-            for l in range(i, s + 2):
-                fx = eg[l, 0]
-                fy = eg[l, 1]
-                fz = eg[l, 2]
-                hx = eg[l, 3]
-                hy = eg[l, 4]
-                hz = eg[l, 5]
-                hsx, hsy, hsz = _cross(hx, hy, hz, sx, sy, sz)
-                Mm[i, l] += (m * (ex * fx + ey * fy + ez * fz)
-                             + ex * hsx + ey * hsy + ez * hsz
-                             + fx * gsx + fy * gsy + fz * gsz
-                             + hx * igx + hy * igy + hz * igz)
+            eg[j, 0] = -(b_s - wk[j, W_B])
+            eg[j, 1] = a_s - wk[j, W_A]
+        for i in range(s + 1):
+            exi = eg[i, 0]
+            eyi = eg[i, 1]
+            Mm[0, i + 1] += -eyi * Sc + Imp
+            for l in range(i, s + 1):
+                exl = eg[l, 0]
+                eyl = eg[l, 1]
+                Mm[i + 1, l + 1] += (m * (exi * exl + eyi * eyl) - (exi + exl) * sy
+                                     + (eyi + eyl) * sx + Juu)
     for i in range(n):
         for j in range(i + 1, n):
             Mm[j, i] = Mm[i, j]

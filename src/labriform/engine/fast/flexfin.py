@@ -42,6 +42,7 @@ Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Callable, Mapping
@@ -75,7 +76,7 @@ __all__ = ["ORBIT_TOL", "STEP_SETTINGS", "STEP_REFINE", "step_settings", "R_TIP"
 
 #: the fin's state at a cycle start repeats when it moved by at most this much since the
 #: previous cycle start (angles [rad]; rates times T0 / 2 pi)
-ORBIT_TOL = 1e-11
+ORBIT_TOL = 1e-10
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
 #: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
@@ -647,7 +648,10 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     if why is not None:
         raise ParameterError(f"the fast engine does not cover {why}: use engine='reference'")
     pf.check_fin_options(fish.fin, fish.fluid.rho, options)
-    P, opts = design_table(cols, n, fish=fish, gait=gait, options=options,
+    # the rigid engine's parameter row (body, joint, gait, protocol, step counts, validity):
+    # built for the same case with the rigid fin, whose columns the chain reads
+    rigid = dataclasses.replace(options, fin_segments=0, fin_inertia="auto")
+    P, opts = design_table(cols, n, fish=fish, gait=gait, options=rigid,
                            experiment=experiment, settle=settle, n_cycles=n_cycles,
                            steps=dict(step_settings(experiment, options.stopper), **(steps or {})))
     valid = P[:, K.P_OK] == 1.0

@@ -1,0 +1,96 @@
+"""Benchmark: the fast engine's segmented flexible fin (issue 10, DESIGN §7 item 4).
+
+    python benchmarks/bench_chain.py              # N = 1, 2, 4, 8; forward, anchored, turn
+    python benchmarks/bench_chain.py --quick      # N = 4 forward only, fewer designs
+    python benchmarks/bench_chain.py --json out.json
+
+Prints, from measurements taken in this run (medians of repeats, after a warm-up call that
+compiles or loads the kernels): designs/s of a JF1 map (frequency 1-2 Hz x K_S around JF1's,
+the paper's fish, anchored flow) for N = 1, 2, 4, 8 segments with the reset stopper in the
+forward experiment (the goal of issue 10: at least 2,000 designs/s on 2 cores for N = 4), the
+contact stopper, the anchored and the turning experiments, and the default rigid map
+(``engine.fast``) on the same designs in the same run; the mean number of fin cycles marched
+to the orbit, and the share of designs whose body ran the periodic shortcut.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from labriform.engine import fast
+from labriform.engine.fast import flexfin
+from labriform.params import Gait, ModelOptions, paper_fish
+
+
+def _cols(n: int) -> dict[str, np.ndarray]:
+    k = int(round(np.sqrt(n)))
+    ks = np.geomspace(0.5e-4, 3e-4, k)
+    fr = np.linspace(1.0, 2.0, max(1, n // k))
+    KS, FR = np.meshgrid(ks, fr, indexing="ij")
+    return {"K_S": KS.ravel(), "freq": FR.ravel()}
+
+
+def _median(fn, repeats: int) -> float:
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts)
+
+
+def run(quick: bool = False) -> dict:
+    fish = paper_fish("JF1")
+    gait = Gait()
+    n = 400 if quick else 1600
+    cols = _cols(n)
+    n = cols["freq"].size
+    repeats = 3
+    out = {"machine": platform.platform(), "cpus": os.cpu_count(), "designs": n, "runs": []}
+    rigid = lambda: fast.evaluate_points(cols, n, fish=fish, gait=gait, options=ModelOptions(),
+                                          experiment="forward")
+    rigid()
+    t = _median(rigid, repeats)
+    out["rigid_forward_designs_per_s"] = n / t
+    print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
+    cases = [(4, "reset", "forward")] if quick else (
+        [(N, "reset", "forward") for N in (1, 2, 4, 8)]
+        + [(4, "contact", "forward"), (4, "reset", "anchored"), (4, "reset", "turn")])
+    for N, stopper, exp in cases:
+        opt = ModelOptions(fin_segments=N, stopper=stopper)
+        raw: list = []
+
+        def go():
+            raw.clear()
+            flexfin.evaluate_points(cols, n, fish=fish, gait=gait, options=opt, experiment=exp,
+                                    raw_out=raw)
+
+        go()                                     # compile / load the kernels
+        t = _median(go, repeats)
+        r = raw[2]
+        cyc = float(np.nanmean(r[:, 10])) if exp != "anchored" else float("nan")
+        short = float(np.mean(r[:, 7] != 2.0))
+        row = {"N": N, "stopper": stopper, "experiment": exp, "designs_per_s": n / t,
+               "seconds": t, "mean_fin_cycles_to_orbit": cyc, "share_shortcut": short}
+        out["runs"].append(row)
+        print(f"N = {N}, {stopper:7s} {exp:8s}: {n / t:10.0f} designs/s "
+              f"(fin orbit after {cyc:.1f} cycles, {100 * short:.0f} % on the shortcut)")
+    return out
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    res = run(a.quick)
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res, fh, indent=2)
