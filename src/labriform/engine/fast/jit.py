@@ -16,6 +16,7 @@ that an edit anywhere recompiles all of them (what one kernel file gave before t
 from __future__ import annotations
 
 import functools
+import hashlib
 import types
 
 from pathlib import Path
@@ -27,13 +28,14 @@ from ... import body as _body
 from ... import hydro as _hydro
 from ... import joint as _joint
 from ... import kinematics as _kin
+from ... import planform as _planform
 from ... import servo as _servo
 from ..kernel_cache import PHYSICS_MODULES, source_digest  # one digest, shared with the CLI
 
 __all__ = ["CACHE", "FASTMATH", "PHYSICS_MODULES", "source_digest", "drop_stale_cache", "jit", "kernel",
            "stroke_servo", "fin_frame", "frame_derivatives",
            "velocity_coefficients", "point_position", "fin_centre", "gauss_node", "gauss_weight",
-           "span_moments_of", "locked_terms", "held", "feathering_moment", "drag_loads", "inertial_rates",
+           "span_moments_of", "locked_terms", "locked_terms_of", "held", "feathering_moment", "drag_loads", "inertial_rates",
            "world_velocity", "piece_servo", "half_stroke", "rest_state", "wake", "reversal",
            "piece_end"]
 
@@ -43,10 +45,28 @@ CACHE = True
 FASTMATH = {"reassoc", "contract", "nsz"}
 
 
+#: physics modules the kernels are compiled from that :data:`PHYSICS_MODULES` (shared with the
+#: CLI's stamps) does not list: their sources join this module's stale-cache digest, so an edit
+#: of them recompiles the kernels too
+EXTRA_MODULES = tuple(m for m in ("planform",) if m not in PHYSICS_MODULES)
+
+
+def _kernel_digest() -> str:
+    digest = source_digest()
+    if not EXTRA_MODULES:
+        return digest
+    core = Path(__file__).resolve().parents[2]
+    h = hashlib.sha256(digest.encode())
+    for m in EXTRA_MODULES:
+        h.update((core / f"{m}.py").read_bytes())
+    return h.hexdigest()
+
+
 def drop_stale_cache() -> bool:
     """Delete the cached kernels if any source they are compiled from changed; True if it did.
 
-    Sources: this package's modules and :data:`PHYSICS_MODULES`. The digest is kept in
+    Sources: this package's modules, :data:`PHYSICS_MODULES` and :data:`EXTRA_MODULES`. The
+    digest is kept in
     ``engine/fast/__pycache__/kernel-sources.sha256``. A relocated cache (``NUMBA_CACHE_DIR``)
     or an unwritable tree is left alone.
     """
@@ -54,7 +74,7 @@ def drop_stale_cache() -> bool:
         return False
     here = Path(__file__).resolve().parent
     core = here.parents[1]
-    digest = source_digest()
+    digest = _kernel_digest()
     stamp = here / "__pycache__" / "kernel-sources.sha256"
     try:
         if stamp.is_file() and stamp.read_text() == digest:
@@ -62,7 +82,7 @@ def drop_stale_cache() -> bool:
         for f in (here / "__pycache__").glob("*.nb[ic]"):
             f.unlink(missing_ok=True)
         for f in (core / "__pycache__").glob("*.nb[ic]"):
-            if f.name.split(".", 1)[0] in PHYSICS_MODULES:
+            if f.name.split(".", 1)[0] in PHYSICS_MODULES + EXTRA_MODULES:
                 f.unlink(missing_ok=True)
         stamp.parent.mkdir(exist_ok=True)
         stamp.write_text(digest)
@@ -123,6 +143,8 @@ gauss_node = jit(_hydro.gauss_node)
 gauss_weight = jit(_hydro.gauss_weight)
 span_moments_of = jit(_hydro.span_moments_of)
 locked_terms = jit(_hydro.locked_terms)
+# planform (DESIGN §7 item 1: the power stroke's closed form for any planform)
+locked_terms_of = jit(_planform.locked_terms_of)
 # joint (eq 17, stopper)
 held = jit(_joint.held)
 feathering_moment = jit(_joint.feathering_moment)
