@@ -28,8 +28,9 @@ from labriform.params import FeatheringJoint, Fish, Gait, ModelOptions, Paramete
 def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test: float = 0.0):
     """(G, prm, opts) of one design: the chain row and the rigid engine's parameter row."""
     opt = ModelOptions(fin_segments=N)
-    P, opts = design_table({}, 1, fish=fish, gait=Gait(), options=opt, experiment="anchored",
-                           steps=ff.STEP_SETTINGS)
+    # the rigid engine's row (body, joint, gait) is built for the rigid fin, as flexfin does
+    P, opts = design_table({}, 1, fish=fish, gait=Gait(), options=ModelOptions(),
+                           experiment="anchored", steps=ff.STEP_SETTINGS)
     prm = P[0].copy()
     if not water:
         prm[K.P_RHO] = 0.0
