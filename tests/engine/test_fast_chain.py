@@ -277,6 +277,23 @@ def test_results_do_not_depend_on_the_batch():
         np.testing.assert_array_equal(whole[k], chunked[k])
 
 
+def test_swept_fin_parameters_equal_the_fins_own():
+    # E_f, h_f (springs) and C (geometry) as design columns: each design equals the run of the
+    # fish with that fin, bitwise
+    opt = ModelOptions(fin_segments=3)
+    cols = {"E_f": np.array([1e9, 4e9]), "h_f": np.array([4e-4, 6e-4]),
+            "C": np.array([0.02, 0.018])}
+    kw = dict(gait=Gait(), options=opt, experiment="anchored")
+    swept = ff.evaluate_points(cols, 2, fish=Fish(), **kw)
+    for i in range(2):
+        fish = Fish()
+        fish = replace(fish, fin=replace(fish.fin, E_f=cols["E_f"][i], h_f=cols["h_f"][i],
+                                         C=cols["C"][i]))
+        own = ff.evaluate_points({}, 1, fish=fish, **kw)
+        for k in own:
+            assert swept[k][i] == own[k][0], k
+
+
 def test_rigid_joint_holds_lambda_and_a_flexible_fin_bends():
     a = _eval(4, "anchored", 2.0, fish=Fish(joint=RigidJoint()))
     assert a["max_feathering_deg"][0] == 0.0

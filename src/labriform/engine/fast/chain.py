@@ -125,10 +125,11 @@ __all__ = ["G_N", "G_DS", "G_IEX", "G_NQ2", "G_NQ1", "G_QTEST", "G_SEG", "SB", "
 #: load per unit span along each segment's normal [N/m] (0 in every experiment)
 G_N, G_DS, G_IEX, G_NQ2, G_NQ1, G_QTEST = range(6)
 #: first segment block; each block holds SB floats:
-#: m, Su, Sc, Juu, Juc, Jcc (kg, kg m, kg m, kg m^2 x3), hinge stiffness [N m], damping [N m s]
+#: m, Su, Sc, Juu, Juc, Jcc (kg, kg m, kg m, kg m^2 x3), hinge stiffness [N m], damping
+#: [N m s], the chord at the hinge c(s_k) [m]
 G_SEG = 8
-SB = 8
-B_M, B_SU, B_SC, B_JUU, B_JUC, B_JCC, B_K, B_D = range(SB)
+SB = 9
+B_M, B_SU, B_SC, B_JUU, B_JUC, B_JCC, B_K, B_D, B_CR = range(SB)
 #: the most segments the fast engine takes (ParameterError beyond, see .flexfin)
 N_MAX = 64
 

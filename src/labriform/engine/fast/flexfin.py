@@ -56,7 +56,7 @@ from ...designspace import STATUS_CODES
 from ...joint import AT_STOP, FREE, HOLD_TOL
 from ...params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
-from .chain import (B_D, B_JCC, B_JUC, B_JUU, B_K, B_M, B_SC, B_SU, G_DS, G_IEX, G_N, G_NQ1,
+from .chain import (B_CR, B_D, B_JCC, B_JUC, B_JUU, B_K, B_M, B_SC, B_SU, G_DS, G_IEX, G_N, G_NQ1,
                     G_NQ2, G_QTEST, G_SEG, N_MAX, SB, W_B, W_S, chain_step, eval_stage,
                     mass_matrix, modal_coefficients, modal_system, new_chain, row_size,
                     solve_active, stop_impulse, stop_reaction, chain_forces)
@@ -76,7 +76,7 @@ __all__ = ["ORBIT_TOL", "STEP_SETTINGS", "STEP_REFINE", "step_settings", "R_TIP"
 
 #: the fin's state at a cycle start repeats when it moved by at most this much since the
 #: previous cycle start (angles [rad]; rates times T0 / 2 pi)
-ORBIT_TOL = 1e-10
+ORBIT_TOL = 1e-8
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
 #: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
@@ -161,6 +161,7 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
         row[o + B_JUC] = sigma * np.sum(w * u * c * c / 2.0)
         row[o + B_JCC] = sigma * np.sum(w * c ** 3 / 3.0)
         croot[k] = float(pf.chord(fin, a))
+        row[o + B_CR] = croot[k]
         # blade elements: ns span points on the segment x n_chord on [0, c(s)]
         x, wx = np.polynomial.legendre.leggauss(ns)
         if fin.planform == "ellipse":
@@ -261,15 +262,15 @@ def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: 
                 raise ParameterError("a design changes the chain's quadrature size")
             rows[idx] = r
     if any(k in named for k in _SPRINGS):
+        # the same expression as chain_row's, per design (a swept E_f equals the fin's own)
         fin = fish.fin
         N = options.fin_segments
         ds_ = rows[:, G_DS]
         E = named.get("E_f", np.full(n, fin.E_f))
         h = named.get("h_f", np.full(n, fin.h_f))
         kap = named.get("kappa_f", np.full(n, fin.kappa_f))
-        base_k = base[[G_SEG + SB * k + B_K for k in range(N)]]
         for k in range(N):
-            croot = base_k[k] / (fin.E_f * fin.h_f ** 3 / 12.0 / base[G_DS] * (2.0 if k == 0 else 1.0))
+            croot = rows[:, G_SEG + SB * k + B_CR]
             kk = E * croot * h ** 3 / 12.0 / ds_ * (2.0 if k == 0 else 1.0)
             rows[:, G_SEG + SB * k + B_K] = kk
             rows[:, G_SEG + SB * k + B_D] = kap * kk
