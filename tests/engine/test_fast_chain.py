@@ -39,7 +39,7 @@ def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test:
     return ff.chain_row(fish.fin, fish.fluid.rho, opt, q_test=q_test), prm, opts
 
 
-@njit
+@njit(cache=True)
 def _free_run(G, prm, opts, q, qd, h, nsteps, Phi, Psi, mu, cd, coef):
     """March the free chain (Lambda a coordinate) ``nsteps`` steps in the recovery stroke's
     servo law; return the largest energy change relative to the start."""
