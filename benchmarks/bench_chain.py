@@ -49,7 +49,7 @@ def _median(fn, repeats: int) -> float:
 def run(quick: bool = False) -> dict:
     fish = paper_fish("JF1")
     gait = Gait()
-    n = 400 if quick else 1600
+    n = 400 if quick else 900
     cols = _cols(n)
     n = cols["freq"].size
     repeats = 3

@@ -36,8 +36,23 @@ ambient current, ``max_feathering``, ``fin_added_mass = "strip"`` (the chain wit
 water is not written yet).
 
 Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
-:data:`STEP_SETTINGS` per stroke (events split it), chosen by the refinement study of
-``tests/engine/test_fast_chain.py``.
+:func:`step_settings` per stroke (events split it), chosen by the refinement study of
+``tests/engine/test_fast_chain.py`` (every metric within 1e-4 of a run with 8x the steps).
+
+Agreement with the reference path (:mod:`labriform.fin`, an independent derivation;
+``tests/engine/test_fast_chain_reference.py``), measured at 2 Hz, anchored experiment, reset
+stopper: max feathering within 3e-9 relative for N = 1, 2, 4 and 2e-8 for N = 8; mean thrust
+within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8); contact stopper, N = 4: 2e-6 and 2e-8 N. The
+contact stopper with N = 1 at 2 Hz is an ill-conditioned impact oscillator (the reference's
+own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last cycle's
+maximum is this engine's to 2e-9).
+
+Cost (``benchmarks/bench_chain.py``, 2 shared cores, a 900-design JF1 map at 1-2 Hz, the
+rigid map at 2,700 designs/s in the same run): forward with the reset stopper 400 (N = 1),
+330 (2), 245 (4), 130 (8) designs/s; N = 4 turning 200/s, contact stopper 15/s, anchored
+~100/s. The fin reaches its orbit after ~4 cycles. Per ETDRK4 step of N = 4 about 10 us
+(4 stages of mass matrix, d'Alembert loads, blade elements and a Cholesky solve): the goal of
+2,000 designs/s for N = 4 is not met.
 """
 
 from __future__ import annotations
@@ -87,7 +102,7 @@ MAX_EVENTS = 40
 STEP_SETTINGS = {"n_power": 48, "n_recovery": 64, "max_step": 0.005}
 #: the refinement factor of :data:`STEP_SETTINGS` per (experiment, stopper)
 STEP_REFINE = {("forward", "reset"): 1, ("turn", "reset"): 1, ("forward", "contact"): 4,
-               ("turn", "contact"): 4, ("anchored", "reset"): 4, ("anchored", "contact"): 4}
+               ("turn", "contact"): 4, ("anchored", "reset"): 2, ("anchored", "contact"): 4}
 
 
 def step_settings(experiment: str, stopper: str) -> dict[str, float]:
