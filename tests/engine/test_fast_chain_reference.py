@@ -5,7 +5,8 @@ Two independent derivations of the chain (DESIGN §7 item 4): the reference path
 with events) and the fast engine's :mod:`labriform.engine.fast.chain` (rigid segments by
 Kane's form in the fin frame, ETDRK4 in modal coordinates, the fin's orbit then the body).
 Measured (2 Hz, anchored experiment, reset stopper): max feathering within 3e-9 relative for
-N = 1, 2, 4 and 2e-8 for N = 8, mean thrust within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8).
+N = 1, 2, 4 and 2e-8 for N = 8, mean thrust within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8);
+turning, N = 2, reset, 2 Hz: radius 3e-7, period 4e-6, max feathering 5e-8.
 Tolerance 1e-4 relative (a metric near zero -- the contact stopper's mean thrust at 2 Hz, the
 speed of a design of no net thrust -- is compared with the scale of the same metric under the
 reset stopper). The default suite runs one case (~10 s); the rest is marked slow (the

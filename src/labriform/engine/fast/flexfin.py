@@ -42,7 +42,9 @@ Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step
 Agreement with the reference path (:mod:`labriform.fin`, an independent derivation;
 ``tests/engine/test_fast_chain_reference.py``), measured at 2 Hz, anchored experiment, reset
 stopper: max feathering within 3e-9 relative for N = 1, 2, 4 and 2e-8 for N = 8; mean thrust
-within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8); contact stopper, N = 4: 2e-6 and 2e-8 N. The
+within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8); contact stopper, N = 4: 2e-6 and 2e-8 N;
+turning (N = 2, reset, 2 Hz, the body driven over the fin's orbit): radius 3e-7, period
+4e-6. The
 contact stopper with N = 1 at 2 Hz is an ill-conditioned impact oscillator (the reference's
 own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last cycle's
 maximum is this engine's to 2e-9).
