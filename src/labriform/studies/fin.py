@@ -41,7 +41,7 @@ from .checks import Claim, Finding, cm, pct
 from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, forward_by_joint,
                      stage_progress, study_attrs)
 
-__all__ = ["flexibility_study", "taper_study", "readings_study", "FIN_CLAIMS",
+__all__ = ["flexibility_study", "taper_study", "readings_study", "fin_animation", "FIN_CLAIMS",
            "FIN_READINGS", "evaluate_fin_findings", "reading_findings", "bending_frequency",
            "STAGE_KEYS"]
 
@@ -241,6 +241,40 @@ def readings_study(resolution: Resolution = FULL, *, options: ModelOptions | Non
            f"{AMPLITUDE_DEG:g} deg, P/R = 1.")
     return StudyResult("fin_readings", "What the fin's added mass and inertia readings change",
                        ds, fig, cap)
+
+
+#: the animated fin of the report: a soft flexible JF1 fin (near the study's optimum at 2 Hz)
+ANIMATION = {"E_f": 2.15e8, "fin_segments": 2, "freq": 2.0, "n_cycles": 2, "frames": 16}
+
+
+def fin_animation() -> tuple[bytes, str]:
+    """A GIF of the flexible JF1 fin over one cycle (:data:`ANIMATION`) from the reference
+    path's anchored run (the frames from the model's own kinematics,
+    :mod:`labriform.animation`), and its caption."""
+    import tempfile
+    from pathlib import Path
+
+    from .. import animation
+    from ..params import Gait
+    a = ANIMATION
+    fish = paper_fish("JF1")
+    fish = replace(fish, fin=replace(fish.fin, E_f=a["E_f"]))
+    gait = Gait.from_deg(a["freq"], AMPLITUDE_DEG, 1.0)
+    opts = ModelOptions(fin_segments=a["fin_segments"])
+    frames = animation.anchored_frames(fish, gait, opts, a["frames"], fins="left",
+                                       n_cycles=a["n_cycles"])
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "fin.gif"
+        animation.write_animation(frames, path, fps=8.0, dpi=70.0)
+        data = path.read_bytes()
+    nth = {1: "1st", 2: "2nd", 3: "3rd"}.get(a["n_cycles"], f"{a['n_cycles']}th")
+    cap = (f"The left fin of JF1 over its {nth} cycle from rest at {a['freq']:g} Hz "
+           f"(amplitude {AMPLITUDE_DEG:g} deg), a flexible fin of {a['fin_segments']} segments "
+           f"with E_f = {a['E_f']:.3g} Pa (first bending frequency "
+           f"{float(bending_frequency(fish, a['E_f'])):.1f} Hz), body anchored: the servo sweep, "
+           f"the feathering on the joint and the span's bending, in the body frame; drawn from "
+           f"the reference path's series (labriform animate draws any fin).")
+    return data, cap
 
 
 def reading_findings(result: StudyResult) -> dict[str, list[Finding]]:

@@ -27,7 +27,8 @@ from .common import (FULL, JF4_ALT, Resolution, StudyResult, forward_by_joint,
 from .design import design_study
 from .efficiency import TABLE2_COLUMNS, fig15, fig16, table2
 from .figures import save
-from .fin import evaluate_fin_findings, flexibility_study, readings_study, taper_study
+from .fin import (evaluate_fin_findings, fin_animation, flexibility_study, readings_study,
+                  taper_study)
 from .findings import (Finding, evaluate_design_findings, evaluate_findings,
                        evaluate_option_findings)
 from .joints import fig13, fig14
@@ -189,6 +190,8 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
                          stage_progress(prog("fin"), sizes)):
             r = fn(resolution, progress=p, **kw)
             res[r.key] = r
+        gif, cap = fin_animation()
+        res["fin_flex"].extra.update(animation_gif=gif, animation_caption=cap)
 
     for name, fn in (("fig08", s_fig08), ("joints", s_joints), ("fig09", s_fig09),
                      ("turn", s_turn), ("fig16", s_fig16), ("options", s_options),
@@ -265,6 +268,9 @@ def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
         if key == "table2":
             write_table2(r, out / "table2.csv")
             written.append("table2.csv")
+        if "animation_gif" in r.extra:
+            (out / f"{key}_animation.gif").write_bytes(r.extra["animation_gif"])
+            written.append(f"{key}_animation.gif")
         for reading, text in r.extra.get("knee_toml", {}).items():
             name = f"{key}_knee_{reading.partition('=')[2] or 'default'}.toml"
             (out / name).write_text(text, encoding="utf-8")
