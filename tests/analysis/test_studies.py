@@ -19,6 +19,7 @@ import labriform as lf
 from labriform import designspace, report, sweep
 from labriform.params import FeatheringJoint, Gait, ModelOptions, joint_preset, paper_fish
 from labriform.studies import common, design, findings, rigid
+from labriform.studies import fin as fin_study
 from labriform.studies.common import QUICK, Resolution, forward_by_joint
 from labriform.studies.efficiency import efficiency_map_summary
 
@@ -206,7 +207,10 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     stages = []
     run = lf.studies.run_all(TINY, progress=lambda s, i, n: stages.append(s))
     assert list(run.results) == ["fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14",
-                                 "fig15", "fig16", "table2", "options", "design"]
+                                 "fig15", "fig16", "table2", "options", "design", "fin_flex",
+                                 "fin_taper", "fin_readings"]
+    assert [f.key for f in run.fin_findings] == [c.key for c in fin_study.FIN_CLAIMS]
+    assert run.results["fin_flex"].extra["animation_gif"][:6] == b"GIF89a"
     assert set(stages) == set(lf.studies.reproduce.STAGES)
     assert len(run.findings) == len(findings.ORDER)
     assert [f.key for f in run.design_findings] == [c.key for c in findings.DESIGN_CLAIMS]
@@ -230,7 +234,10 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     assert float(eff) == pytest.approx(want["efficiency"])
     report.write_report(run, tmp_path / "index.html", files=written.files, pngs=written.pngs)
     page = (tmp_path / "index.html").read_text()
-    assert page.count("data:image/png;base64,") == 12
+    assert page.count("data:image/png;base64,") == 15   # 12 of the paper's + 3 of the fin study
+    # the fin section: its findings, the animation embedded and written beside
+    assert 'id="your-fin"' in page and "F5" in page and "data:image/gif;base64," in page
+    assert (tmp_path / "fin_flex_animation.gif").read_bytes()[:6] == b"GIF89a"
     # the design section: its findings, the knee designs as config files (also written beside)
     assert 'id="design-question"' in page and "D5" in page and "[joint]" in page
     assert {"design_knee_reset.toml", "design_knee_contact.toml"} <= set(written.files["design"])

@@ -32,18 +32,21 @@ def test_reproduce_quick_writes_everything(quick_out):
             assert (out / f"fig{k:02d}.{ext}").stat().st_size > 1000, (k, ext)
     for name in ("table2.csv", "table2.nc", "options.png", "options.nc", "design.png",
                  "design.nc", "design_knee_reset.toml", "design_knee_contact.toml",
-                 "findings.json", "index.html"):
+                 "findings.json", "index.html", "fin_flex.png", "fin_taper.nc", "fin_readings.svg",
+                 "fin_flex_animation.gif"):
         assert (out / name).stat().st_size > 0, name
     # progress on stderr: every stage announced and finished
-    for stage in ("fig08", "joints", "fig09", "turn", "fig16", "options", "design"):
+    for stage in ("fig08", "joints", "fig09", "turn", "fig16", "options", "design", "fin"):
         assert f"] {stage}: " in stderr
     assert "reproduces" in stderr
     page = (out / "index.html").read_text()
-    assert page.count("data:image/png;base64,") == 12
+    assert page.count("data:image/png;base64,") == 15   # the paper's 12, the fin study's 3
+    assert page.count("data:image/gif;base64,") == 1
     assert "labriform reproduce --out" in page and "--quick" in page
     f = json.loads((out / "findings.json").read_text())
     assert f["resolution"] == "quick" and len(f["findings"]) == 23
     assert [x["key"] for x in f["design_findings"]] == ["D1", "D2", "D3", "D4", "D5"]
+    assert [x["key"] for x in f["fin_findings"]] == ["F1", "F2", "F3", "F4", "F5"]
     assert {x["status"] for x in f["design_findings"]} <= {"holds", "does not hold",
                                                             "not evaluated"}
     assert {x["status"] for x in f["findings"]} <= {"reproduced", "not reproduced",

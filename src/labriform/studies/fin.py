@@ -35,7 +35,7 @@ import xarray as xr
 
 from .. import planform
 from ..params import Fish, ModelOptions, paper_fish
-from ..sweep import evaluate, evaluate_points
+from .. import sweep
 from . import figures as F
 from .checks import Claim, Finding, cm, pct
 from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, forward_by_joint,
@@ -90,9 +90,9 @@ def flexibility_study(resolution: Resolution = FULL, *, options: ModelOptions | 
     freqs = np.asarray(resolution.fin_freqs, dtype=float)
     n_j = len(_JOINTS) * freqs.size
     stages = stage_progress(progress, [moduli.size * freqs.size, freqs.size, n_j, n_j])
-    grid = evaluate({"E_f": moduli, "freq": freqs}, fish=fish, gait=_gait(), options=flex,
+    grid = sweep.evaluate({"E_f": moduli, "freq": freqs}, fish=fish, gait=_gait(), options=flex,
                     experiment="forward", engine=engine, progress=stages[0])
-    stiff = evaluate({"freq": freqs}, fish=fish, gait=_gait(), options=rigid,
+    stiff = sweep.evaluate({"freq": freqs}, fish=fish, gait=_gait(), options=rigid,
                      experiment="forward", engine=engine, progress=stages[1])
     joints = [forward_by_joint(list(_JOINTS), freqs, options=o, engine=engine, progress=p,
                                fish=fish)
@@ -170,7 +170,7 @@ def taper_study(resolution: Resolution = FULL, *, options: ModelOptions | None =
     fish = replace(fish0, fin=replace(fin, planform="trapezoid"))
     cols = {"C_root": np.repeat(c_root, freqs.size), "C_tip": np.repeat(c_tip, freqs.size),
             "freq": np.tile(freqs, tapers.size)}
-    flat = evaluate_points(cols, fish=fish, gait=_gait(), options=base, experiment="forward",
+    flat = sweep.evaluate_points(cols, fish=fish, gait=_gait(), options=base, experiment="forward",
                            engine=engine, progress=progress)
     shape = (tapers.size, freqs.size)
     ds = xr.Dataset({k: (("taper", "freq"), flat[k].values.reshape(shape), flat[k].attrs)
