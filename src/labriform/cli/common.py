@@ -235,6 +235,7 @@ _DISPLAY = {
     "froude_efficiency": ("Froude efficiency", 100.0, "%"),
     "cost_of_transport": ("cost of transport", 1.0, "J/(kg m)"),
     "max_feathering_deg": ("max feathering angle", 1.0, "deg"),
+    "max_tip_deflection_m": ("max tip deflection", 1000.0, "mm"),
     "mean_thrust_n": ("mean thrust", 1000.0, "mN"),
     "turning_radius_m": ("turning radius", 100.0, "cm"),
     "turning_period_s": ("turning period", 1.0, "s"),

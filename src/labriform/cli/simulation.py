@@ -27,6 +27,27 @@ from .common import add_design_arguments, design_from_args, print_metrics
 __all__ = ["add_simulation_command", "header"]
 
 
+def _fin_text(fin, options) -> str:
+    """The fin's options (DESIGN §7 items 1-4) in a few words; empty for the paper's fin."""
+    parts = []
+    if fin.planform == "trapezoid":
+        parts.append(f"trapezoid {100 * fin.C_root:g} -> {100 * fin.C_tip:g} cm")
+    elif fin.planform == "ellipse":
+        parts.append(f"ellipse (root {100 * fin.C_root:g} cm)")
+    elif fin.planform == "table":
+        parts.append(f"chord table ({len(fin.chord_table)} points)")
+    if fin.areal_density > 0:
+        parts.append(f"{fin.areal_density:g} kg/m^2")
+    if options.fin_segments:
+        parts.append(f"{options.fin_segments} segments, E_f = {fin.E_f:.3g} Pa, "
+                     f"h_f = {1000 * fin.h_f:g} mm")
+    if options.fin_added_mass != "none":
+        parts.append(f"{options.fin_added_mass} added mass")
+    if options.resolved_fin_inertia() != "paper" and not options.fin_segments:
+        parts.append(f"{options.resolved_fin_inertia()} inertia")
+    return ", ".join(parts)
+
+
 def header(fish, gait, options, what: str) -> str:
     j = fish.joint
     js = getattr(j, "name", "custom")
@@ -35,6 +56,9 @@ def header(fish, gait, options, what: str) -> str:
     text = (f"{what}: joint {js}, f = {gait.frequency:g} Hz, amplitude = "
             f"{math.degrees(gait.amplitude):g} deg, P/R = {gait.pr:g}; stopper {options.stopper}, "
             f"aoa {options.aoa}, flow {options.flow}, body moment {options.body_moment}")
+    fin_text = _fin_text(fish.fin, options)
+    if fin_text:  # the paper's fin says nothing (the line stays as it always was)
+        text += f"; fin {fin_text}"
     fl = fish.fluid
     if fl.has_current or options.body_lift != "auto":
         # the current in cm/s (an edge unit) and the body-lift reading it resolved to

@@ -63,6 +63,7 @@ GAIT_NAMES = {"freq": "freq", "freq_hz": "freq", "amplitude": "amplitude",
 UNITS = {"speed_m_s": "m/s", "speed_bl_s": "BL/s", "strouhal": "1", "efficiency": "1",
          "froude_efficiency": "1", "cost_of_transport": "J/(kg m)", "max_feathering_deg": "deg",
          "turning_radius_m": "m", "turning_period_s": "s", "mean_thrust_n": "N",
+         "max_tip_deflection_m": "m",
          "freq": "Hz", "amplitude": "deg", "pr": "1"}
 
 
