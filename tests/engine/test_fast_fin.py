@@ -368,3 +368,37 @@ def test_blade_element_quadrature_converges_per_planform(shape):
     errs = [float(np.max(np.abs(v - best) / np.abs(best))) for v in vals[:-1]]
     assert errs[0] > errs[1] > errs[2], errs
     assert errs[2] < 1e-4, errs
+
+
+@pytest.mark.parametrize("options", [ModelOptions(), ModelOptions(fin_added_mass="strip"),
+                                     ModelOptions(fin_inertia="full"),
+                                     ModelOptions(fin_added_mass="strip", fin_inertia="full")],
+                         ids=["paper", "strip", "full", "strip+full"])
+@pytest.mark.parametrize("shape", ["rectangle"] + list(PLANFORMS))
+def test_vectorised_fin_columns_equal_the_physics_layers(shape, options):
+    """The design table's vectorised fin columns (:func:`.finrow.fin_rows`) against
+    :func:`.finrow.fin_row_values`, i.e. labriform.planform's integrals, masses and centroid
+    fin by fin, over random designs (areal density on and off)."""
+    fish = FISH if shape == "rectangle" else _with_fin(FISH, **PLANFORMS[shape])
+    rng = np.random.default_rng(7)
+    n = 6
+    cols = {"S": np.full(n, fish.fin.S) if shape == "table" else rng.uniform(0.03, 0.04, n),
+            "C": rng.uniform(0.015, 0.025, n), "l1": rng.uniform(0.005, 0.015, n),
+            "m_p": rng.uniform(0.015, 0.02, n), "I_p": rng.uniform(3e-6, 4e-6, n),
+            "rho": rng.uniform(990.0, 1030.0, n), "C_root": rng.uniform(0.02, 0.03, n),
+            "C_tip": rng.uniform(0.0, 0.02, n),
+            "areal_density": np.where(np.arange(n) % 2 == 0, 0.0, rng.uniform(0.5, 2.0, n))}
+    out, ok = finrow.fin_rows(fish.fin, cols, options.fin_added_mass,
+                              options.resolved_fin_inertia())
+    for d in range(n):
+        f = dataclasses.replace(fish.fin, **{k: float(v[d]) for k, v in cols.items()
+                                            if k != "rho"})
+        try:
+            ref = finrow.fin_row_values(f, float(cols["rho"][d]), options.fin_added_mass,
+                                        options.resolved_fin_inertia())
+        except ParameterError:
+            assert not ok[d]
+            continue
+        assert ok[d]
+        for c, x in ref.items():
+            assert out[c][d] == pytest.approx(x, rel=1e-13, abs=1e-300), (K.PARAM_NAMES[c], d)

@@ -5,9 +5,12 @@ paper's rectangle: the planform (its code, ``C_root``, ``C_tip``, a table's poin
 stroke's closed-form integrals, the area centroid, the masses (:func:`labriform.planform.
 effective_mass`, :func:`~labriform.planform.solid_mass`, :func:`~labriform.planform.
 plate_distribution`) and the coefficients of the servo axis's moments and of the strip water's
-momentum (:func:`.loads.axis_moment`, :func:`.loads.strip_momentum`). Every number comes from
-:mod:`labriform.planform`'s own functions, once per distinct fin of a map (a sweep over the
-gait or the joint has one fin; a sweep over ``C_tip`` has one per value).
+momentum (:func:`.loads.axis_moment`, :func:`.loads.strip_momentum`): :func:`fin_rows`, the
+formulas of :mod:`labriform.planform` on its own span rule vectorised over the designs (a sweep
+over ``C_tip`` gives every design its own fin), held equal to the per-fin
+:func:`fin_row_values` -- :mod:`labriform.planform`'s functions themselves -- by
+``tests/engine/test_fast_fin.py``; the base fish goes through :func:`fin_row_values`, so a fin
+that cannot carry the options is refused with the physics layer's message.
 
 The paper's fin (rectangle, given ``m_p, I_p``, no strip added mass, eq 17's inertia) keeps
 exactly the paper's columns: ``planform = 0``, ``s_cen2 = S``, ``c_cen2 = C``, the rest 0; the
@@ -18,17 +21,16 @@ Units: SI.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 
 import numpy as np
 
 from ... import planform as pf
-from ...params import Fish, ModelOptions, ParameterError
+from ...params import Fish, ModelOptions
 from . import layout as K
 
-__all__ = ["PLAN_CODES", "fin_columns", "fin_row_values"]
+__all__ = ["PLAN_CODES", "fin_columns", "fin_row_values", "fin_rows"]
 
 #: kernel code of each planform name (:data:`labriform.params.PLANFORMS`)
 PLAN_CODES = {"rectangle": K.PLAN_RECTANGLE, "trapezoid": K.PLAN_TRAPEZOID,
@@ -80,6 +82,99 @@ def fin_row_values(fin, rho: float, fin_added_mass: str, fin_inertia: str) -> di
     return v
 
 
+def _span_nodes(fin, S: np.ndarray, C: np.ndarray, C_root: np.ndarray, C_tip: np.ndarray):
+    """Per design ``(s, w, c)`` of shape ``(n, N_EXACT)``: the nodes of
+    :func:`labriform.planform.span_rule` with :data:`labriform.planform.N_EXACT` points per
+    piece and the chord :func:`labriform.planform.chord` there, for the design's ``S`` and
+    chords (a table, fixed per map, takes the fin's own rule)."""
+    if fin.planform == "table":
+        s, w = pf.span_rule(fin, pf.N_EXACT)
+        c = np.asarray(pf.chord(fin, s), dtype=float)
+        n = S.size
+        return (np.broadcast_to(s, (n, s.size)), np.broadcast_to(w, (n, s.size)),
+                np.broadcast_to(c, (n, s.size)))
+    x, wx = np.polynomial.legendre.leggauss(pf.N_EXACT)
+    S = S[:, None]
+    if fin.planform == "ellipse":
+        th = 0.25 * math.pi * (x + 1.0)
+        s = S * np.sin(th)
+        w = 0.25 * math.pi * wx * S * np.cos(th)
+        r = np.clip(s / S, 0.0, 1.0)
+        return s, w, C_root[:, None] * np.sqrt(1.0 - r * r)
+    s = 0.5 * S * (x + 1.0)
+    w = 0.5 * S * wx
+    if fin.planform == "rectangle":
+        return s, w, np.broadcast_to(C[:, None], s.shape)
+    return s, w, C_root[:, None] + (C_tip - C_root)[:, None] * (s / S)
+
+
+def fin_rows(fin, cols: Mapping[str, np.ndarray], fin_added_mass: str,
+             fin_inertia: str) -> tuple[dict[int, np.ndarray], np.ndarray]:
+    """:func:`fin_row_values` for many designs at once: ``({column: values (n,)}, ok (n,))``.
+
+    ``cols`` holds per design ``S, C, l1, m_p, I_p, rho, C_root, C_tip, areal_density``; the
+    planform (and a table's points) is ``fin``'s. The same formulas as
+    :func:`labriform.planform.integrals`, :func:`~labriform.planform.effective_mass`,
+    :func:`~labriform.planform.solid_mass`, :func:`~labriform.planform.plate_distribution` and
+    :func:`~labriform.planform.fin_centre` on the same span rule, vectorised over designs
+    (a fin-parameter sweep gives every design its own fin; a twin test holds them equal to the
+    physics layer's). ``ok`` is False where :func:`labriform.planform.solid_mass` would refuse
+    the fin (the strip water heavier than the fin's effective mass or inertia).
+    """
+    S, C, l1 = cols["S"], cols["C"], cols["l1"]
+    rho, sigma_given = cols["rho"], cols["areal_density"]
+    s, w, c = _span_nodes(fin, S, C, cols["C_root"], cols["C_tip"])
+    R = l1[:, None] + s
+
+    def integral(f):
+        return np.sum(w * f, axis=1)
+
+    c2 = c * c
+    A = integral(c)
+    s_c = integral(s * c) / A
+    c_c = integral(0.5 * c2) / A
+    Q2 = integral(c * R ** 2)
+    Q3 = integral(c * R ** 3)
+    Q2cc = integral(0.5 * c2 * R ** 2)
+    J3 = integral(c ** 3 / 3.0)
+    K2 = integral(c2)
+    K4 = integral(c ** 4)
+    m_a = rho * math.pi * K2 / 4.0
+    I_a = 9.0 * rho * math.pi * K4 / 128.0
+    dense = sigma_given > 0.0
+    m_eff = np.where(dense, sigma_given * A + m_a, cols["m_p"])
+    I_eff = np.where(dense, sigma_given * J3 + I_a, cols["I_p"])
+    strip = fin_added_mass == "strip"
+    m_solid = m_eff - m_a if strip else m_eff
+    ok = (m_eff - m_a > 0.0) & (I_eff - I_a > 0.0) if strip else np.ones(S.size, dtype=bool)
+    rect = fin.planform == "rectangle"
+    out = {K.P_MP: m_solid, K.P_IP: I_eff,
+           K.P_PLAN: np.full(S.size, float(PLAN_CODES[fin.planform])),
+           K.P_CROOT: cols["C_root"], K.P_CTIP: cols["C_tip"], K.P_Q2F: Q2, K.P_Q3F: Q3,
+           K.P_Q2CCF: Q2cc, K.P_SC2: S if rect else 2.0 * s_c, K.P_CC2: C if rect else 2.0 * c_c,
+           K.P_NTABLE: np.full(S.size, float(len(fin.chord_table)) if fin.planform == "table"
+                               else 0.0)}
+    zero = np.zeros(S.size)
+    gam_D, gam_J = zero.copy(), zero.copy()
+    if fin_inertia == "full":
+        sigma = m_solid / A
+        gam_D = gam_D + sigma * integral(R * c2 / 2.0)
+        gam_J = gam_J + sigma * J3
+    A1 = A2h = E_a = D_a = B4 = zero
+    if strip:
+        q = rho * math.pi / 4.0
+        A1 = q * integral(c2 * R)
+        A2h = 0.5 * q * integral(c ** 3)
+        E_a = q * integral(c2 * R ** 2)
+        D_a = 0.5 * q * integral(c ** 3 * R)
+        B4 = 0.25 * q * K4
+        gam_D = gam_D + D_a
+        gam_J = gam_J - E_a
+    out.update({K.P_GD: gam_D, K.P_GJ: gam_J, K.P_SA1: A1, K.P_SA2H: A2h, K.P_SE: E_a,
+                K.P_SD: D_a, K.P_SB4: B4})
+    return out, ok
+
+
 def fin_columns(P: np.ndarray, named: Mapping[str, np.ndarray], valid: np.ndarray, fish: Fish,
                 options: ModelOptions) -> np.ndarray:
     """Fill the fin columns of the design rows ``P`` (in place where it can) and return ``P``
@@ -107,23 +202,13 @@ def fin_columns(P: np.ndarray, named: Mapping[str, np.ndarray], valid: np.ndarra
     for name in _FIN_SCALARS:
         cols[name] = (np.broadcast_to(named[name], (n,)) if name in named
                       else np.full(n, float(getattr(fin, name))))
-    keys = list(cols)
-    M = np.column_stack([cols[k] for k in keys])
     idx = np.flatnonzero(valid)
     if idx.size:
-        uniq, inv = np.unique(M[idx], axis=0, return_inverse=True)
-        inv = np.asarray(inv).reshape(-1)
-        for u, row in enumerate(uniq):
-            vals = dict(zip(keys, (float(x) for x in row)))
-            rows = idx[inv == u]
-            try:
-                f = dataclasses.replace(fin, **{k: vals[k] for k in keys if k != "rho"})
-                out = fin_row_values(f, vals["rho"], fam, fin_inertia)
-            except ParameterError:
-                valid[rows] = False
-                continue
-            for c, x in out.items():
-                P[rows, c] = x
+        out, ok = fin_rows(fin, {k: np.ascontiguousarray(v[idx]) for k, v in cols.items()},
+                           fam, fin_inertia)
+        for c, x in out.items():
+            P[idx, c] = x
+        valid[idx[~ok]] = False
     if fin.planform == "table":
         pts = np.asarray(fin.chord_table, dtype=float).reshape(-1)
         P = np.concatenate([P, np.broadcast_to(pts, (n, pts.size))], axis=1)
