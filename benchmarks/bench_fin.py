@@ -10,8 +10,8 @@ evaluate_points` (the design table, the kernels and the metrics). For the defaul
 each new option -- the trapezoid, the ellipse, a three-point table, the areal density, the strip
 added mass, the full inertia, both together -- it prints the median wall time of the repeats,
 designs/s and the ratio to the default map measured in the same run. Two further rows: a
-``C_tip`` sweep (every design its own fin: the design table's per-fin cost) and the contact
-stopper with strip + full (the fin-orbit path). The kernels are compiled (or loaded from
+``C_tip`` sweep (every design its own fin: the design table's vectorised fin columns) and the
+contact stopper (the fin-orbit path) for the paper's fin and with strip + full. The kernels are compiled (or loaded from
 numba's cache) before timing.
 """
 
@@ -58,6 +58,7 @@ def cases():
         "fin_inertia=full": (jf1, ModelOptions(fin_inertia="full"), None),
         "strip + full": (jf1, ModelOptions(fin_added_mass="strip", fin_inertia="full"), None),
         "trapezoid, C_tip swept (a fin per design)": (trap, ModelOptions(), "C_tip"),
+        "contact stopper (paper's fin)": (jf1, ModelOptions(stopper="contact"), None),
         "contact stopper, strip + full": (jf1, ModelOptions(stopper="contact",
                                                             fin_added_mass="strip",
                                                             fin_inertia="full"), None),
