@@ -132,6 +132,13 @@ SLOW_CASES = [
                                        body_moment="full")),
     ]
     if not (joint == "rigid" and exp == "anchored")
+] + [
+    # the upper feathering limit (its impacts: the strip water's jump, the axis moments at
+    # rest on the limit) and the aoa readings
+    ("forward", "JF1", "trapezoid", {"freq": 2.0, "max_feathering": 0.3}, BOTH),
+    ("anchored", "JF1", "ellipse", {"freq": 2.5, "max_feathering": 0.25}, BOTH),
+    ("forward", "JF1", "table", {"freq": 2.0}, _opt(aoa="3d", fin_added_mass="strip",
+                                                   fin_inertia="full")),
 ]
 
 
