@@ -11,8 +11,8 @@ each new option -- the trapezoid, the ellipse, a three-point table, the areal de
 added mass, the full inertia, both together -- it prints the median wall time of the repeats,
 designs/s and the ratio to the default map measured in the same run. Two further rows: a
 ``C_tip`` sweep (every design its own fin: the design table's vectorised fin columns) and the
-contact stopper (the fin-orbit path) for the paper's fin and with strip + full. The kernels are compiled (or loaded from
-numba's cache) before timing.
+contact stopper (the fin-orbit path) for the paper's fin and with strip + full. The kernels
+are compiled (or loaded from numba's cache) before timing.
 """
 
 from __future__ import annotations

@@ -207,7 +207,8 @@ def _strip_energy(fin, rho, g, gd, lam, ld, n=64):
     w = v @ np.array([nx, ny, nz])
     mu2 = rho * math.pi * cs ** 2 / 4.0
     mu4 = rho * math.pi * cs ** 4 / 128.0
-    return float(np.sum(ws * (0.5 * mu2 * w * w + 0.5 * mu4 * ld * ld))), float(np.sum(ws * mu2 * w)), (s, ws, cs, v, w, mu2, (nx, ny, nz))
+    T = float(np.sum(ws * (0.5 * mu2 * w * w + 0.5 * mu4 * ld * ld)))
+    return T, float(np.sum(ws * mu2 * w)), (s, ws, cs, w, mu2, (nx, ny, nz))
 
 
 @pytest.mark.parametrize("shape", ["rectangle", "trapezoid", "ellipse"])
@@ -247,7 +248,7 @@ def test_strip_terms_are_lagranges_of_the_waters_kinetic_energy(shape):
         got = loads.axis_moment(prm, gd, gdd, math.cos(lam), math.sin(lam))
         assert got == pytest.approx(forcing, rel=1e-5, abs=1e-12)
         # the momentum along n, and its angular impulse about the servo axis
-        _, P, (s, ws, cs, v, w, mu2, n) = _strip_energy(fin, rho, g, gd, lam, ld)
+        _, P, (s, ws, cs, w, mu2, n) = _strip_energy(fin, rho, g, gd, lam, ld)
         Pa, La = loads.strip_momentum(prm, gd, math.cos(lam), ld)
         assert Pa == pytest.approx(P, rel=1e-12)
         r, _, _ = fin_point_kinematics(s, 0.5 * cs, g, gd, lam, ld, fin.l1)

@@ -37,7 +37,8 @@ from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, 
                      S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP, FINADD_STRIP,
                      FININ_FULL, N_PARAM, O_FINADD, O_FININERTIA, P_CC2, P_CROOT, P_CTIP,
                      P_GD, P_GJ, P_NTABLE, P_PLAN, P_Q2CCF, P_Q2F, P_Q3F, P_SA1, P_SA2H, P_SC2,
-                     P_SB4, P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE, PLAN_TRAPEZOID, T_GDD)
+                     P_SB4, P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE,
+                     PLAN_TRAPEZOID, T_GDD)
 
 __all__ = ["quad_nodes", "quad_nodes_fin", "axis_moment", "strip_momentum",
            "strip_moment_correction", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
