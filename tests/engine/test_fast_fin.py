@@ -403,3 +403,22 @@ def test_vectorised_fin_columns_equal_the_physics_layers(shape, options):
         assert ok[d]
         for c, x in ref.items():
             assert out[c][d] == pytest.approx(x, rel=1e-13, abs=1e-300), (K.PARAM_NAMES[c], d)
+
+
+@pytest.mark.parametrize("stopper", ["reset", "contact"])
+def test_fin_options_bitwise_identical_whatever_the_batch(stopper):
+    """Each design's numbers do not depend on the batch, the chunking or the order (DESIGN §4)
+    with a planform, the strip water and the full inertia, C_tip swept."""
+    fish = _with_fin(FISH, **PLANFORMS["trapezoid"])
+    opt = ModelOptions(stopper=stopper, fin_added_mass="strip", fin_inertia="full")
+    rng = np.random.default_rng(11)
+    n = 12
+    cols = {"freq": rng.uniform(0.8, 3.0, n), "K_S": 10 ** rng.uniform(-5, -3, n),
+            "C_tip": rng.uniform(0.0, 0.02, n)}
+    P, opts = fast.design_table(cols, n, fish=fish, gait=Gait(), options=opt,
+                                experiment="forward", **SHORT)
+    whole = fast.run_table(P, opts, chunk=n).view(np.int64)
+    for chunk in (1, 5):
+        assert np.array_equal(fast.run_table(P, opts, chunk=chunk).view(np.int64), whole)
+    perm = rng.permutation(n)
+    assert np.array_equal(fast.run_table(P[perm], opts, chunk=4).view(np.int64), whole[perm])
