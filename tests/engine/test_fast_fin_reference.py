@@ -178,3 +178,25 @@ def test_engines_agree_on_the_full_protocol(options):
     fish = _fish("JF1", "trapezoid")
     _assert_agree(_fast(fish, {"freq": 2.0}, options, "forward", {}),
                   _reference(fish, {"freq": 2.0}, options, "forward", {}), "full-protocol")
+
+
+def test_a_sweep_with_a_segmented_fin_takes_the_reference_path():
+    """``fin_segments >= 1`` is not on the fast engine: the default engine says so in the
+    dataset and the numbers are the reference path's."""
+    import labriform as lf
+    opt = ModelOptions(fin_segments=1)
+    ds = lf.evaluate_points({"freq": [2.0]}, fish=paper_fish("JF1"), options=opt,
+                            experiment="anchored")
+    assert ds.attrs["engine"] == "reference"
+    ref = _reference(paper_fish("JF1"), {"freq": 2.0}, opt, "anchored", {})
+    assert float(ds["max_feathering_deg"][0]) == ref["max_feathering_deg"]
+
+
+def test_a_sweep_marks_a_fin_too_light_for_its_strip_water_invalid():
+    import labriform as lf
+    ds = lf.evaluate_points({"m_p": [0.0166, 1e-4], "freq": [2.0, 2.0]}, fish=paper_fish("JF1"),
+                            options=STRIP, experiment="anchored")
+    assert ds.attrs["engine"] == "fast"
+    assert list(ds["status"].values) == [0, designspace.STATUS_CODES["invalid_parameter"]]
+    assert math.isfinite(float(ds["max_feathering_deg"][0]))
+    assert math.isnan(float(ds["max_feathering_deg"][1]))
