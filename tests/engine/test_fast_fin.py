@@ -207,7 +207,8 @@ def _strip_energy(fin, rho, g, gd, lam, ld, n=64):
     w = v @ np.array([nx, ny, nz])
     mu2 = rho * math.pi * cs ** 2 / 4.0
     mu4 = rho * math.pi * cs ** 4 / 128.0
-    return float(np.sum(ws * (0.5 * mu2 * w * w + 0.5 * mu4 * ld * ld))), float(np.sum(ws * mu2 * w)), (s, ws, cs, v, w, mu2, (nx, ny, nz))
+    T = float(np.sum(ws * (0.5 * mu2 * w * w + 0.5 * mu4 * ld * ld)))
+    return T, float(np.sum(ws * mu2 * w)), (s, ws, cs, w, mu2, (nx, ny, nz))
 
 
 @pytest.mark.parametrize("shape", ["rectangle", "trapezoid", "ellipse"])
@@ -247,7 +248,7 @@ def test_strip_terms_are_lagranges_of_the_waters_kinetic_energy(shape):
         got = loads.axis_moment(prm, gd, gdd, math.cos(lam), math.sin(lam))
         assert got == pytest.approx(forcing, rel=1e-5, abs=1e-12)
         # the momentum along n, and its angular impulse about the servo axis
-        _, P, (s, ws, cs, v, w, mu2, n) = _strip_energy(fin, rho, g, gd, lam, ld)
+        _, P, (s, ws, cs, w, mu2, n) = _strip_energy(fin, rho, g, gd, lam, ld)
         Pa, La = loads.strip_momentum(prm, gd, math.cos(lam), ld)
         assert Pa == pytest.approx(P, rel=1e-12)
         r, _, _ = fin_point_kinematics(s, 0.5 * cs, g, gd, lam, ld, fin.l1)
@@ -339,15 +340,20 @@ def test_the_papers_fin_keeps_the_papers_columns():
 # routing
 
 @pytest.mark.parametrize("experiment", ["forward", "turn", "anchored"])
-def test_supports_the_rigid_fins_options_but_not_the_segmented_fin(experiment):
+def test_supports_every_rigid_fin_option(experiment):
+    """The rigid fin's options are all on the fast engine, in every combination; a segmented
+    fin is on it only where its own driver (:mod:`.flexfin`) covers the case -- not with the
+    strip water, nor under the relative flow -- and the rigid fin's design table refuses it."""
     for opt in (ModelOptions(fin_added_mass="strip"), ModelOptions(fin_inertia="full"),
                 ModelOptions(fin_added_mass="strip", fin_inertia="full", stopper="contact",
                              flow="relative")):
         assert fast.supports(_with_fin(FISH, **PLANFORMS["table"]), opt, experiment)
-    seg = ModelOptions(fin_segments=4)
-    assert not fast.supports(FISH, seg, experiment)
+    for seg in (ModelOptions(fin_segments=4, fin_added_mass="strip"),
+                ModelOptions(fin_segments=2, flow="relative")):
+        assert not fast.supports(FISH, seg, experiment)
     with pytest.raises(ParameterError, match="fin_segments"):
-        fast.design_table({}, 1, fish=FISH, gait=Gait(), options=seg, experiment=experiment)
+        fast.design_table({}, 1, fish=FISH, gait=Gait(), options=ModelOptions(fin_segments=4),
+                          experiment=experiment)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -368,3 +374,56 @@ def test_blade_element_quadrature_converges_per_planform(shape):
     errs = [float(np.max(np.abs(v - best) / np.abs(best))) for v in vals[:-1]]
     assert errs[0] > errs[1] > errs[2], errs
     assert errs[2] < 1e-4, errs
+
+
+@pytest.mark.parametrize("options", [ModelOptions(), ModelOptions(fin_added_mass="strip"),
+                                     ModelOptions(fin_inertia="full"),
+                                     ModelOptions(fin_added_mass="strip", fin_inertia="full")],
+                         ids=["paper", "strip", "full", "strip+full"])
+@pytest.mark.parametrize("shape", ["rectangle"] + list(PLANFORMS))
+def test_vectorised_fin_columns_equal_the_physics_layers(shape, options):
+    """The design table's vectorised fin columns (:func:`.finrow.fin_rows`) against
+    :func:`.finrow.fin_row_values`, i.e. labriform.planform's integrals, masses and centroid
+    fin by fin, over random designs (areal density on and off)."""
+    fish = FISH if shape == "rectangle" else _with_fin(FISH, **PLANFORMS[shape])
+    rng = np.random.default_rng(7)
+    n = 6
+    cols = {"S": np.full(n, fish.fin.S) if shape == "table" else rng.uniform(0.03, 0.04, n),
+            "C": rng.uniform(0.015, 0.025, n), "l1": rng.uniform(0.005, 0.015, n),
+            "m_p": rng.uniform(0.015, 0.02, n), "I_p": rng.uniform(3e-6, 4e-6, n),
+            "rho": rng.uniform(990.0, 1030.0, n), "C_root": rng.uniform(0.02, 0.03, n),
+            "C_tip": rng.uniform(0.0, 0.02, n),
+            "areal_density": np.where(np.arange(n) % 2 == 0, 0.0, rng.uniform(0.5, 2.0, n))}
+    out, ok = finrow.fin_rows(fish.fin, cols, options.fin_added_mass,
+                              options.resolved_fin_inertia())
+    for d in range(n):
+        f = dataclasses.replace(fish.fin, **{k: float(v[d]) for k, v in cols.items()
+                                            if k != "rho"})
+        try:
+            ref = finrow.fin_row_values(f, float(cols["rho"][d]), options.fin_added_mass,
+                                        options.resolved_fin_inertia())
+        except ParameterError:
+            assert not ok[d]
+            continue
+        assert ok[d]
+        for c, x in ref.items():
+            assert out[c][d] == pytest.approx(x, rel=1e-13, abs=1e-300), (K.PARAM_NAMES[c], d)
+
+
+@pytest.mark.parametrize("stopper", ["reset", "contact"])
+def test_fin_options_bitwise_identical_whatever_the_batch(stopper):
+    """Each design's numbers do not depend on the batch, the chunking or the order (DESIGN §4)
+    with a planform, the strip water and the full inertia, C_tip swept."""
+    fish = _with_fin(FISH, **PLANFORMS["trapezoid"])
+    opt = ModelOptions(stopper=stopper, fin_added_mass="strip", fin_inertia="full")
+    rng = np.random.default_rng(11)
+    n = 12
+    cols = {"freq": rng.uniform(0.8, 3.0, n), "K_S": 10 ** rng.uniform(-5, -3, n),
+            "C_tip": rng.uniform(0.0, 0.02, n)}
+    P, opts = fast.design_table(cols, n, fish=fish, gait=Gait(), options=opt,
+                                experiment="forward", **SHORT)
+    whole = fast.run_table(P, opts, chunk=n).view(np.int64)
+    for chunk in (1, 5):
+        assert np.array_equal(fast.run_table(P, opts, chunk=chunk).view(np.int64), whole)
+    perm = rng.permutation(n)
+    assert np.array_equal(fast.run_table(P[perm], opts, chunk=4).view(np.int64), whole[perm])

@@ -132,6 +132,13 @@ SLOW_CASES = [
                                        body_moment="full")),
     ]
     if not (joint == "rigid" and exp == "anchored")
+] + [
+    # the upper feathering limit (its impacts: the strip water's jump, the axis moments at
+    # rest on the limit) and the aoa readings
+    ("forward", "JF1", "trapezoid", {"freq": 2.0, "max_feathering": 0.3}, BOTH),
+    ("anchored", "JF1", "ellipse", {"freq": 2.5, "max_feathering": 0.25}, BOTH),
+    ("forward", "JF1", "table", {"freq": 2.0}, _opt(aoa="3d", fin_added_mass="strip",
+                                                   fin_inertia="full")),
 ]
 
 
@@ -171,3 +178,26 @@ def test_engines_agree_on_the_full_protocol(options):
     fish = _fish("JF1", "trapezoid")
     _assert_agree(_fast(fish, {"freq": 2.0}, options, "forward", {}),
                   _reference(fish, {"freq": 2.0}, options, "forward", {}), "full-protocol")
+
+
+def test_a_sweep_with_an_uncovered_segmented_fin_takes_the_reference_path():
+    """A segmented fin that no fast kernel covers (the chain's driver, :mod:`.flexfin`, has no
+    relative flow) takes the reference path: the default engine says so in the dataset and
+    the numbers are the reference path's."""
+    import labriform as lf
+    opt = ModelOptions(fin_segments=1, flow="relative")
+    ds = lf.evaluate_points({"freq": [2.0]}, fish=paper_fish("JF1"), options=opt,
+                            experiment="anchored")
+    assert ds.attrs["engine"] == "reference"
+    ref = _reference(paper_fish("JF1"), {"freq": 2.0}, opt, "anchored", {})
+    assert float(ds["max_feathering_deg"][0]) == ref["max_feathering_deg"]
+
+
+def test_a_sweep_marks_a_fin_too_light_for_its_strip_water_invalid():
+    import labriform as lf
+    ds = lf.evaluate_points({"m_p": [0.0166, 1e-4], "freq": [2.0, 2.0]}, fish=paper_fish("JF1"),
+                            options=STRIP, experiment="anchored")
+    assert ds.attrs["engine"] == "fast"
+    assert list(ds["status"].values) == [0, designspace.STATUS_CODES["invalid_parameter"]]
+    assert math.isfinite(float(ds["max_feathering_deg"][0]))
+    assert math.isnan(float(ds["max_feathering_deg"][1]))
