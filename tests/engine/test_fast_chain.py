@@ -215,7 +215,7 @@ def _eval(N, exp, freq, *, stopper="reset", fish=None, steps=None, **fin):
     opt = ModelOptions(fin_segments=N, stopper=stopper)
     return ff.evaluate_points({"freq": np.atleast_1d(np.asarray(freq, dtype=float))},
                               np.size(freq), fish=fish, gait=Gait(), options=opt,
-                              experiment=exp, steps=steps)
+                              experiment=exp, steps=steps, tip=True)
 
 
 _KEYS = {"forward": ("speed_m_s", "efficiency", "max_feathering_deg"),
@@ -283,7 +283,7 @@ def test_swept_fin_parameters_equal_the_fins_own():
     opt = ModelOptions(fin_segments=3)
     cols = {"E_f": np.array([1e9, 4e9]), "h_f": np.array([4e-4, 6e-4]),
             "C": np.array([0.02, 0.018])}
-    kw = dict(gait=Gait(), options=opt, experiment="anchored")
+    kw = dict(gait=Gait(), options=opt, experiment="anchored", tip=True)
     swept = ff.evaluate_points(cols, 2, fish=Fish(), **kw)
     for i in range(2):
         fish = Fish()

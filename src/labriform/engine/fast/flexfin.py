@@ -654,12 +654,16 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
                     options: ModelOptions, experiment: str,
                     progress: Callable[[int, int], None] | None = None, chunk: int = 1024,
                     settle: float = mt.SETTLE_TIME, n_cycles: int | None = None,
-                    steps: Mapping[str, float] | None = None, raw_out: list | None = None
-                    ) -> dict[str, np.ndarray]:
+                    steps: Mapping[str, float] | None = None, raw_out: list | None = None,
+                    tip: bool | None = None) -> dict[str, np.ndarray]:
     """Metrics of ``n`` designs with a segmented fin (the contract of
-    :func:`labriform.engine.fast.evaluate_points`); the anchored experiment adds
-    ``max_tip_deflection_m``. ``steps`` overrides :func:`step_settings`; ``raw_out``, a list,
-    receives ``(P, G, raw)`` (tests)."""
+    :func:`labriform.engine.fast.evaluate_points`: exactly the keys of
+    ``labriform.designspace.METRICS[experiment]`` and ``"status"``). The anchored experiment
+    adds ``max_tip_deflection_m`` [m] where ``tip`` is True, or, with ``tip=None``, where the
+    metric registry lists it for the anchored experiment (so a sweep's fast and reference
+    datasets hold the same variables). ``steps`` overrides :func:`step_settings`;
+    ``raw_out``, a list, receives ``(P, G, raw)`` (tests)."""
+    from ...designspace import METRICS
     from .table import design_status, design_table, metrics_from_raw
 
     why = _unsupported(fish, options, experiment)
@@ -690,7 +694,9 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     length = (np.broadcast_to(np.asarray(length, dtype=float), (n,)) if length is not None
               else np.full(n, fish.body.length))
     out = metrics_from_raw(raw[:, :K.N_OUT], P, experiment, length)
-    if experiment == "anchored":
+    if tip is None:
+        tip = "max_tip_deflection_m" in METRICS[experiment]
+    if experiment == "anchored" and tip:
         tip = raw[:, R_TIP].copy()
         tip[P[:, K.P_OK] != 1.0] = np.nan
         out["max_tip_deflection_m"] = tip
