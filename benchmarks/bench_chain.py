@@ -30,7 +30,7 @@ from labriform.params import Gait, ModelOptions, paper_fish
 
 
 def _cols(n: int) -> dict[str, np.ndarray]:
-    k = int(round(np.sqrt(n)))
+    k = round(np.sqrt(n))
     ks = np.geomspace(0.5e-4, 3e-4, k)
     fr = np.linspace(1.0, 2.0, max(1, n // k))
     KS, FR = np.meshgrid(ks, fr, indexing="ij")
@@ -67,7 +67,7 @@ def run(quick: bool = False) -> dict:
         opt = ModelOptions(fin_segments=N, stopper=stopper)
         raw: list = []
 
-        def go():
+        def go(raw=raw, opt=opt, exp=exp):
             raw.clear()
             flexfin.evaluate_points(cols, n, fish=fish, gait=gait, options=opt, experiment=exp,
                                     raw_out=raw)

@@ -11,6 +11,7 @@ bending momenta; results are bitwise the same whatever the batch.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -22,7 +23,14 @@ from labriform.engine.fast import chain as ch
 from labriform.engine.fast import flexfin as ff
 from labriform.engine.fast import layout as K
 from labriform.engine.fast.table import design_table
-from labriform.params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError, RigidJoint
+from labriform.params import (
+    FeatheringJoint,
+    Fish,
+    Gait,
+    ModelOptions,
+    ParameterError,
+    RigidJoint,
+)
 
 
 def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test: float = 0.0):
@@ -76,10 +84,10 @@ def test_free_vibration_conserves_energy_to_fourth_order():
         q[1:] = 0.02
         qd[0] = 1.0
         coef = ch.modal_coefficients(mu, cd, h, N + 1)
-        errs.append(_free_run(G, prm, opts, q, qd, h, int(round(0.2 / h)), Phi, Psi, mu, cd,
+        errs.append(_free_run(G, prm, opts, q, qd, h, round(0.2 / h), Phi, Psi, mu, cd,
                               coef))
     assert errs[-1] < 1e-9
-    for a, b in zip(errs, errs[1:]):
+    for a, b in itertools.pairwise(errs):
         assert a / b > 10.0           # order 4: 16 per halving
 
 
@@ -87,9 +95,9 @@ def _cantilever_tip(N: int, qload: float) -> float:
     # the chain straight, at rest, no water, no servo motion: f = Q_load at theta = 0, so the
     # linear static deflection is theta = K^-1 Q (the springs are diagonal)
     fish = Fish(joint=RigidJoint())
-    G, prm, opts = _rows(fish, N, water=False, servo=False, q_test=qload)
+    G, prm, _opts = _rows(fish, N, water=False, servo=False, q_test=qload)
     ws = ch.new_chain(N)
-    Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
+    Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
     q = np.zeros(N + 1)
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
     ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False)
@@ -168,7 +176,7 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
     # against point accelerations differentiated numerically in the body frame: the servo's
     # gamma_dot, gamma_ddot (the full inertia's terms), Coriolis and centrifugal terms
     fish = Fish()
-    G, prm, opts = _rows(fish, N, water=False)
+    G, prm, _opts = _rows(fish, N, water=False)
     rng = np.random.default_rng(N)
     q = np.concatenate([[0.4], rng.normal(0.0, 0.15, N)])
     qd = np.concatenate([[3.0], rng.normal(0.0, 4.0, N)])
@@ -189,9 +197,9 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
 
 def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
     N = 4
-    G, prm, opts = _rows(Fish(), N, water=False, servo=False)
+    G, prm, _opts = _rows(Fish(), N, water=False, servo=False)
     ws = ch.new_chain(N)
-    Mm, f, qdd, Lw, wk, eg = ws[:6]
+    Mm, _f, _qdd, Lw, wk, eg = ws[:6]
     rng = np.random.default_rng(3)
     q = np.concatenate([[0.0], rng.normal(0.0, 0.1, N)])
     qd = np.concatenate([[-5.0], rng.normal(0.0, 3.0, N)])
@@ -260,7 +268,7 @@ def test_a_stiff_fin_tends_to_the_rigid_plate_at_the_rate_one_over_E():
 
     locked = metrics(4, 1e9)
     gaps = [np.max(np.abs(metrics(4, s) - locked) / np.abs(locked)) for s in (1e4, 1e5, 1e6)]
-    for a, b in zip(gaps, gaps[1:]):
+    for a, b in itertools.pairwise(gaps):
         assert 7.0 < a / b < 13.0
     assert np.max(np.abs(locked - metrics(1, 1e9)) / np.abs(locked)) < 1e-4
 
@@ -268,7 +276,7 @@ def test_a_stiff_fin_tends_to_the_rigid_plate_at_the_rate_one_over_E():
 def test_results_do_not_depend_on_the_batch():
     f = np.array([1.0, 1.3, 1.7, 2.0, 1.1, 1.9, 1.5, 1.2])
     opt = ModelOptions(fin_segments=2, stopper="contact")
-    kw = dict(fish=Fish(), gait=Gait(), options=opt, experiment="forward")
+    kw = {"fish": Fish(), "gait": Gait(), "options": opt, "experiment": "forward"}
     whole = ff.evaluate_points({"freq": f}, f.size, **kw)
     one = ff.evaluate_points({"freq": f[5:6]}, 1, **kw)
     chunked = ff.evaluate_points({"freq": f}, f.size, chunk=3, **kw)
@@ -283,7 +291,7 @@ def test_swept_fin_parameters_equal_the_fins_own():
     opt = ModelOptions(fin_segments=3)
     cols = {"E_f": np.array([1e9, 4e9]), "h_f": np.array([4e-4, 6e-4]),
             "C": np.array([0.02, 0.018])}
-    kw = dict(gait=Gait(), options=opt, experiment="anchored", tip=True)
+    kw = {"gait": Gait(), "options": opt, "experiment": "anchored", "tip": True}
     swept = ff.evaluate_points(cols, 2, fish=Fish(), **kw)
     for i in range(2):
         fish = Fish()

@@ -107,16 +107,67 @@ import math
 
 import numpy as np
 
-from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
-from .etd import C_B1, C_B4, C_B23, C_E, C_EH, C_PHI1H
+from .etd import (
+    C_B1,
+    C_B4,
+    C_B23,
+    C_E,
+    C_EH,
+    C_PHI1H,
+    EXPM_SCRATCH,
+    N_COEF,
+    etd_coefficients,
+)
 from .jit import FASTMATH, fin_frame, kernel, stroke_servo
-from .layout import (AOA_3D, AOA_PAPER, F_FX, F_FY, F_M, F_PW, F_TH, F_WH, F_WX, F_WY,
-                     MOMENT_FULL, N_CH, O_AOA, O_MOMENT, P_AMP, P_CN, P_CP, P_KD, P_KS, P_L1, P_RHO, P_TP, P_TR)
+from .layout import (
+    AOA_3D,
+    AOA_PAPER,
+    F_FX,
+    F_FY,
+    F_M,
+    F_PW,
+    F_TH,
+    F_WH,
+    F_WX,
+    F_WY,
+    MOMENT_FULL,
+    N_CH,
+    O_AOA,
+    O_MOMENT,
+    P_AMP,
+    P_CN,
+    P_CP,
+    P_KD,
+    P_KS,
+    P_L1,
+    P_RHO,
+    P_TP,
+    P_TR,
+)
 
-__all__ = ["G_N", "G_DS", "G_IEX", "G_NQ2", "G_NQ1", "G_QTEST", "G_SEG", "SB", "N_MAX",
-           "row_size", "mass_matrix", "chain_forces", "solve_active", "stop_reaction",
-           "stop_impulse", "modal_system", "modal_coefficients", "eval_stage", "chain_step",
-           "new_chain", "energy"]
+__all__ = [
+    "G_DS",
+    "G_IEX",
+    "G_N",
+    "G_NQ1",
+    "G_NQ2",
+    "G_QTEST",
+    "G_SEG",
+    "N_MAX",
+    "SB",
+    "chain_forces",
+    "chain_step",
+    "energy",
+    "eval_stage",
+    "mass_matrix",
+    "modal_coefficients",
+    "modal_system",
+    "new_chain",
+    "row_size",
+    "solve_active",
+    "stop_impulse",
+    "stop_reaction",
+]
 
 # ----------------------------------------------------------------------------------------------
 # the chain's row: per-design geometry, mass, springs and quadrature (built by .flexfin)
@@ -535,7 +586,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     # Lambda: m . (r_1 x F + M) about the base, r_1 on the axis
     f[0] = MAx - prm[P_KS] * Lam - prm[P_KD] * Ld
     # channels in the body frame (left fin): a vector (v1, v2, v3) in (m, n, p)
-    mx_, my_, nx_, ny_, nz_, px_, py_, pz_ = fin_frame(cg, sg, cL, sL)
+    mx_, my_, nx_, ny_, _nz, px_, py_, _pz = fin_frame(cg, sg, cL, sL)
     ch[C_FX] = Fwx * mx_ + Fwy * nx_ + Fwz * px_
     ch[C_FY] = Fwx * my_ + Fwy * ny_ + Fwz * py_
     ch[C_PW] = Pw
@@ -662,7 +713,7 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult):
     """Everything at one stage: the accelerations ``qdd`` (in ``ws``) and the body forcing
     channels ``F[r, :]`` (:mod:`.layout`; ``mult = 2``: the mirrored pair, one fin counted
     twice)."""
-    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qa, qb, rhs, dx = ws
+    Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
     cg = math.cos(g)
@@ -697,7 +748,7 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
     """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
     coordinates of the active block (module notes); writes ``q1, qd1`` and the stage forcing
     ``Fst[4, N_CH]``. ``free``: Lambda is a coordinate; else it is held at 0."""
-    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qs, qds, rhs, dx = ws
+    _Mm, _f, qdd, _Lw, _wk, _eg, _sums, _ch, X, Nst, qs, qds, _rhs, _dx = ws
     N = int(G[G_N])
     off = 0 if free else 1
     n = N + 1 - off
@@ -778,7 +829,7 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
 def energy(G, prm, q, qd, ws):
     """Kinetic plus spring energy [J] of the chain with the servo at rest (free-vibration
     tests): ``1/2 qd^T M qd + 1/2 K_S Lambda^2 + sum 1/2 k theta^2``."""
-    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qs, qds, rhs, dx = ws
+    Mm, _f, _qdd, _Lw, wk, eg, _sums, _ch, _X, _Nst, _qs, _qds, _rhs, _dx = ws
     N = int(G[G_N])
     mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
     e = 0.5 * prm[P_KS] * q[0] * q[0]

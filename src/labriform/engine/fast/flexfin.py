@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
 from collections.abc import Callable, Mapping
 
@@ -73,23 +74,99 @@ from ...designspace import STATUS_CODES
 from ...joint import AT_STOP, FREE, HOLD_TOL
 from ...params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
-from .chain import (B_CR, B_D, B_JCC, B_JUC, B_JUU, B_K, B_M, B_SC, B_SU, G_DS, G_IEX, G_N, G_NQ1,
-                    G_NQ2, G_QTEST, G_SEG, N_MAX, SB, W_B, W_S, chain_step, eval_stage,
-                    mass_matrix, modal_coefficients, modal_system, new_chain, row_size,
-                    solve_active, stop_impulse, stop_reaction, chain_forces)
+from .chain import (
+    B_CR,
+    B_D,
+    B_JCC,
+    B_JUC,
+    B_JUU,
+    B_K,
+    B_M,
+    B_SC,
+    B_SU,
+    G_DS,
+    G_IEX,
+    G_N,
+    G_NQ1,
+    G_NQ2,
+    G_QTEST,
+    G_SEG,
+    N_MAX,
+    SB,
+    chain_forces,
+    chain_step,
+    mass_matrix,
+    modal_coefficients,
+    modal_system,
+    new_chain,
+    row_size,
+    solve_active,
+    stop_impulse,
+    stop_reaction,
+)
 from .events import hermite_cross, hermite_max
 from .jit import kernel, stroke_servo
-from .layout import (EXP_ANCHORED, EXP_TURN, F_PW, F_TH, F_WH, F_WX, F_WY, METHOD_AUTO,
-                     N_CH, N_TAB, N_TAB_CH, O_EXPERIMENT, O_METHOD, O_NCYCLES, O_STOPPER,
-                     P_AMP, P_FLEX, P_K, P_KD, P_KS, P_L1, P_MX, P_NP, P_NR, P_OK, P_T0, P_TP,
-                     P_TR, PATH_INVALID, PATH_MARCH, POWER, R_FINCYC, R_LMAX, R_PATH,
-                     R_SPEED, R_THRUST, R_WORK, R_DPSI, R_ARC, R_DUR, STOPPER_RESET)
+from .layout import (
+    EXP_ANCHORED,
+    EXP_TURN,
+    F_PW,
+    F_TH,
+    F_WH,
+    F_WX,
+    F_WY,
+    METHOD_AUTO,
+    N_CH,
+    N_TAB,
+    N_TAB_CH,
+    O_EXPERIMENT,
+    O_METHOD,
+    O_NCYCLES,
+    O_STOPPER,
+    P_AMP,
+    P_FLEX,
+    P_K,
+    P_KD,
+    P_KS,
+    P_L1,
+    P_NP,
+    P_NR,
+    P_OK,
+    P_T0,
+    P_TP,
+    P_TR,
+    PATH_INVALID,
+    PATH_MARCH,
+    POWER,
+    R_ARC,
+    R_DPSI,
+    R_DUR,
+    R_FINCYC,
+    R_LMAX,
+    R_PATH,
+    R_SPEED,
+    R_THRUST,
+    R_WORK,
+    STOPPER_RESET,
+)
 from .periodic import forward_body, replay_1d, surge_table
 from .step import segment
 from .turning import replay_turn, turn_body
 
-__all__ = ["ORBIT_TOL", "STEP_SETTINGS", "STEP_REFINE", "step_settings", "R_TIP", "N_OUT", "supports", "chain_row",
-           "design_rows", "run_design", "run_rows", "evaluate_points", "segment_rule"]
+__all__ = [
+    "N_OUT",
+    "ORBIT_TOL",
+    "R_TIP",
+    "STEP_REFINE",
+    "STEP_SETTINGS",
+    "chain_row",
+    "design_rows",
+    "evaluate_points",
+    "run_design",
+    "run_rows",
+    "segment_rule",
+    "step_settings",
+    "supports",
+]
 
 #: the fin's state at a cycle start repeats when it moved by at most this much since the
 #: previous cycle start (angles [rad]; rates times T0 / 2 pi)
@@ -141,7 +218,7 @@ def _segment_nodes(fin, a: float, b: float, n: int) -> tuple[np.ndarray, np.ndar
     if fin.planform == "table":
         cuts = sorted({a, b, *[p[0] for p in fin.chord_table if a < p[0] < b]})
     ss, ws = [], []
-    for lo, hi in zip(cuts[:-1], cuts[1:]):
+    for lo, hi in itertools.pairwise(cuts):
         ss.append(0.5 * (hi - lo) * (x + 1.0) + lo)
         ws.append(0.5 * (hi - lo) * w)
     return np.concatenate(ss), np.concatenate(ws)
@@ -317,7 +394,7 @@ def tip_of(G, q, qd):
 @kernel(_nrt=False)
 def held_moment(G, prm, opts, stroke, t, q, qd, ws):
     """Net moment pushing the chain held on its stopper (``q[0] = qd[0] = 0``) off it [N m]."""
-    Mm, f, qdd, Lw, wk, eg, sums, ch, X, Nst, qa, qb, rhs, dx = ws
+    Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
     mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
@@ -354,9 +431,9 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             break
         tau = tau0 + done
         last = it > MAX_EVENTS
-        if flex and mode[0] == AT_STOP and not forced:
-            if held_moment(G, prm, opts, stroke, tau, q, qd, ws) > HOLD_TOL:
-                mode[0] = FREE
+        if (flex and mode[0] == AT_STOP and not forced
+                and held_moment(G, prm, opts, stroke, tau, q, qd, ws) > HOLD_TOL):
+            mode[0] = FREE
         free = mode[0] == FREE
         if free:
             Phi, Psi, mu, cd, n = PhiF, PsiF, muF, cdF, N + 1
@@ -395,13 +472,11 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             if track[2] != 0.0:
                 if free:
                     lm = hermite_max(q[0], qd[0], q1[0], qd1[0], h)
-                    if lm > track[0]:
-                        track[0] = lm
+                    track[0] = max(track[0], lm)
                 d0, dd0 = tip_of(G, q, qd)
                 d1, dd1 = tip_of(G, q1, qd1)
                 tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
-                if tm > track[1]:
-                    track[1] = tm
+                track[1] = max(track[1], tm)
             h6 = h / 6.0
             acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
             acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
