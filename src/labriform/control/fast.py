@@ -12,7 +12,7 @@ import numpy as np
 
 from ..engine.fast import layout as K
 from ..engine.fast import stepping as S
-from ..engine.fast.loads import quad_nodes
+from ..engine.fast.loads import quad_nodes_fin
 from ..engine.fast.table import STEP_SETTINGS, _leggauss, design_table
 from ..engine.fast.warm import ensure_compiled
 from ..joint import AT_STOP
@@ -39,7 +39,7 @@ class FastBackend:
         self.opts = opts
         xs, ws = _leggauss(int(opts[K.O_NSPAN]))
         xc, wc = _leggauss(int(opts[K.O_NCHORD]))
-        self.Q = quad_nodes(self.prm, xs, ws, xc, wc)
+        self.Q = quad_nodes_fin(self.prm, xs, ws, xc, wc)  # any planform (DESIGN §7 item 1)
         lim = options.servo_rate_limit
         self.limit = 0.0 if lim is None else float(lim)
         self.steps = np.array([STEP_SETTINGS["n_power"], STEP_SETTINGS["n_recovery"],

@@ -21,7 +21,7 @@ __all__ = ["PHYSICS_MODULES", "STAMP_NAME", "source_digest", "Lock", "is_compile
            "cache_writable", "compiling_elsewhere", "compile_in_background"]
 
 #: the physics modules compiled into the kernels (their cache lives in labriform/__pycache__)
-PHYSICS_MODULES = ("kinematics", "servo", "hydro", "joint", "body")
+PHYSICS_MODULES = ("kinematics", "servo", "hydro", "joint", "body", "planform")
 #: the stamp (beside numba's cache) holding the digest of the sources last compiled, per entry
 #: point (``{}`` is ``serial`` or ``parallel``)
 STAMP_NAME = "kernels-compiled-{}.sha256"
