@@ -151,7 +151,9 @@ def _simulate(args, experiment: str):
     res = None
     engine = args.engine
     if engine is None:        # default: the fast engine, unless its kernels are not compiled
-        engine = "fast" if (args.check or _fast_ready()) else "quick"
+        # (a segmented fin compiles instead: its reference path takes minutes, not seconds)
+        engine = ("fast" if (args.check or _fast_ready() or options.fin_segments > 0)
+                  else "quick")
     if engine == "quick":
         # a fresh install: answer now from the reference path's quick setting while the fast
         # engine's kernels compile in the background, for the next command

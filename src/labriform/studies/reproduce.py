@@ -127,6 +127,12 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
     if unknown:
         raise ValueError(f"unknown stage(s) {', '.join(unknown)}; valid: {', '.join(STAGES)}")
     kw = dict(options=options, engine=engine)
+    if engine == "fast" and "fin" in stages:
+        # the segmented fin's kernels compile (~1 min once per install) in a child while the
+        # paper's stages run; the fin stage then loads them from numba's cache
+        from ..engine.fast import warm
+        if not warm.is_compiled("chain"):
+            warm.compile_in_background("chain")
     res: dict[str, StudyResult] = {}
     timings: dict[str, float] = {}
     started = time.strftime("%Y-%m-%d %H:%M:%S %Z")

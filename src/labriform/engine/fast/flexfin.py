@@ -740,6 +740,7 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     ``raw_out``, a list, receives ``(P, G, raw)`` (tests)."""
     from ...designspace import METRICS
     from .table import design_status, design_table, metrics_from_raw
+    from .warm import ensure_compiled
 
     why = _unsupported(fish, options, experiment)
     if why is not None:
@@ -757,6 +758,8 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     st = P[:, K.P_STATUS]
     st[(~valid) & (st == STATUS_CODES["ok"])] = STATUS_CODES["invalid_parameter"]
     raw = np.full((n, N_OUT), np.nan)
+    # every process runs numba's cached code (.warm: fastmath sums bitwise across processes)
+    ensure_compiled("chain")
     chunk = max(1, int(chunk))
     for a in range(0, n, chunk):
         b = min(n, a + chunk)

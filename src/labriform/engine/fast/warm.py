@@ -50,12 +50,20 @@ _CHILD_CODE = {
     "stepping": (
         "from labriform.engine.fast import stepping\n"
         "stepping.warmup()\n"),
+    # the segmented fin's kernels (.chain, .flexfin: one parallel entry for every experiment)
+    "chain": (
+        "import numpy as np\n"
+        "from labriform.engine.fast import flexfin\n"
+        "from labriform.params import Fish, Gait, ModelOptions\n"
+        "flexfin.evaluate_points({'freq': np.array([1.0])}, 1, fish=Fish(), gait=Gait(),\n"
+        "                        options=ModelOptions(fin_segments=1), experiment='forward')\n"),
 }
 
 
 def ensure_compiled(entry: str = "serial") -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
-    ``"parallel"`` or ``"stepping"``) for the current sources; True if it compiled it.
+    ``"parallel"``, ``"stepping"`` or ``"chain"``) for the current sources; True if it compiled
+    it.
 
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
