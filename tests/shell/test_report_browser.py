@@ -262,10 +262,14 @@ def test_report_renders_with_every_image_and_no_console_errors(browser, report_d
     assert browser.evaluate("document.querySelector('h1').textContent").startswith(
         "Reproducing Behbahani")
     images = json.loads(browser.evaluate(_IMAGES_JS))
-    assert len(images) == len(run.results)          # figs 8-16, Table 2, options
+    # figs 8-16, Table 2, options, design, the fin study's three and its animation (a GIF)
+    n_anim = int("animation_gif" in run.results["fin_flex"].extra)
+    assert n_anim == 1
+    assert len(images) == len(run.results) + n_anim
     bad = [i for i in images if not (i[1] and i[2] > 100 and i[3] > 100)]
     assert not bad, f"images that did not load: {bad}"
-    assert browser.evaluate("document.querySelectorAll('figure').length") == len(run.results)
+    assert (browser.evaluate("document.querySelectorAll('figure').length")
+            == len(run.results) + n_anim)
     rows = browser.evaluate("document.querySelectorAll('#table2-values tbody tr').length")
     assert rows == len(run.resolution.table_freqs)
     verdicts = browser.evaluate("Array.from(document.querySelectorAll('td.ok, td.no'))"

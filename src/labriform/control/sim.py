@@ -94,6 +94,10 @@ class Simulation:
                                  "finite number > 0 (s)")
         self.fish = Fish() if fish is None else fish
         self.options = ModelOptions() if options is None else options
+        if self.options.fin_segments > 0:  # the stepping kernels carry the rigid fin only
+            raise ParameterError(f"fin_segments = {self.options.fin_segments} is invalid for the "
+                                 "closed-loop simulation: it steps the rigid fin only "
+                                 "(fin_segments = 0; every planform, added mass and inertia)")
         self.n = int(n)
         self.engine = engine
         self.control_period = cp

@@ -95,9 +95,9 @@ Modules (each one concern)
 
 from __future__ import annotations
 
+from .dispatch import evaluate_points, supports
 from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, check_transients,
-                    design_status, design_table, evaluate_points, metrics_from_raw, run_table,
-                    supports, warmup)
+                    design_status, design_table, metrics_from_raw, run_table, warmup)
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
            "design_status", "check_orbits", "check_transients", "warmup", "STEP_SETTINGS",

@@ -45,15 +45,9 @@ _EXPERIMENTS = {name: e.code for name, e in EXPERIMENTS.items()}
 
 def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
     """Whether the fast engine covers this case: every fish, option and experiment of the rigid
-    fin -- every planform, ``fin_added_mass`` and ``fin_inertia`` (DESIGN §7 items 1-3) -- and
-    the segmented fin (``fin_segments >= 1``, item 4) where :mod:`.flexfin` covers it
-    (anchored flow, still water, no ``max_feathering``, ``fin_added_mass = "none"``)."""
-    if experiment not in _EXPERIMENTS:
-        return False
-    if options.fin_segments > 0:
-        from .flexfin import supports as chain_supports
-        return chain_supports(fish, options, experiment)
-    return True
+    fin -- every planform, ``fin_added_mass`` and ``fin_inertia`` (DESIGN §7 items 1-3) -- but
+    not the segmented fin (``fin_segments >= 1``, item 4), which takes the reference path."""
+    return experiment in _EXPERIMENTS and options.fin_segments == 0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -414,12 +408,6 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     ``chunk`` designs. ``settle`` and ``n_cycles`` are the protocol's, as in
     :func:`labriform.experiments.forward`.
     """
-    if options.fin_segments > 0:
-        # the segmented fin (DESIGN §7 item 4): its own driver (.flexfin, .chain)
-        from .flexfin import evaluate_points as chain_points
-        return chain_points(cols, n, fish=fish, gait=gait, options=options,
-                            experiment=experiment, progress=progress, chunk=chunk,
-                            settle=settle, n_cycles=n_cycles)
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=options, experiment=experiment,
                            settle=settle, n_cycles=n_cycles)
     raw = run_table(P, opts, chunk=chunk, progress=progress)
