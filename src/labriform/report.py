@@ -106,25 +106,28 @@ def _table2(result) -> str:
             + "</tbody></table></div>")
 
 
-def _option_matrix(run) -> str:
-    if not run.option_findings:
-        return ""
-    labels = list(run.option_findings)
-    keys = [f.key for f in next(iter(run.option_findings.values()))]
-    papers = {f.key: f.paper for f in next(iter(run.option_findings.values()))}
+def _findings_matrix(per: dict) -> str:
+    """Label -> findings (the same keys under each label) as a matrix: a row per finding, a
+    column per label (the option sets, the fin readings)."""
+    labels = list(per)
+    first = per[labels[0]]
     head = "".join(f"<th>{_e(lb)}</th>" for lb in labels)
     rows = []
-    for k in keys:
+    for f0 in first:
         cells = []
         for lb in labels:
-            f = next(x for x in run.option_findings[lb] if x.key == k)
+            f = next(x for x in per[lb] if x.key == f0.key)
             cls = {True: "ok", False: "no", None: "na"}[f.reproduced]
             cells.append(f'<td class="{cls}" title="{_e(f.model)}">{f.status}'
                          f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
-        rows.append(f"<tr><td>{_e(k)}</td><td>{_e(papers[k])}</td>{''.join(cells)}</tr>")
+        rows.append(f"<tr><td>{_e(f0.key)}</td><td>{_e(f0.paper)}</td>{''.join(cells)}</tr>")
     return ('<div class="scroll"><table class="matrix"><thead><tr><th>#</th>'
             "<th>the paper finds</th>" + head + "</tr></thead><tbody>" + "".join(rows)
             + "</tbody></table></div>")
+
+
+def _option_matrix(run) -> str:
+    return _findings_matrix(run.option_findings) if run.option_findings else ""
 
 
 def _option_speeds(result) -> str:
@@ -315,22 +318,7 @@ def _design_section(run, files, pngs) -> str:
 def _reading_matrix(result) -> str:
     """The joint findings (figs 13, 15) under each fin reading, as the option matrix."""
     from .studies.fin import reading_findings
-    per = reading_findings(result)
-    labels = list(per)
-    first = per[labels[0]]
-    head = "".join(f"<th>{_e(lb)}</th>" for lb in labels)
-    rows = []
-    for f0 in first:
-        cells = []
-        for lb in labels:
-            f = next(x for x in per[lb] if x.key == f0.key)
-            cls = {True: "ok", False: "no", None: "na"}[f.reproduced]
-            cells.append(f'<td class="{cls}" title="{_e(f.model)}">{f.status}'
-                         f'<div class="reason" style="font-weight:400">{_e(f.model)}</div></td>')
-        rows.append(f"<tr><td>{_e(f0.key)}</td><td>{_e(f0.paper)}</td>{''.join(cells)}</tr>")
-    return ('<div class="scroll"><table class="matrix"><thead><tr><th>#</th>'
-            "<th>the paper finds</th>" + head + "</tr></thead><tbody>" + "".join(rows)
-            + "</tbody></table></div>")
+    return _findings_matrix(reading_findings(result))
 
 
 def _fin_section(run, files, pngs) -> str:
