@@ -36,9 +36,21 @@ from .hydro import Quadrature
 from .hydro import quadrature as rectangle_quadrature
 from .params import Fin, ParameterError
 
-__all__ = ["chord", "pieces", "quadrature", "span_rule", "span_integral", "Integrals",
-           "integrals", "effective_mass", "solid_mass", "plate_distribution",
-           "locked_terms_of", "fin_centre", "check_fin_options"]
+__all__ = [
+    "Integrals",
+    "check_fin_options",
+    "chord",
+    "effective_mass",
+    "fin_centre",
+    "integrals",
+    "locked_terms_of",
+    "pieces",
+    "plate_distribution",
+    "quadrature",
+    "solid_mass",
+    "span_integral",
+    "span_rule",
+]
 
 #: points per piece of the rule behind :func:`span_integral` and :class:`Integrals`
 N_EXACT = 32

@@ -98,7 +98,7 @@ def _announce_compile():
 def _fast_ready() -> bool:
     """True if the fast engine can answer without compiling (or must compile here: no
     writable cache); False if its kernels are not compiled yet (a fresh install)."""
-    from ..engine import kernel_cache as kc   # light: numba is not imported for this
+    from ..engine import kernel_cache as kc  # light: numba is not imported for this
     return kc.is_compiled("serial") or not kc.cache_writable("serial")
 
 
@@ -165,16 +165,18 @@ def _simulate(args, experiment: str):
               file=sys.stderr)
         res = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot), **QUICK)
         metrics = res.metrics()
-        from ..designspace import metric_status
         import numpy as np
+
+        from ..designspace import metric_status
         code = int(metric_status(experiment, {k: np.array([v]) for k, v in metrics.items()})[0])
         status = STATUS[code][0]
     elif engine == "reference":
         res = ex.run(experiment, fish, gait, options, keep_series=bool(args.plot))
         metrics = res.metrics()
         status = "ok"
-        from ..designspace import metric_status
         import numpy as np
+
+        from ..designspace import metric_status
         code = int(metric_status(experiment, {k: np.array([v]) for k, v in metrics.items()})[0])
         status = STATUS[code][0]
     else:

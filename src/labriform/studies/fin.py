@@ -33,17 +33,33 @@ from dataclasses import replace
 import numpy as np
 import xarray as xr
 
-from .. import planform
+from .. import planform, sweep
 from ..params import Fish, ModelOptions, paper_fish
-from .. import sweep
 from . import figures as F
 from .checks import Claim, Finding, cm, pct
-from .common import (AMPLITUDE_DEG, FULL, Progress, Resolution, StudyResult, forward_by_joint,
-                     stage_progress, study_attrs)
+from .common import (
+    AMPLITUDE_DEG,
+    FULL,
+    Progress,
+    Resolution,
+    StudyResult,
+    forward_by_joint,
+    stage_progress,
+    study_attrs,
+)
 
-__all__ = ["flexibility_study", "taper_study", "readings_study", "fin_animation", "FIN_CLAIMS",
-           "FIN_READINGS", "evaluate_fin_findings", "reading_findings", "bending_frequency",
-           "STAGE_KEYS"]
+__all__ = [
+    "FIN_CLAIMS",
+    "FIN_READINGS",
+    "STAGE_KEYS",
+    "bending_frequency",
+    "evaluate_fin_findings",
+    "fin_animation",
+    "flexibility_study",
+    "reading_findings",
+    "readings_study",
+    "taper_study",
+]
 
 #: the study keys one fin stage produces, in report order
 STAGE_KEYS = ("fin_flex", "fin_taper", "fin_readings")
@@ -143,8 +159,8 @@ def _plot_flex(ds: xr.Dataset, fish: Fish):
         a.set_xlabel("fin Young's modulus E_f (Pa)")
         a.axvline(fish.fin.E_f, color="0.5", lw=0.8, ls=":")
     ax[0][0].legend(title="f", fontsize=7)
-    f1 = lambda e: bending_frequency(fish, e)  # noqa: E731 - top axis: E_f -> f1
-    inv = lambda h: (np.asarray(h) / bending_frequency(fish, 1.0)) ** 2  # noqa: E731
+    f1 = lambda e: bending_frequency(fish, e)
+    inv = lambda h: (np.asarray(h) / bending_frequency(fish, 1.0)) ** 2
     for a in ax[0]:
         sec = a.secondary_xaxis("top", functions=(f1, inv))
         sec.set_xlabel("first bending frequency f1 (Hz)", fontsize=8)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from . import flexfin, table
 
-__all__ = ["supports", "evaluate_points"]
+__all__ = ["evaluate_points", "supports"]
 
 
 def supports(fish, options, experiment: str) -> bool:
