@@ -61,12 +61,7 @@ def _fast(fish, values, options, experiment, proto):
 
 def _reference(fish, values, options, experiment, proto):
     fish, gait = designspace.design_fish_gait(fish, Gait(), values)
-    if experiment == "forward":
-        r = ex.forward(fish, gait, options, keep_series=False, **proto)
-    elif experiment == "turn":
-        r = ex.turn(fish, gait, options, keep_series=False, **proto)
-    else:
-        r = ex.anchored(fish, gait, options, keep_series=False, **proto)
+    r = ex.run(experiment, fish, gait, options, keep_series=False, **proto)  # the registry
     return {k: float(getattr(r, k)) for k in designspace.METRICS[experiment]}
 
 
