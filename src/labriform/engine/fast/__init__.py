@@ -26,9 +26,17 @@ What it computes, and how:
   (:func:`check_orbits`);
 * **an ambient current** (DESIGN §7 item 5: it breaks the straight-line symmetry the
   shortcuts use): marched, as below, with the body's momenta relative to the water;
-* **relative flow**, or a fin not on its orbit: fins and body are marched together through the
-  whole protocol (rest at t = 0, window ``[ceil(30 s / T0) T0, + 10 T0]``) with the same
-  fixed-step exponential integrator and event handling.
+* **relative flow, forward run, reset stopper, still water**: the fins see the body's motion,
+  but at each reset the whole state is the body's surge momentum (the fins mirror each other),
+  so the protocol is the iteration of one smooth scalar cycle map (:mod:`.coupled`): a handful
+  of exact coupled cycles (the fixed point by the secant, the orbit from rest), interpolants
+  through them, and the protocol's ~K + N iterations on the interpolants -- accepted where two
+  successive interpolants give the same window to 1e-6, marched where not; every map marches
+  a sample (:func:`check_sections`);
+* **relative flow** otherwise (turning, the contact stopper), or a fin not on its orbit: fins
+  and body are marched together through the whole protocol (rest at t = 0, window
+  ``[ceil(30 s / T0) T0, + 10 T0]``) with the same fixed-step exponential integrator and event
+  handling.
 
 *The rigid fin's options* (issue 10, DESIGN §7 items 1-3) run on every path above: any
 planform (the per-design blade-element table of :func:`.loads.quad_nodes_fin`, the power
@@ -57,7 +65,8 @@ reading cannot be checked against the reference at present: the reference integr
 on a roundoff-level sign of ``v.m`` on the stopper (see :mod:`.loads`).
 
 Cost (``benchmarks/bench_engine.py``, 2 cores): ~0.3 ms for one design after warm-up, ~70 us
-per design in a 10^4-design map, ~3 ms per design marched (relative flow, contact stopper).
+per design in a 10^4-design map, ~3 ms per design marched (contact stopper off its orbit,
+relative-flow turning), ~0.8 ms by the relative flow's section map.
 The first call compiles the kernels (~25 s) into numba's on-disk cache; later processes load
 them in ~0.2 s.
 
@@ -65,6 +74,8 @@ Modules (each one concern)
 --------------------------
 :mod:`.table`
     the Python API: designs -> parameter table -> kernels -> metrics.
+:mod:`.coupled`
+    the relative flow's forward run as the body's one-dimensional section map.
 :mod:`.finrow`
     the fin columns of the design rows (planform, masses, servo-axis and strip-water terms)
     from :mod:`labriform.planform`.
@@ -96,9 +107,9 @@ Modules (each one concern)
 from __future__ import annotations
 
 from .dispatch import evaluate_points, supports
-from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, check_transients,
-                    design_status, design_table, metrics_from_raw, run_table, warmup)
+from .table import (CHUNK, SERIAL_MAX, STEP_SETTINGS, check_orbits, check_sections,
+                    check_transients, design_status, design_table, metrics_from_raw, run_table, warmup)
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "check_transients", "warmup", "STEP_SETTINGS",
+           "design_status", "check_orbits", "check_transients", "check_sections", "warmup", "STEP_SETTINGS",
            "CHUNK", "SERIAL_MAX"]

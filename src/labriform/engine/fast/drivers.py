@@ -12,7 +12,9 @@ from numba import prange
 
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
-from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_INTEGRATE,
+from .coupled import relative_forward
+from .layout import (EXP_ANCHORED, EXP_FORWARD, EXP_TURN, FLOW_ANCHORED, METHOD_AUTO,
+                     METHOD_INTEGRATE,
                      N_OUT,
                      O_EXPERIMENT, O_FLOW, O_METHOD, O_ORBIT_MAXCYC, O_STOPPER, P_IP, P_KD, P_KS, P_NP, P_NR,
                      P_LIFT, P_OK, P_TP, P_TR, P_UX, P_UY, PATH_INVALID, R_PATH,
@@ -61,6 +63,12 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
         if (shortcut and opts[O_FLOW] == FLOW_ANCHORED
                 and exp != EXP_ANCHORED
                 and contact_orbit(prm, opts, Q, coef_p, coef_r, out, opts[O_ORBIT_MAXCYC])):
+            return
+        # relative flow, reset stopper, forward, still water: the body's one-dimensional
+        # section map (.coupled), where its interpolants are believed; the march where not
+        if (shortcut and opts[O_METHOD] == METHOD_AUTO and exp == EXP_FORWARD
+                and opts[O_STOPPER] == STOPPER_RESET
+                and relative_forward(prm, opts, Q, coef_p, coef_r, out)):
             return
         march(prm, opts, Q, coef_p, coef_r, out)
     elif exp == EXP_FORWARD:

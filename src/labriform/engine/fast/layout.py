@@ -57,6 +57,8 @@ OUT_NAMES = ("speed", "fin_work", "thrust", "max_lambda", "dpsi", "arc", "durati
 N_OUT = len(OUT_NAMES)
 #: how a design was computed (output ``path``)
 PATH_STEADY, PATH_TRANSIENT, PATH_MARCH, PATH_INVALID = 0.0, 1.0, 2.0, 3.0
+#: the relative flow's forward run by its section map (:mod:`.coupled`)
+PATH_SECTION = 4.0
 #: output ``fin_cycles`` (contact stopper, anchored flow): the cycles marched from rest until the
 #: fin's state at a cycle start repeated (its periodic orbit, of the fin-beat period); NaN where
 #: the fin was not on such an orbit in time and the whole protocol was marched

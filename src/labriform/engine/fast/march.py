@@ -1,7 +1,8 @@
 """The general path: fins and body marched together through the whole protocol.
 
 Used where the periodic shortcut (:mod:`.periodic`) is not exact: the ``relative`` flow (fin
-loads depend on the body's motion) and the ``contact`` stopper (no reset), or on request.
+loads depend on the body's motion) where its section map (:mod:`.coupled`) does not apply or is
+not believed, and the ``contact`` stopper (no reset) off its fin orbit, or on request.
 The protocol is the reference path's: rest at t = 0, window ``[ceil(30 s / T0) T0, + N T0]``.
 """
 

@@ -28,7 +28,7 @@ from .finrow import fin_columns
 from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "check_transients", "warmup", "STEP_SETTINGS", "CHUNK"]
+           "design_status", "check_orbits", "check_transients", "check_sections", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -394,6 +394,38 @@ def check_transients(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
     return worst
 
 
+#: designs of a map whose section-map shortcut (relative flow, :mod:`.coupled`) is checked
+#: against the full march
+SECTION_CHECK_SAMPLE = 3
+#: the section map holds each window sum to 1e-6 of itself (:data:`.coupled.INTERP_TOL`);
+#: a sampled design further than this from its march sends the whole map to the march
+SECTION_CHECK_TOL = 1e-5
+
+
+def check_sections(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,
+                   sample: int = SECTION_CHECK_SAMPLE) -> float:
+    """March (``METHOD_INTEGRATE``) a sample of the designs the section map solved
+    (:mod:`.coupled`) and return the largest relative difference of their raw outputs (0 if
+    none); the largest feathering angle is compared in radians."""
+    idx = np.flatnonzero((raw[:, K.R_PATH] == K.PATH_SECTION) & (P[:, K.P_OK] == 1.0))
+    if idx.size == 0:
+        return 0.0
+    pick, march = _rerun_sample(P, opts, idx, sample, K.METHOD_INTEGRATE)
+    worst = 0.0
+    with np.errstate(all="ignore"):
+        # the speed floored by a thousandth of the mean |V| (the window's arc / duration), so
+        # that a design of almost no net speed is not held to its round-off
+        vabs = march[:, K.R_ARC] / march[:, K.R_DUR]
+        for c in (K.R_SPEED, K.R_WORK, K.R_THRUST, K.R_ARC):
+            a, b = raw[pick, c], march[:, c]
+            floor = 1e-3 * vabs if c == K.R_SPEED else 1e-12
+            d = np.abs(a - b) / np.maximum(np.abs(b), floor)
+            worst = max(worst, float(np.max(np.where(np.isnan(d), np.inf, d))))
+        lam = np.abs(raw[pick, K.R_LMAX] - march[:, K.R_LMAX])
+        worst = max(worst, float(np.max(np.where(np.isnan(lam), np.inf, lam))))
+    return worst
+
+
 def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Gait,
                     options: ModelOptions, experiment: str,
                     progress: Callable[[int, int], None] | None = None,
@@ -427,6 +459,8 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
 
     fall_back(check_transients(P, opts, raw), TRANSIENT_CHECK_TOL, "extrapolated transient",
               K.METHOD_REPLAY)
+    fall_back(check_sections(P, opts, raw), SECTION_CHECK_TOL,
+              "relative flow's section-map shortcut", K.METHOD_INTEGRATE)
     if options.stopper == "contact" and options.flow == "anchored" and experiment != "anchored":
         fall_back(check_orbits(P, opts, raw), ORBIT_CHECK_TOL,
                   "contact stopper's fin-orbit shortcut", K.METHOD_INTEGRATE)
