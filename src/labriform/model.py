@@ -35,7 +35,7 @@ parameters ``p`` (:attr:`Model.modes`), so ``rhs`` stays a pure function of ``(t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -94,6 +94,12 @@ class Model:
     @property
     def flexible(self) -> bool:
         return isinstance(self.fish.joint, FeatheringJoint)
+
+    @property
+    def mirror_gaits(self) -> bool:
+        """Both fins beat the same gait (the right servo is the left one's mirror image)."""
+        g0, g1 = self.gaits
+        return g0 is not None and (g0 is g1 or g0 == g1)
 
     @property
     def quad(self) -> hydro.Quadrature:
@@ -393,12 +399,40 @@ def fin_terms(t: float, y: np.ndarray, p: Model, side: int) -> FinTerms:
                     jm, damper)
 
 
+def _mirror_pair(y: np.ndarray, p: Model) -> bool:
+    """Whether the right fin's inputs are the left fin's, mirrored: the same gait and contact
+    mode, the same feathering state, and no sway or yaw relative to the water where the fins
+    see the body. :func:`fin_terms` computes the right fin in its own (left-equivalent) frame,
+    so it would then repeat the left fin's computation with the same arguments."""
+    if p.general_fin or not p.mirror_gaits:
+        return False
+    if p.flexible and (p.modes[0] != p.modes[1] or y[_LAM[0]] != y[_LAM[1]]
+                       or y[_LAM[0] + 1] != y[_LAM[1] + 1]):
+        return False
+    base, yaw = _left_frame_motion(y, 0, p)
+    return base[1] == 0.0 and yaw == 0.0
+
+
+def _mirrored(ft: FinTerms) -> FinTerms:
+    """The right fin's terms from the same computation in its own frame (``ft``, the left
+    fin's), mirrored back into the body frame as :func:`fin_terms` does for ``side = 1``."""
+    ld = ft.loads
+    return replace(ft, loads=hydro.FinLoads(_mirror(ld.force), ld.feather_moment, ld.water_power,
+                                            ld.servo_power, -ld.moment_cm),
+                   inertial=_mirror(ft.inertial), transmitted=_mirror(ft.transmitted),
+                   moment=-ft.moment)
+
+
 def terms(t: float, y: np.ndarray, p: Model) -> Terms:
     """Every force term at ``(t, y)``: fins, body drag/lift/moment and their totals (eqs 18–28).
 
     The body's drag, lift and yaw damping act on the velocity relative to the water
-    (:func:`water_velocity`, DESIGN §7 item 5), with the resolved ``body_lift`` reading."""
-    fins = (fin_terms(t, y, p, 0), fin_terms(t, y, p, 1))
+    (:func:`water_velocity`, DESIGN §7 item 5), with the resolved ``body_lift`` reading.
+    Where the right fin's inputs are the left's mirrored (:func:`_mirror_pair`: a straight
+    run with both fins on the same gait) its terms are the left fin's computation mirrored,
+    not that computation repeated (the same numbers: ``tests/core/test_model.py``)."""
+    left = fin_terms(t, y, p, 0)
+    fins = (left, _mirrored(left) if _mirror_pair(y, p) else fin_terms(t, y, p, 1))
     Vx, Vy = water_velocity(y, p)
     om = float(y[5])
     dx, dy, md = body_mod.body_loads(Vx, Vy, om, p.fish.body, p.fish.fluid,

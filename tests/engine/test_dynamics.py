@@ -91,3 +91,46 @@ def test_zero_input_stays_at_rest():
     for joint in ("JF1", "rigid"):
         run = simulate(Model(paper_fish(joint), (None, None)), 2.0)
         assert np.all(run.y == 0.0)
+
+
+# ----------------------------------------------------------------------------------------------
+# the right fin as the left's computation mirrored (model._mirror_pair)
+
+def _two_fin_terms(t, y, p):
+    from labriform import model as md
+    return md.fin_terms(t, y, p, 0), md.fin_terms(t, y, p, 1)
+
+
+@pytest.mark.parametrize("options", [ModelOptions(), ModelOptions(flow="relative"),
+                                     ModelOptions(body_moment="full", aoa="3d")],
+                         ids=["paper", "relative", "full-3d"])
+def test_mirrored_right_fin_is_its_own_computation(options):
+    from labriform import model as md
+    from labriform.joint import FREE
+    from labriform.params import Gait
+    fish = paper_fish("JF1")
+    g = Gait(frequency=1.7)
+    p = Model(fish, (g, g), options, modes=(FREE, FREE))
+    rng = np.random.default_rng(1)
+    for t in rng.uniform(0.0, 3.0, 12):
+        y = initial_state()
+        y[3] = rng.uniform(0.0, 0.05)                 # surging straight: no sway, no yaw
+        y[6] = y[8] = rng.uniform(0.0, 0.8)
+        y[7] = y[9] = rng.uniform(-5.0, 5.0)
+        assert md._mirror_pair(y, p)
+        tm = md.terms(t, y, p)
+        for a, b in zip(tm.fins, _two_fin_terms(t, y, p)):
+            np.testing.assert_array_equal(a.transmitted, b.transmitted)
+            np.testing.assert_array_equal(a.loads.force, b.loads.force)
+            assert (a.moment, a.joint_moment, a.loads.moment_cm, a.loads.feather_moment) == (
+                b.moment, b.joint_moment, b.loads.moment_cm, b.loads.feather_moment)
+        assert tm.force[1] == 0.0 and tm.torque == 0.0
+        # any asymmetry: the right fin is computed on its own
+        for k, v in ((8, y[6] + 1e-3), (9, y[7] + 1.0), (4, 1e-3), (5, 0.1)):
+            z = y.copy()
+            z[k] = v
+            moves = k in (8, 9) or options.flow == "relative"
+            assert md._mirror_pair(z, p) is not moves
+    assert not md._mirror_pair(initial_state(), Model(fish, (g, None), options))
+    assert not md._mirror_pair(initial_state(), Model(fish, (g, Gait(frequency=1.0)), options))
+    assert not md._mirror_pair(initial_state(), Model(fish, (g, g), options, modes=(FREE, 1)))

@@ -116,11 +116,11 @@ def test_every_map_checks_a_sample_of_its_extrapolated_transients():
     raw = table.run_table(P, opts)
     worst = table.check_transients(P, opts, raw)
     assert 0.0 < worst <= table.TRANSIENT_CHECK_TOL          # extrapolated, and close
-    # a sampled design's heading change 1e-5 off: the check sees it
+    # a sampled design's heading change 1e-4 off: the check sees it
     k_left = P[:, K.P_K]
     idx = np.flatnonzero(raw[:, K.R_REPLAY] < k_left)
     bad = raw.copy()
-    bad[idx, K.R_DPSI] *= 1.0 + 1e-5
+    bad[idx, K.R_DPSI] *= 1.0 + 1e-4
     assert table.check_transients(P, opts, bad) > table.TRANSIENT_CHECK_TOL
     # nothing extrapolated (the full replay): nothing to check
     opts[K.O_METHOD] = K.METHOD_REPLAY

@@ -623,6 +623,7 @@ def run_design(prm, G, opts, out):
     Jc = np.zeros((3, 3))
     Ds = np.zeros((4, 3, 3))
     A3 = np.zeros((3, 3))
+    G3 = np.zeros((2, 3))
     prev = math.inf
     Xs = 0.0
     psi_w = 0.0
@@ -658,7 +659,7 @@ def run_design(prm, G, opts, out):
                 x[0] = tab[0, 1 + F_WX]
                 x[1] = tab[0, 1 + F_WY]
                 x[2] = tab[0, 1 + F_WH]
-            dpsi, arc = replay_turn(x, tab, ns, prm, False, Jc, Ds, A3)
+            dpsi, arc = replay_turn(x, tab, ns, prm, False, Jc, Ds, A3, G3)
         else:
             st = surge_table(tab, ns, prm)
             if c == 0:

@@ -366,10 +366,11 @@ ORBIT_CHECK_TOL = 1e-3
 
 #: designs of a map whose extrapolated transient is checked against the full replay
 TRANSIENT_CHECK_SAMPLE = 3
-#: the extrapolated transient holds the window start to 1e-9 of the steady state
-#: (:data:`.periodic.EXTRAP_TOL`); a metric further than this from the full replay on the
-#: sample sends the whole map to the full replay, with a warning
-TRANSIENT_CHECK_TOL = 1e-7
+#: the extrapolated transient holds the window start to 1e-7 of the steady state
+#: (:data:`.periodic.EXTRAP_TOL`), the window's metrics follow within ~10x; a metric further
+#: than this from the full replay on the sample sends the whole map to the full replay, with a
+#: warning
+TRANSIENT_CHECK_TOL = 1e-5
 
 
 def check_transients(P: np.ndarray, opts: np.ndarray, raw: np.ndarray,

@@ -9,7 +9,9 @@ Only the momenta, the heading and the arc length are replayed (:func:`replay_tur
 the cycle map depends on the position. Where the transient has not died it is replayed only
 until the linearised map ``x* + J^(K-k) (x_k - x*)`` predicts the window start to
 :data:`.periodic.EXTRAP_TOL` (the extrapolated transient of :mod:`.periodic`), then the window
-is replayed from that state.
+is replayed from that state -- or, where that state is within :data:`WINDOW_LIN_TOL` of the
+orbit, the window is the orbit's N cycles plus their first-order change (the tangent-linear
+cycle's derivatives of the heading change and the arc), one cycle instead of N.
 """
 
 from __future__ import annotations
@@ -31,8 +33,11 @@ from .step import body_rhs
 #: the turning Newton starts from the state after this many of the protocol's cycles (fewer
 #: where the protocol has fewer; 3 at least): 4-5 iterations instead of 6-7 from 3 cycles
 NEWTON_WARM = 15
+#: the window is linearised about the orbit (:func:`turn_body`) where every momentum at its
+#: start is within this fraction of its steady value
+WINDOW_LIN_TOL = 1e-5
 
-__all__ = ["NEWTON_WARM", "replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body", "transient_turn",
+__all__ = ["NEWTON_WARM", "WINDOW_LIN_TOL", "replay_3d", "replay_turn", "solve3", "turn_periodic", "turn_body", "transient_turn",
            "turn_margins"]
 
 
@@ -62,7 +67,7 @@ def replay_3d(Y, tab, ns, prm, w):
 
 
 @kernel(_nrt=False)
-def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
+def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A, Gc):
     """One cycle of the planar body over a forcing table, reduced to what the turning metrics
     read: the momenta ``x = (P_x, P_y, H)`` (in place), returning ``(int omega dt, int |V| dt)``.
 
@@ -71,7 +76,8 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
     them), and the drag's ``cos beta, sin beta`` of ``beta = atan(V_y / V_x)`` are written as
     ``|V_x| / |V|, sgn(V_x) V_y / |V|`` (the same numbers to roundoff). With ``want_jac`` the
     exact derivative of this discrete map, ``d x_end / d x``, is carried along (tangent-linear
-    RK4) into ``Jc`` (3 x 3); ``Ds`` (4 x 3 x 3) and ``A`` (3 x 3) are scratch.
+    RK4) into ``Jc`` (3 x 3), and those of the two integrals, ``d (int omega dt, int |V| dt) /
+    d x``, into ``Gc`` (2 x 3); ``Ds`` (4 x 3 x 3) and ``A`` (3 x 3) are scratch.
     """
     mx = prm[P_MX]
     my = prm[P_MY]
@@ -91,6 +97,9 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
         for a in range(3):
             for b in range(3):
                 Jc[a, b] = 1.0 if a == b else 0.0
+        for b in range(3):
+            Gc[0, b] = 0.0
+            Gc[1, b] = 0.0
     for r in range(ns):
         h = tab[r, 0]
         sx0 = 0.0
@@ -169,6 +178,10 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A):
                     u2 = t2 * ijz
                     for a in range(3):
                         Ds[st, a, b] = A[a, 0] * u0 + A[a, 1] * u1 + A[a, 2] * u2
+                    # the integrals' weights, as psi and arc below
+                    Gc[0, b] += h / 6.0 * wgt * u2
+                    if V > 0.0:
+                        Gc[1, b] += h / 6.0 * wgt * (Vx * u0 + Vy * u1) / V
         px = px + h / 6.0 * sx0
         py = py + h / 6.0 * sy0
         hh_ = hh_ + h / 6.0 * sh0
@@ -283,6 +296,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
     N = opts[O_NCYCLES]
     Ds = np.empty((4, 3, 3))
     A = np.empty((3, 3))
+    G = np.zeros((2, 3))
     x = Y0[:3].copy()
     y = x.copy()
     J = np.zeros((3, 3))
@@ -291,7 +305,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
     # where the transient is replayed), at least 3
     nw = max(3, min(NEWTON_WARM, K))
     for _ in range(nw):
-        replay_turn(x, tab, ns, prm, False, J, Ds, A)
+        replay_turn(x, tab, ns, prm, False, J, Ds, A, G)
     xw = x.copy()
     scale = np.array([prm[P_MX] * 1e-3, prm[P_MY] * 1e-3, prm[P_JZ] * 1e-2])
     ok = False
@@ -299,7 +313,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
     fx = np.zeros(3)
     for it in range(1, NEWTON_MAXIT + 1):
         y[:] = x
-        replay_turn(y, tab, ns, prm, True, J, Ds, A)
+        replay_turn(y, tab, ns, prm, True, J, Ds, A, G)
         for k in range(3):
             fx[k] = y[k] - x[k]
         # solve (J - I) dx = -f, i.e. (I - J) dx = f
@@ -339,7 +353,7 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
         decayed = nrm < TRANSIENT_TOL / 10.0
     if decayed:
         y[:] = x
-        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A)
+        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A, G)
         out[R_DPSI] = N * dpsi
         out[R_ARC] = N * arc
         out[R_DUR] = N * T0
@@ -348,10 +362,39 @@ def turn_body(tab, ns, prm, opts, Y0, K, out, extrapolate):
         return
     k = transient_turn(y, Y0, xw, nw, x, J, ok and extrapolate, tab, ns, prm, K, scale, Ds, A)
     out[R_REPLAY] = k
+    if ok and extrapolate and k < K:
+        # an extrapolated window start within WINDOW_LIN_TOL of the orbit: the window's sums are the
+        # orbit's N cycles plus their first-order change, d(psi, arc)/dx . sum_j J^j e (their
+        # second-order change is below WINDOW_LIN_TOL^2 of them): one tangent-linear cycle
+        # instead of the window's N
+        small = True
+        e = np.empty(3)
+        for a in range(3):
+            e[a] = y[a] - x[a]
+            small &= abs(e[a]) <= WINDOW_LIN_TOL * max(abs(x[a]), 1e-3 * scale[a])
+        if small:
+            z = x.copy()
+            Jz = np.zeros((3, 3))
+            dpsi, arc = replay_turn(z, tab, ns, prm, True, Jz, Ds, A, G)
+            psi_w = N * dpsi
+            arc_w = N * arc
+            v = e.copy()
+            w3 = np.empty(3)
+            for _ in range(N):
+                psi_w += G[0, 0] * v[0] + G[0, 1] * v[1] + G[0, 2] * v[2]
+                arc_w += G[1, 0] * v[0] + G[1, 1] * v[1] + G[1, 2] * v[2]
+                for a in range(3):
+                    w3[a] = Jz[a, 0] * v[0] + Jz[a, 1] * v[1] + Jz[a, 2] * v[2]
+                v[:] = w3
+            out[R_DPSI] = psi_w
+            out[R_ARC] = arc_w
+            out[R_DUR] = N * T0
+            out[R_PATH] = PATH_TRANSIENT
+            return
     psi_w = 0.0
     arc_w = 0.0
     for _ in range(N):
-        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A)
+        dpsi, arc = replay_turn(y, tab, ns, prm, False, J, Ds, A, G)
         psi_w += dpsi
         arc_w += arc
     out[R_DPSI] = psi_w
@@ -367,6 +410,7 @@ def transient_turn(y, Y0, xw, nw, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
     over ``K`` cycles: replayed, or with ``extrap`` predicted by the linearised map at the fixed
     point ``xs`` (Jacobian ``J``) once the prediction has converged (:mod:`.periodic` notes).
     Returns the cycles replayed."""
+    G = np.zeros((2, 3))
     y[:] = Y0[:3]
     k = 0
     if K >= nw:
@@ -374,7 +418,7 @@ def transient_turn(y, Y0, xw, nw, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
         k = nw
     if not extrap or k >= K:
         while k < K:
-            replay_turn(y, tab, ns, prm, False, J, Ds, A)
+            replay_turn(y, tab, ns, prm, False, J, Ds, A, G)
             k += 1
         return k
     # J^m, m = 0 .. K - k, and the scale of the steady state
@@ -401,7 +445,7 @@ def transient_turn(y, Y0, xw, nw, xs, J, extrap, tab, ns, prm, K, scale, Ds, A):
     d1 = math.inf
     d2 = math.inf
     while k < K:
-        replay_turn(y, tab, ns, prm, False, Jt, Ds, A)
+        replay_turn(y, tab, ns, prm, False, Jt, Ds, A, G)
         k += 1
         if k == K:
             break
