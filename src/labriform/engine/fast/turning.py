@@ -121,9 +121,13 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A, Gc):
                 ysy = py + fac * ky
                 ysh = hh_ + fac * kh
             base = 1 + N_TAB_CH * st
-            Vx = (ysx - tab[r, base + F_WX]) / mx
-            Vy = (ysy - tab[r, base + F_WY]) / my
-            om = (ysh - tab[r, base + F_WH]) / jz
+            # reciprocals and one division on the way to atan: this loop is bound by the
+            # latency of its chain of divisions, sqrt and atan, stage after stage
+            qx = ysx - tab[r, base + F_WX]
+            qy = ysy - tab[r, base + F_WY]
+            Vx = qx * imx
+            Vy = qy * imy
+            om = (ysh - tab[r, base + F_WH]) * ijz
             V2 = Vx * Vx + Vy * Vy
             V = math.sqrt(V2)
             if Vy == 0.0:
@@ -131,7 +135,7 @@ def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A, Gc):
             elif Vx == 0.0:
                 beta = math.copysign(0.5 * math.pi, Vy)
             else:
-                beta = math.atan(Vy / Vx)
+                beta = math.atan((qy * mx) / (qx * my))
             dx = -cD * V * Vx + cL * beta * V * Vy
             dy = -cD * V * Vy - cL * beta * V * Vx
             md = -cM * om * abs(om)
