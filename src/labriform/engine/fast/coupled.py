@@ -16,13 +16,28 @@ functions of the ``u_k`` it passes through, split at the cycle boundary ``k T0``
 inside each section-to-section cycle (parts ``a``: segment 2; ``b``: segments 0 and 1 of the
 next cycle).
 
-*The shortcut.* These functions are evaluated exactly (one coupled cycle each, the march's
-own steps, :func:`section_cycle`) at ``n`` Chebyshev points of the interval the orbit from
-rest stays in, interpolated, and the protocol's ~K + N iterations run on the interpolants.
-It is accepted only where the interpolants have converged (their last Chebyshev coefficients
-below :data:`CHEB_TOL` of each function's scale) and the orbit stays inside the interval;
-elsewhere the design is marched. Every map marches a sample of the designs it shortcut
-(:func:`labriform.engine.fast.table.check_transients`).
+*The window.* With ``s_k`` the section in cycle ``k`` (``u_0`` after segments 0 and 1 of cycle
+0 from rest) the window ``[K T0, (K + N) T0]`` is part ``b`` of the cycle from ``s_(K-1)``, then
+parts ``a`` and ``b`` of those from ``s_K .. s_(K+N-2)``, then part ``a`` from ``s_(K+N-1)``:
+``X = b(u_(K-1)) + sum_(j=K)^(K+N-1) a(u_j) + sum_(j=K)^(K+N-2) b(u_j)`` for each sum, and the
+largest feathering the largest of the ``b`` parts' (the fin is held through part ``a``).
+Iterating the exact map this way is the march to round-off
+(``tests/engine/test_fast_section.py``).
+
+*The shortcut.* The map is evaluated exactly (one coupled cycle each, the march's own steps,
+:func:`section_cycle`) at ``u_0``, at ``u_1 = g(u_0)`` and along the secant on ``g(u) - u``
+from them to the fixed point ``u*`` (to :data:`SECANT_TOL` of ``|u_1 - u_0|``; a slope at or
+beyond :data:`SECANT_LAMMAX` gives up). The polynomials through ``u_0, u_1, u*`` interpolate
+``g`` and the window's functions; each function is taken as its exact value at ``u*`` plus the
+change of its interpolant, so a settled orbit gives exactly the fixed point's cycle, and the
+protocol's ``K + N`` iterations run on them from ``u_0`` (the first two steps are exact: they
+are nodes). Where the transient is still visible in the window, nodes are added between those
+there (up to :data:`MAX_NODES`) until one more node changes no window sum by more than
+:data:`INTERP_TOL` of it; a design whose interpolants do not agree, whose iterates leave the
+nodes' interval, or whose section is not of the mirrored form, is marched (:mod:`.march`).
+Every map marches a sample of the designs it shortcut
+(:func:`labriform.engine.fast.table.check_sections`). Measured on the 2,000-design benchmark
+map: 5-9 exact cycles per design, within 7e-8 (speed) and 2e-7 (thrust) of the march.
 """
 
 from __future__ import annotations
@@ -209,6 +224,8 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
     K = int(prm[P_K])
     N = opts[O_NCYCLES]
     T0 = prm[P_T0]
+    if K < 1:
+        return False        # the window starts at t = 0, before the first section
     u0 = first_section(prm, opts, Q, coef_p, coef_r, ctx, st)
     if not math.isfinite(u0):
         return False
@@ -248,8 +265,7 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
         istar = m - 1
     if not ok:
         return False
-    out[R_NEWTON] = m + 0.0
-    out[R_LAMC] = lam
+    ncyc = m
     # interpolation nodes: u0, u1, u* (the secant's other points crowd u*)
     win = np.zeros(6)
     win4 = np.zeros(6)
@@ -276,7 +292,7 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
                 else:
                     un = 0.5 * (nodes[3] + nodes[2])
                 _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, un, nodes, vals, k)
-                out[R_NEWTON] += 1
+                ncyc += 1
                 if not _window(nodes, vals, k + 1, 2, u0, K, N, win4):
                     return False
                 bad = abs(win4[4] - win[4]) > INTERP_TOL * max(abs(win4[4]), 1e-3)
@@ -300,6 +316,8 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
     out[R_DPSI] = 0.0
     out[R_DUR] = dur
     out[R_PATH] = PATH_SECTION
+    out[R_NEWTON] = ncyc       # the exact section cycles evaluated (first section not counted)
+    out[R_LAMC] = lam          # the map's slope at the fixed point (the secant's last)
     return True
 
 
