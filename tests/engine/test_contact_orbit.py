@@ -45,6 +45,19 @@ def test_accepted_orbit_equals_the_march(experiment):
         np.testing.assert_allclose(m_short[k], m_march[k], rtol=1e-9, atol=1e-12, err_msg=k)
 
 
+def test_orbit_found_at_the_power_stroke_end_after_one_and_a_quarter_cycles():
+    """A fin still returning at the cycle start (mid power stroke) and held on its stopper at the
+    power stroke's end in cycles 0 and 1: cycle 1 repeats cycle 0 from there, so the orbit is
+    found during cycle 1's first segment (``fin_cycles`` 1: one whole cycle marched) and it is
+    the march's to roundoff."""
+    cols = {"freq": np.array([1.5, 2.0, 2.6]), "K_S": np.array([1e-4, 1.31e-4, 5e-4])}
+    P, opts, short = _run(cols, "forward", **SHORT)
+    assert (short[:, K.R_FINCYC] == 1.0).all()
+    _, _, march = _run(cols, "forward", K.METHOD_INTEGRATE, **SHORT)
+    for c in (K.R_SPEED, K.R_WORK, K.R_THRUST, K.R_LMAX):
+        np.testing.assert_allclose(short[:, c], march[:, c], rtol=1e-9, atol=1e-15)
+
+
 def test_a_fin_that_never_repeats_its_cycle_is_marched():
     """A soft joint at 0.835 Hz: the fin's state at the cycle start does not repeat after one
     cycle within 300 s of a march from rest (no period-T0 orbit is reached), so the shortcut
