@@ -73,75 +73,75 @@ MAX_NODES = 6
 
 
 @kernel
-def _run_segment(prm, opts, Q, coef_p, coef_r, ctx, seg, reset, st, track, notab, ntab):
-    """March one segment of a cycle (the march's own steps, :mod:`.march`)."""
-    w, fy, modes, Y, strokes, forced = st
+def section_cycle(prm, opts, Q, coef_p, coef_r, ctx, u, w, fy, modes, Y,
+                  strokes, forced, nodes, vals, m):
+    """One cycle of the forward run between sections (module notes), the march's own steps
+    (:mod:`.march`); the fins reset on their stoppers at the power stroke's start, the body's
+    surge momentum ``u`` [kg m/s], no sway, yaw or heading. Stores node ``m``: ``nodes[m] = u``,
+    ``vals[m] = (g(u), the N_SEC results)``; returns ``g(u)``, ``u`` at the next section.
+
+    ``m < 0``: instead the first section from rest (segments 0 and 1 of cycle 0 from t = 0,
+    DESIGN §2); returns ``u_0`` and stores nothing. NaN where the state left the section's
+    form (it cannot, by the mirror symmetry, but a kernel that broke it must not be
+    believed). (One function with one call of :func:`.step.advance`: every compiled caller
+    of it costs seconds of compile.)"""
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    track = np.array([0.0, 0.0])
     flex = prm[P_FLEX] != 0.0
-    stroke, tau0, dur, nst, _ = segment(prm, seg)
-    strokes[0] = stroke
-    strokes[1] = stroke
-    forced[0] = (reset and stroke == POWER) or not flex
-    forced[1] = forced[0]
-    H = dur / nst
-    cf = coef_p if stroke == POWER else coef_r
-    for j in range(nst):
-        advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes, Y, True,
-                track, w, notab, ntab)
-
-
-@kernel
-def section_cycle(prm, opts, Q, coef_p, coef_r, ctx, u, res, st):
-    """One cycle of the forward run from a section (module notes): the fins reset on their
-    stoppers at the power stroke's start, the body's surge momentum ``u`` [kg m/s], no sway,
-    yaw or heading. Writes :data:`N_SEC` results into ``res`` and returns ``u`` at the next
-    section; returns NaN where the state left the section's form (it cannot, by the mirror
-    symmetry, but a kernel that broke it must not be believed)."""
-    fy, modes, Y = st[1], st[2], st[3]
-    notab = np.zeros((0, N_TAB))
-    ntab = np.zeros(1, dtype=np.int64)
-    track = np.array([0.0, 0.0])
-    for k in range(N_BODY):
-        Y[k] = 0.0
-    Y[B_PX] = u
-    for i in range(2):
-        fy[i, 0] = 0.0
-        fy[i, 1] = 0.0
-        modes[i] = AT_STOP
-    _run_segment(prm, opts, Q, coef_p, coef_r, ctx, 2, True, st, track, notab, ntab)
-    res[S_XA] = Y[B_X]
-    res[S_WA] = Y[B_WORK]
-    res[S_TA] = Y[B_THRUST]
-    res[S_AA] = Y[B_ARC]
-    track[0] = 0.0        # held on the stopper at the cycle boundary
-    track[1] = 1.0
-    _run_segment(prm, opts, Q, coef_p, coef_r, ctx, 0, True, st, track, notab, ntab)
-    _run_segment(prm, opts, Q, coef_p, coef_r, ctx, 1, True, st, track, notab, ntab)
-    res[S_XB] = Y[B_X] - res[S_XA]
-    res[S_WB] = Y[B_WORK] - res[S_WA]
-    res[S_TB] = Y[B_THRUST] - res[S_TA]
-    res[S_AB] = Y[B_ARC] - res[S_AA]
-    res[S_LB] = track[0]
+    rest = m < 0
+    if rest:
+        strokes[0] = POWER
+        strokes[1] = POWER
+        start_momenta(ctx, opts, prm, Q, strokes, Y, w)
+    else:
+        for k in range(N_BODY):
+            Y[k] = 0.0
+        Y[B_PX] = u
+        for i in range(2):
+            fy[i, 0] = 0.0
+            fy[i, 1] = 0.0
+            modes[i] = AT_STOP
+    xa = 0.0
+    wa = 0.0
+    ta = 0.0
+    aa = 0.0
+    for i in range(2 if rest else 3):
+        seg = i if rest else (i + 2) % 3          # from a section: segments 2, 0, 1
+        if i == 1 and not rest:
+            # the cycle boundary k T0: part a (segment 2) is done
+            xa = Y[B_X]
+            wa = Y[B_WORK]
+            ta = Y[B_THRUST]
+            aa = Y[B_ARC]
+            track[0] = 0.0        # held on the stopper there
+            track[1] = 1.0
+        stroke, tau0, dur, nst, _ = segment(prm, seg)
+        strokes[0] = stroke
+        strokes[1] = stroke
+        forced[0] = stroke == POWER or not flex
+        forced[1] = forced[0]
+        H = dur / nst
+        cf = coef_p if stroke == POWER else coef_r
+        for j in range(nst):
+            advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes, Y,
+                    True, track, w, notab, ntab)
+    g = Y[B_PX]
     if Y[B_PY] != 0.0 or Y[B_H] != 0.0 or Y[B_PSI] != 0.0:
-        return np.nan
-    return Y[B_PX]
-
-
-@kernel
-def first_section(prm, opts, Q, coef_p, coef_r, ctx, st):
-    """The first section from rest: segments 0 and 1 of cycle 0 from t = 0 (DESIGN §2), then
-    ``u_0`` [kg m/s] (NaN where the state is not of the section's form)."""
-    w, Y, strokes = st[0], st[3], st[4]
-    notab = np.zeros((0, N_TAB))
-    ntab = np.zeros(1, dtype=np.int64)
-    track = np.array([0.0, 0.0])
-    strokes[0] = POWER
-    strokes[1] = POWER
-    start_momenta(ctx, opts, prm, Q, strokes, Y, w)
-    _run_segment(prm, opts, Q, coef_p, coef_r, ctx, 0, True, st, track, notab, ntab)
-    _run_segment(prm, opts, Q, coef_p, coef_r, ctx, 1, True, st, track, notab, ntab)
-    if Y[B_PY] != 0.0 or Y[B_H] != 0.0 or Y[B_PSI] != 0.0:
-        return np.nan
-    return Y[B_PX]
+        g = np.nan
+    if not rest:
+        nodes[m] = u
+        vals[m, 0] = g
+        vals[m, 1 + S_XA] = xa
+        vals[m, 1 + S_WA] = wa
+        vals[m, 1 + S_TA] = ta
+        vals[m, 1 + S_AA] = aa
+        vals[m, 1 + S_XB] = Y[B_X] - xa
+        vals[m, 1 + S_WB] = Y[B_WORK] - wa
+        vals[m, 1 + S_TB] = Y[B_THRUST] - ta
+        vals[m, 1 + S_AB] = Y[B_ARC] - aa
+        vals[m, 1 + S_LB] = track[0]
+    return g
 
 
 @kernel(_nrt=False)
@@ -204,36 +204,27 @@ def _window(nodes, vals, m, istar, u0, K, N, win):
 
 
 @kernel
-def _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, u, nodes, vals, m):
-    """Section cycle at ``u`` stored as node ``m``: ``vals[m] = (g(u), res...)``."""
-    nodes[m] = u
-    vals[m, 0] = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, u, res, st)
-    for q in range(N_SEC):
-        vals[m, 1 + q] = res[q]
-    return vals[m, 0]
-
-
-@kernel
 def relative_forward(prm, opts, Q, coef_p, coef_r, out):
     """The forward run under the relative flow (reset stopper, still water) by the section
     map (module notes); True where accepted and written into ``out``, False where the design
     must be marched (:func:`.march.march`), ``out`` then untouched."""
     ctx = np.array([1.0, 2.0, 1.0])
-    st = new_state()
-    res = np.zeros(N_SEC)
+    w, fy, modes, Y, strokes, forced = new_state()
     K = int(prm[P_K])
     N = opts[O_NCYCLES]
     T0 = prm[P_T0]
     if K < 1:
         return False        # the window starts at t = 0, before the first section
-    u0 = first_section(prm, opts, Q, coef_p, coef_r, ctx, st)
+    nodes = np.zeros(SECANT_MAXIT + 4)
+    vals = np.zeros((SECANT_MAXIT + 4, 1 + N_SEC))
+    u0 = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, 0.0, w, fy, modes, Y,
+                       strokes, forced, nodes, vals, -1)
     if not math.isfinite(u0):
         return False
     # exact points: u0 and the orbit's next point, then the secant on g(u) - u (its slope's
     # first guess from them, Steffensen's step); the interpolation keeps u0, u1 and u*
-    nodes = np.zeros(SECANT_MAXIT + 4)
-    vals = np.zeros((SECANT_MAXIT + 4, 1 + N_SEC))
-    u1 = _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, u0, nodes, vals, 0)
+    u1 = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, u0, w, fy, modes, Y,
+                       strokes, forced, nodes, vals, 0)
     if not math.isfinite(u1):
         return False
     scale = abs(u1 - u0)
@@ -245,7 +236,8 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
     ok = scale == 0.0
     istar = 0
     if not ok:
-        g = _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, u1, nodes, vals, 1)
+        g = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, u1, w, fy, modes, Y,
+                          strokes, forced, nodes, vals, 1)
         m = 2
         hb = g - ub
         for _ in range(SECANT_MAXIT):
@@ -255,7 +247,8 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
             if not abs(lam) < SECANT_LAMMAX:
                 break
             un = ub - hb / (lam - 1.0)
-            g = _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, un, nodes, vals, m)
+            g = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, un, w, fy, modes, Y,
+                              strokes, forced, nodes, vals, m)
             m += 1
             ua, ha = ub, hb
             ub, hb = un, g - un
@@ -291,7 +284,8 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
                     un = 0.5 * (nodes[0] + nodes[1])
                 else:
                     un = 0.5 * (nodes[3] + nodes[2])
-                _evaluate(prm, opts, Q, coef_p, coef_r, ctx, st, res, un, nodes, vals, k)
+                section_cycle(prm, opts, Q, coef_p, coef_r, ctx, un, w, fy, modes, Y,
+                              strokes, forced, nodes, vals, k)
                 ncyc += 1
                 if not _window(nodes, vals, k + 1, 2, u0, K, N, win4):
                     return False
@@ -323,14 +317,17 @@ def relative_forward(prm, opts, Q, coef_p, coef_r, out):
 
 @kernel
 def probe_map(prm, opts, Q, coef_p, coef_r, us, out):
-    """Test and study hook: ``out[j] = (g(us[j]), res...)`` for each ``us[j]``; returns
-    ``u_0``."""
+    """Test and study hook: ``out[j] = (g(us[j]), the N_SEC results)`` for each ``us[j]``;
+    returns ``u_0``."""
     ctx = np.array([1.0, 2.0, 1.0])
-    st = new_state()
-    res = np.zeros(N_SEC)
-    u0 = first_section(prm, opts, Q, coef_p, coef_r, ctx, st)
+    w, fy, modes, Y, strokes, forced = new_state()
+    nodes = np.zeros(max(1, us.shape[0]))
+    vals = np.zeros((max(1, us.shape[0]), 1 + N_SEC))
+    u0 = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, 0.0, w, fy, modes, Y,
+                       strokes, forced, nodes, vals, -1)
     for j in range(us.shape[0]):
-        out[j, 0] = section_cycle(prm, opts, Q, coef_p, coef_r, ctx, us[j], res, st)
-        for q in range(N_SEC):
-            out[j, 1 + q] = res[q]
+        section_cycle(prm, opts, Q, coef_p, coef_r, ctx, us[j], w, fy, modes, Y,
+                      strokes, forced, nodes, vals, j)
+        for q in range(1 + N_SEC):
+            out[j, q] = vals[j, q]
     return u0
