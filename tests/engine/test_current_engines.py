@@ -8,7 +8,6 @@ and the invariants the anchored flow implies (the fins and the yaw do not see th
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -17,8 +16,6 @@ import pytest
 from labriform import experiments as ex
 from labriform.engine import fast
 from labriform.engine.fast import layout as L
-from labriform.engine.fast.etd import EXPM_SCRATCH, N_COEF, etd_coefficients
-from labriform.engine.fast.loads import quad_nodes
 from labriform.engine.fast.step import advance, new_state, reset_fin, segment, start_momenta
 from labriform.joint import AT_STOP
 from labriform.params import Fluid, Gait, ModelOptions, paper_fish
@@ -51,13 +48,7 @@ def _march_cycles(prm, opts, n_cycles, drift):
     """The turning march of :func:`labriform.engine.fast.march.march` (relative flow: both fins,
     the right one resting), from a body that starts at rest relative to the water when
     ``drift`` (P += m U), for ``n_cycles`` cycles; the body state at every cycle end."""
-    xs, ws = np.polynomial.legendre.leggauss(int(opts[L.O_NSPAN]))
-    xc, wc = np.polynomial.legendre.leggauss(int(opts[L.O_NCHORD]))
-    Q = quad_nodes(prm, xs, ws, xc, wc)
-    coef_p, coef_r, scr = np.zeros(N_COEF), np.zeros(N_COEF), np.zeros(EXPM_SCRATCH)
-    a21, a22 = -prm[L.P_KS] / prm[L.P_IP], -prm[L.P_KD] / prm[L.P_IP]
-    etd_coefficients(a21, a22, 0.5 * prm[L.P_TP] / (int(prm[L.P_NP]) // 2), coef_p, scr)
-    etd_coefficients(a21, a22, prm[L.P_TR] / int(prm[L.P_NR]), coef_r, scr)
+    Q, coef_p, coef_r = fast.table.kernel_inputs(prm, opts)
     ctx = np.array([2.0, 1.0, 1.0])
     w, fy, modes, Y, strokes, forced = new_state()
     track = np.array([0.0, 0.0])

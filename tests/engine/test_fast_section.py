@@ -18,8 +18,6 @@ from labriform.engine.fast.coupled import (
     S_XB,
     probe_map,
 )
-from labriform.engine.fast.etd import EXPM_SCRATCH, N_COEF, etd_coefficients
-from labriform.engine.fast.loads import quad_nodes_fin
 from labriform.params import Gait, ModelOptions, paper_fish
 
 REL = ModelOptions(flow="relative")
@@ -103,15 +101,7 @@ def _design(freq, K_S):
     P, opts = table.design_table({"freq": np.array([freq]), "K_S": np.array([K_S])}, 1,
                                  fish=paper_fish("JF1"), gait=Gait(), options=REL,
                                  experiment="forward")
-    prm = P[0]
-    xs, ws = np.polynomial.legendre.leggauss(int(opts[K.O_NSPAN]))
-    xc, wc = np.polynomial.legendre.leggauss(int(opts[K.O_NCHORD]))
-    Q = quad_nodes_fin(prm, xs, ws, xc, wc)
-    cp, cr, sc = np.zeros(N_COEF), np.zeros(N_COEF), np.zeros(EXPM_SCRATCH)
-    a21, a22 = -prm[K.P_KS] / prm[K.P_IP], -prm[K.P_KD] / prm[K.P_IP]
-    etd_coefficients(a21, a22, 0.5 * prm[K.P_TP] / (int(prm[K.P_NP]) // 2), cp, sc)
-    etd_coefficients(a21, a22, prm[K.P_TR] / int(prm[K.P_NR]), cr, sc)
-    return P, opts, (prm, opts, Q, cp, cr)
+    return P, opts, (P[0], opts, *table.kernel_inputs(P[0], opts))
 
 
 def _g(args, u):
@@ -170,19 +160,6 @@ def test_every_map_checks_a_sample_of_its_sections():
     assert table.check_sections(P, opts, bad) > table.SECTION_CHECK_TOL
     opts[K.O_METHOD] = K.METHOD_INTEGRATE
     assert table.check_sections(P, opts, table.run_table(P, opts)) == 0.0
-
-
-def test_a_map_whose_sample_disagrees_is_marched(monkeypatch):
-    kw = dict(fish=paper_fish("JF1"), gait=Gait(), options=REL, experiment="forward")
-    cols = {k: v[::8] for k, v in MAP.items()}
-    P, opts = table.design_table(cols, 5, **kw)
-    opts[K.O_METHOD] = K.METHOD_INTEGRATE
-    full = table.metrics_from_raw(table.run_table(P, opts), P, "forward", np.full(5, 0.15))
-    monkeypatch.setattr(table, "check_sections", lambda *a: 1.0)
-    with pytest.warns(RuntimeWarning, match="section-map shortcut differs"):
-        out = table.evaluate_points(cols, 5, **kw)
-    for name, v in full.items():
-        np.testing.assert_array_equal(out[name], v)
 
 
 def test_section_map_does_not_depend_on_the_batch():

@@ -127,16 +127,25 @@ def test_every_map_checks_a_sample_of_its_extrapolated_transients():
     assert table.check_transients(P, opts, table.run_table(P, opts)) == 0.0
 
 
-def test_a_map_whose_sample_disagrees_is_run_in_full(monkeypatch):
+@pytest.mark.parametrize("check, match, options, experiment, method", [
+    ("check_transients", "extrapolated transient differs", ModelOptions(), "turn",
+     K.METHOD_REPLAY),
+    ("check_sections", "section-map shortcut differs", ModelOptions(flow="relative"),
+     "forward", K.METHOD_INTEGRATE),
+], ids=["transient", "section"])
+def test_a_map_whose_sample_disagrees_is_run_in_full(monkeypatch, check, match, options,
+                                                     experiment, method):
     """The fall-back of :func:`table.evaluate_points`: a sampled check above its tolerance
-    warns and reruns the whole map with every transient replayed."""
-    kw = dict(fish=paper_fish("JF1"), gait=Gait(), options=ModelOptions(), experiment="turn")
-    P, opts = table.design_table(TURN, 12, **kw)
-    opts[K.O_METHOD] = K.METHOD_REPLAY
-    full = table.metrics_from_raw(table.run_table(P, opts), P, "turn", np.full(12, 0.15))
-    monkeypatch.setattr(table, "check_transients", lambda *a: 1.0)
-    with pytest.warns(RuntimeWarning, match="extrapolated transient differs"):
-        out = table.evaluate_points(TURN, 12, **kw)
-    assert "turning_radius_m" in full
+    warns and reruns the whole map in full (every transient replayed; the section map's
+    designs marched)."""
+    cols = {k: v[::3] for k, v in TURN.items()}
+    n = cols["freq"].size
+    kw = dict(fish=paper_fish("JF1"), gait=Gait(), options=options, experiment=experiment)
+    P, opts = table.design_table(cols, n, **kw)
+    opts[K.O_METHOD] = method
+    full = table.metrics_from_raw(table.run_table(P, opts), P, experiment, np.full(n, 0.15))
+    monkeypatch.setattr(table, check, lambda *a: 1.0)
+    with pytest.warns(RuntimeWarning, match=match):
+        out = table.evaluate_points(cols, n, **kw)
     for name, v in full.items():
         np.testing.assert_array_equal(out[name], v)

@@ -28,7 +28,7 @@ from .finrow import fin_columns
 from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "check_transients", "check_sections", "warmup", "STEP_SETTINGS", "CHUNK"]
+           "design_status", "check_orbits", "check_transients", "check_sections", "kernel_inputs", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -231,6 +231,23 @@ def design_table(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait: Ga
 @functools.lru_cache(maxsize=16)
 def _leggauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(n)
+
+
+def kernel_inputs(prm: np.ndarray, opts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`.drivers.run_design` builds for one design row before its path: the
+    blade-element table ``Q`` and the ETDRK4 coefficients of the power and recovery strokes'
+    regular steps ``(coef_p, coef_r)`` -- for tests and studies that call a path's kernel
+    directly."""
+    from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
+    from .loads import quad_nodes_fin
+    xs, ws = _leggauss(int(opts[K.O_NSPAN]))
+    xc, wc = _leggauss(int(opts[K.O_NCHORD]))
+    Q = quad_nodes_fin(prm, xs, ws, xc, wc)
+    coef_p, coef_r, scratch = np.zeros(N_COEF), np.zeros(N_COEF), np.zeros(EXPM_SCRATCH)
+    a21, a22 = -prm[K.P_KS] / prm[K.P_IP], -prm[K.P_KD] / prm[K.P_IP]
+    etd_coefficients(a21, a22, 0.5 * prm[K.P_TP] / (int(prm[K.P_NP]) // 2), coef_p, scratch)
+    etd_coefficients(a21, a22, prm[K.P_TR] / int(prm[K.P_NR]), coef_r, scratch)
+    return Q, coef_p, coef_r
 
 
 def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
