@@ -18,9 +18,9 @@ What it computes, and how:
   full, the twin the tests compare with, and every map replays a sample of its extrapolated
   designs in full, :func:`check_transients`);
 * **contact stopper, anchored flow**: the fin never depends on the body, so it is marched
-  from rest (with the body) one cycle at a time until its state at a cycle start repeats --
-  its own periodic orbit, of the fin-beat period, the one a march from rest reaches
-  (:mod:`.orbit`); that cycle is then the forcing table and the body is driven over it as
+  from rest (with the body) one cycle at a time until its state at a cycle start repeats, or
+  it is held on the same stop at the power stroke's end of two successive cycles -- its own
+  periodic orbit, of the fin-beat period, the one a march from rest reaches (:mod:`.orbit`); that cycle is then the forcing table and the body is driven over it as
   above. Where the fin does not repeat its cycle in time (subharmonic, quasi-periodic or slow
   fins) the whole protocol is marched; every map checks a sample against the march
   (:func:`check_orbits`);

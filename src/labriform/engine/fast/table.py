@@ -28,7 +28,8 @@ from .finrow import fin_columns
 from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
-           "design_status", "check_orbits", "check_transients", "check_sections", "kernel_inputs", "warmup", "STEP_SETTINGS", "CHUNK"]
+           "design_status", "check_orbits", "check_transients", "check_sections",
+           "kernel_inputs", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
