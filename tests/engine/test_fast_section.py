@@ -166,3 +166,23 @@ def test_section_map_does_not_depend_on_the_batch():
     _, _, whole = _raw(MAP, REL)
     _, _, one = _raw({k: v[17:18] for k, v in MAP.items()}, REL)
     np.testing.assert_array_equal(whole[17], one[0])
+
+
+def test_section_map_agrees_with_the_reference_path():
+    """The whole chain -- section map on the fast engine vs the reference path's scipy
+    integration of the coupled model -- on the full 30-s protocol. Measured: speed 2.1e-5,
+    efficiencies up to 6.3e-5, max feathering 4e-5 deg (the fast engine's fixed steps; the
+    section map adds ~1e-8). Held to 2e-4 and 1e-3 deg, ten times tighter than the engines'
+    stated tolerances (0.2 %, 0.5 %, 0.2 deg)."""
+    from labriform import experiments as ex
+    fish = paper_fish("JF1")
+    cols = {"freq": np.array([2.0])}
+    P, opts = table.design_table(cols, 1, fish=fish, gait=Gait(), options=REL,
+                                 experiment="forward")
+    assert table.run_table(P, opts)[0, K.R_PATH] == K.PATH_SECTION
+    fast = table.evaluate_points(cols, 1, fish=fish, gait=Gait(), options=REL,
+                                 experiment="forward")
+    ref = ex.run("forward", fish, Gait(frequency=2.0), REL, keep_series=False).metrics()
+    for k in ("speed_m_s", "efficiency", "froude_efficiency", "cost_of_transport"):
+        assert abs(fast[k][0] - ref[k]) <= 2e-4 * abs(ref[k]), (k, fast[k][0], ref[k])
+    assert abs(fast["max_feathering_deg"][0] - ref["max_feathering_deg"]) <= 1e-3
