@@ -19,14 +19,14 @@ import argparse
 import json
 import os
 import platform
-import statistics
-import time
 
 import numpy as np
 
 from labriform.engine import fast
 from labriform.engine.fast import flexfin
 from labriform.params import Gait, ModelOptions, paper_fish
+
+from bench_engine import _median_time  # the same timing rule (this folder is on sys.path)
 
 
 def _cols(n: int) -> dict[str, np.ndarray]:
@@ -35,15 +35,6 @@ def _cols(n: int) -> dict[str, np.ndarray]:
     fr = np.linspace(1.0, 2.0, max(1, n // k))
     KS, FR = np.meshgrid(ks, fr, indexing="ij")
     return {"K_S": KS.ravel(), "freq": FR.ravel()}
-
-
-def _median(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
 
 
 def run(quick: bool = False) -> dict:
@@ -57,7 +48,7 @@ def run(quick: bool = False) -> dict:
     rigid = lambda: fast.evaluate_points(cols, n, fish=fish, gait=gait, options=ModelOptions(),
                                           experiment="forward")
     rigid()
-    t = _median(rigid, repeats)
+    t = _median_time(rigid, repeats)
     out["rigid_forward_designs_per_s"] = n / t
     print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
     cases = [(4, "reset", "forward")] if quick else (
@@ -73,7 +64,7 @@ def run(quick: bool = False) -> dict:
                                     raw_out=raw)
 
         go()                                     # compile / load the kernels
-        t = _median(go, repeats)
+        t = _median_time(go, repeats)
         r = raw[2]
         cyc = float(np.nanmean(r[:, 10])) if exp != "anchored" else float("nan")
         short = float(np.mean(r[:, 7] != 2.0))
