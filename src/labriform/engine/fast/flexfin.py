@@ -392,6 +392,17 @@ def tip_of(G, q, qd):
 
 
 @kernel(_nrt=False)
+def window_start(G, q, qd, mode, acc, track):
+    """Start tracking a metric window at the present state: the largest Lambda and tip
+    deflection from here (``track``), and ``(work, thrust impulse)`` so far, returned."""
+    track[2] = 1.0
+    track[0] = q[0] if mode[0] == FREE else 0.0
+    d, _ = tip_of(G, q, qd)
+    track[1] = abs(d)
+    return acc[0], acc[1]
+
+
+@kernel(_nrt=False)
 def held_moment(G, prm, opts, stroke, t, q, qd, ws):
     """Net moment pushing the chain held on its stopper (``q[0] = qd[0] = 0``) off it [N m]."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
@@ -598,12 +609,7 @@ def run_design(prm, G, opts, out):
                 if c == Nw and seg == 1:
                     break
                 if c == Nw - 1 and seg == 1:
-                    a0 = acc[0]
-                    a1 = acc[1]
-                    track[2] = 1.0
-                    track[0] = q[0] if mode[0] == FREE else 0.0
-                    d, _ = tip_of(G, q, qd)
-                    track[1] = abs(d)
+                    a0, a1 = window_start(G, q, qd, mode, acc, track)
                 chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab,
                               ntab, 2.0, ws, q1, qd1, Fst)
         out[R_LMAX] = track[0]
@@ -640,12 +646,7 @@ def run_design(prm, G, opts, out):
         for j in range(N + 1):
             qs0[j] = q[j]
             qds0[j] = qd[j]
-        a0 = acc[0]
-        a1 = acc[1]
-        track[2] = 1.0
-        track[0] = q[0] if mode[0] == FREE else 0.0
-        d, _ = tip_of(G, q, qd)
-        track[1] = abs(d)
+        a0, a1 = window_start(G, q, qd, mode, acc, track)
         ntab[0] = 0
         for seg in range(3):
             chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab,
