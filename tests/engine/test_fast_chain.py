@@ -273,6 +273,33 @@ def test_a_stiff_fin_tends_to_the_rigid_plate_at_the_rate_one_over_E():
     assert np.max(np.abs(locked - metrics(1, 1e9)) / np.abs(locked)) < 1e-4
 
 
+@pytest.mark.parametrize("stopper", ["reset", "contact"])
+@pytest.mark.parametrize("exp", ["forward", "turn"])
+def test_the_fin_orbit_shortcut_equals_the_whole_protocol_marched(exp, stopper):
+    # from the fin's orbit on (its cycle-start state repeating to ORBIT_TOL), its last cycle is
+    # every later cycle's table; marching the fin through the whole protocol instead
+    # (METHOD_INTEGRATE) changes no metric by more than ~ORBIT_TOL_RESET (reset stopper) or
+    # ~ORBIT_TOL (contact) (measured <= 2e-7)
+    freq = np.array([0.7, 1.0, 1.5, 2.0, 2.6])
+    opt = ModelOptions(fin_segments=4, stopper=stopper)
+    raw: list = []
+    ff.evaluate_points({"freq": freq}, freq.size, fish=Fish(), gait=Gait(), options=opt,
+                       experiment=exp, raw_out=raw)
+    P, G, short = raw
+    assert np.isfinite(short[:, K.R_FINCYC]).sum() >= 3       # the orbit was found and used
+    rigid = replace(opt, fin_segments=0)
+    _, opts = design_table({"freq": freq}, freq.size, fish=Fish(), gait=Gait(), options=rigid,
+                           experiment=exp, steps=ff.step_settings(exp, stopper))
+    opts[K.O_METHOD] = K.METHOD_INTEGRATE
+    marched = np.full_like(short, np.nan)
+    ff.run_rows(P, G, opts, marched)
+    assert np.isnan(marched[:, K.R_FINCYC]).all()
+    cols = ([K.R_DPSI, K.R_ARC] if exp == "turn" else [K.R_SPEED]) + [K.R_WORK, K.R_THRUST,
+                                                                      K.R_LMAX, ff.R_TIP]
+    rel = np.abs(short[:, cols] - marched[:, cols]) / np.abs(marched[:, cols]).max(axis=0)
+    assert rel.max() < 2e-6, rel.max(axis=0)
+
+
 def test_results_do_not_depend_on_the_batch():
     f = np.array([1.0, 1.3, 1.7, 2.0, 1.1, 1.9, 1.5, 1.2])
     opt = ModelOptions(fin_segments=2, stopper="contact")

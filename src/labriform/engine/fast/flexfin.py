@@ -8,7 +8,7 @@ stopper mode, ``q = (Lambda, theta_1..theta_N)`` and ``q_dot`` -- is compared wi
 one. With a flexible fin even the reset stopper does not restart the fin: the reset takes
 Lambda and Lambda_dot only, the bending coordinates keep their momenta. The orbit is accepted,
 as the contact stopper's (:mod:`.orbit`), when the state repeats exactly or to
-:data:`ORBIT_TOL` while still contracting, before the metric window: the march from rest
+:data:`ORBIT_TOL` (:data:`ORBIT_TOL_RESET`) while still contracting, before the metric window: the march from rest
 reaches it, and its period is the fin-beat period. Every cycle marched so far drives the body
 (the same RK4 over the same stages as the coupled march, :func:`.periodic.replay_1d`,
 :func:`.turning.replay_turn`), and from the orbit on the last cycle is the forcing table of
@@ -49,12 +49,15 @@ contact stopper with N = 1 at 2 Hz is an ill-conditioned impact oscillator (the 
 own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last cycle's
 maximum is this engine's to 2e-9).
 
-Cost (``benchmarks/bench_chain.py``, 2 shared cores, a 900-design JF1 map at 1-2 Hz, the
-rigid map at 2,700 designs/s in the same run): forward with the reset stopper 400 (N = 1),
-330 (2), 245 (4), 130 (8) designs/s; N = 4 turning 200/s, contact stopper 15/s, anchored
-~100/s. The fin reaches its orbit after ~4 cycles. Per ETDRK4 step of N = 4 about 10 us
-(4 stages of mass matrix, d'Alembert loads, blade elements and a Cholesky solve): the goal of
-2,000 designs/s for N = 4 is not met.
+Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, the rigid map
+at 11,200 designs/s in the same run, load ~0.8): forward with the reset stopper 1,850 (N = 1),
+1,740 (2), 1,260 (4), 650 (8) designs/s; N = 4 turning 900/s, contact stopper 45/s, anchored
+420/s. With the reset stopper the fin reaches its orbit after 3 cycles (:data:`ORBIT_TOL_RESET`),
+with the contact stopper after ~8. One cycle of N = 4 at 1.5 Hz is ~144 ETDRK4 steps of
+~3.6 us (4 stages of mass matrix 0.11 us, d'Alembert loads and blade elements 0.42 us, a
+Cholesky solve 0.09 us, the modal transforms): the step is bound by the first bending mode's
+ringing (~14 Hz; ``max_step`` 5 ms holds the metrics to 1e-4), so the goal of 2,000 designs/s
+for N = 4 is not met.
 """
 
 from __future__ import annotations
@@ -115,6 +118,7 @@ from .layout import (
     F_WX,
     F_WY,
     METHOD_AUTO,
+    METHOD_INTEGRATE,
     N_CH,
     N_TAB,
     N_TAB_CH,
@@ -155,6 +159,7 @@ from .turning import replay_turn, turn_body
 __all__ = [
     "N_OUT",
     "ORBIT_TOL",
+    "ORBIT_TOL_RESET",
     "R_TIP",
     "STEP_REFINE",
     "STEP_SETTINGS",
@@ -169,8 +174,17 @@ __all__ = [
 ]
 
 #: the fin's state at a cycle start repeats when it moved by at most this much since the
-#: previous cycle start (angles [rad]; rates times T0 / 2 pi)
+#: previous cycle start (angles [rad]; rates times T0 / 2 pi): :data:`ORBIT_TOL` with the
+#: contact stopper, :data:`ORBIT_TOL_RESET` with the reset one. With the reset stopper the fin's
+#: cycle map contracts by ~1e-3 per cycle (measured, N = 4, 0.5-3 Hz: deviations 5e-3,
+#: 1e-6..5e-4, 5e-11..6e-7, 1e-12..2e-10 after cycles 1-4), so the cycle accepted lies within
+#: ~ORBIT_TOL_RESET of the orbit and its table moves the metrics by less (measured <= 2e-7
+#: against the whole protocol marched: ``test_fast_chain.py``), a 500th of the engine's 1e-4;
+#: 1e-8 cost a fourth cycle on most designs above 1 Hz (3.7 cycles per design instead of 3).
+#: The impacts make the contact stopper's metrics ~30x more sensitive to the cycle-start state
+#: (6e-6 at 1e-6), so it keeps 1e-8.
 ORBIT_TOL = 1e-8
+ORBIT_TOL_RESET = 1e-6
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
 #: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
@@ -678,14 +692,16 @@ def run_design(prm, G, opts, out):
             lmax_w = max(lmax_w, track[0])
             tip_w = max(tip_w, track[1])
             continue
-        # the fin's orbit: its state at this cycle start against the last one
-        if mode[0] != m0:
+        # the fin's orbit: its state at this cycle start against the last one (not looked
+        # for with METHOD_INTEGRATE: the whole protocol marched, the twin the tests compare)
+        if mode[0] != m0 or opts[O_METHOD] == METHOD_INTEGRATE:
             prev = math.inf
             continue
         dev = 0.0
         for j in range(N + 1):
             dev = max(dev, abs(q[j] - qs0[j]), abs(qd[j] - qds0[j]) * T0 / (2.0 * math.pi))
-        if dev == 0.0 or (dev <= ORBIT_TOL and dev <= 0.5 * prev):
+        tol = ORBIT_TOL_RESET if opts[O_STOPPER] == STOPPER_RESET else ORBIT_TOL
+        if dev == 0.0 or (dev <= tol and dev <= 0.5 * prev):
             K_left = Kc - (c + 1)
             out[R_FINCYC] = c + 1
             out[R_LMAX] = track[0]
