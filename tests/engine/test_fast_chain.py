@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from labriform.engine import fast
 from labriform.engine.fast import chain as ch
 from labriform.engine.fast import flexfin as ff
 from labriform.engine.fast import layout as K
@@ -345,6 +346,85 @@ def test_supports_and_refusals():
         ff.evaluate_points({"freq": np.array([1.0])}, 1, fish=fish, gait=Gait(),
                            options=ModelOptions(fin_segments=4, flow="relative"),
                            experiment="forward")
-    with pytest.raises(ParameterError, match="max_feathering"):
-        ff.evaluate_points({"max_feathering": np.array([0.5])}, 1, fish=fish, gait=Gait(),
-                           options=ModelOptions(fin_segments=4), experiment="forward")
+    limited = replace(fish, joint=replace(fish.joint, max_feathering=0.4))
+    assert ff.supports(limited, ModelOptions(fin_segments=4), "forward")
+    current = replace(fish, fluid=replace(fish.fluid, current_y=0.01))
+    assert ff.supports(current, ModelOptions(fin_segments=4), "turn")
+
+
+def test_swept_limit_and_current_equal_the_fishs_own():
+    # max_feathering and the current as design columns: each design equals the run of the
+    # fish with that joint and water, bitwise
+    opt = ModelOptions(fin_segments=2)
+    cols = {"max_feathering": np.array([0.3, 0.5]), "current_x": np.array([0.0, 0.004]),
+            "current_y": np.array([0.002, -0.001])}
+    for exp in ("forward", "turn"):
+        swept = ff.evaluate_points(cols, 2, fish=Fish(), gait=Gait(), options=opt,
+                                   experiment=exp)
+        for i in range(2):
+            base = Fish()
+            fish = replace(base, joint=replace(base.joint, max_feathering=cols["max_feathering"][i]),
+                           fluid=replace(base.fluid, current_x=cols["current_x"][i],
+                                         current_y=cols["current_y"][i]))
+            own = ff.evaluate_points({}, 1, fish=fish, gait=Gait(), options=opt, experiment=exp)
+            for k in own:
+                assert swept[k][i] == own[k][0], (exp, k)
+
+
+@pytest.mark.parametrize("exp", ["forward", "turn"])
+def test_a_current_moves_the_chain_as_it_moves_the_rigid_march(exp):
+    # an ambient current across the heading, on a short protocol (the start at rest over
+    # ground, i.e. at -U through the water, still alive in the window): the chain's body is
+    # marched over every cycle's table, the rigid engine marches fin and body together
+    # (.march). A segment as stiff as the plate (E_f x 1e9) under the full inertia against the
+    # rigid fin_inertia = "full": they differ by their power-stroke quadrature (speed, radius,
+    # period <= 6e-4 in still water, efficiencies <= 1.7e-3), and by no more in a current
+    # (measured <= 9e-4)
+    base = Fish()
+    fish = replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=-0.004))
+    locked = replace(fish, fin=replace(fish.fin, E_f=fish.fin.E_f * 1e9))
+    # (not 1 Hz: against this current the fish barely moves, 0.6 mm/s, and its metrics are
+    # ill-conditioned ratios of small numbers)
+    freq = np.array([1.5, 2.0, 2.5])
+    short = {"settle": 2.0, "n_cycles": 3}
+    chain = ff.evaluate_points({"freq": freq}, freq.size, fish=locked, gait=Gait(),
+                               options=ModelOptions(fin_segments=1), experiment=exp, **short)
+    rigid = fast.evaluate_points({"freq": freq}, freq.size, fish=fish, gait=Gait(),
+                                 options=ModelOptions(fin_inertia="full"), experiment=exp,
+                                 **short)
+    for k in rigid:
+        if k != "status":
+            tol = 2e-3 if k in ("speed_m_s", "speed_bl_s", "turning_radius_m",
+                                "turning_period_s", "max_feathering_deg") else 5e-3
+            assert np.nanmax(np.abs(chain[k] / rigid[k] - 1.0)) < tol, k
+
+
+def test_a_current_changes_no_turning_period():
+    # Galilean (below): the body's motion through the water is still water's once the start
+    # has died away, so the turn's period (its heading rate) does not move in a current
+    base = Fish()
+    opt = ModelOptions(fin_segments=2, body_lift="paper")
+    freq = np.array([1.5, 2.0, 2.5])
+    still = ff.evaluate_points({"freq": freq}, 3, fish=base, gait=Gait(), options=opt,
+                               experiment="turn")
+    fish = replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=0.003))
+    moved = ff.evaluate_points({"freq": freq}, 3, fish=fish, gait=Gait(), options=opt,
+                               experiment="turn")
+    np.testing.assert_allclose(moved["turning_period_s"], still["turning_period_s"], rtol=1e-8)
+    assert not np.allclose(moved["turning_radius_m"], still["turning_radius_m"], rtol=1e-4)
+
+
+def test_a_current_along_the_heading_adds_to_the_speed_over_ground():
+    # Galilean: the fins do not see the water (anchored flow) and the body's momenta are those
+    # of its velocity through the water, so a current U along the heading adds U to the speed
+    # over ground once the start (at rest over ground, -U through the water) has died away
+    base = Fish()
+    opt = ModelOptions(fin_segments=2, body_lift="paper")
+    freq = np.array([1.5, 2.0, 2.5])
+    still = ff.evaluate_points({"freq": freq}, 3, fish=base, gait=Gait(), options=opt,
+                               experiment="forward")
+    fish = replace(base, fluid=replace(base.fluid, current_x=0.003))
+    moved = ff.evaluate_points({"freq": freq}, 3, fish=fish, gait=Gait(), options=opt,
+                               experiment="forward")
+    np.testing.assert_allclose(moved["speed_m_s"] - still["speed_m_s"], 0.003, atol=1e-8)
+    assert (moved["max_feathering_deg"] == still["max_feathering_deg"]).all()

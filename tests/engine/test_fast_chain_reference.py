@@ -15,6 +15,8 @@ reference integrates 30 s of a stiff chain: minutes per forward or turning desig
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -28,13 +30,14 @@ _SCALE = {"max_feathering_deg": 30.0, "mean_thrust_n": 5e-3, "speed_m_s": 2e-2,
 TOL = 1e-4
 
 
-def _compare(exp: str, N: int, stopper: str, freq: float, fish: Fish | None = None):
+def _compare(exp: str, N: int, stopper: str, freq: float, fish: Fish | None = None,
+             **proto):
     fish = fish or Fish()
     opt = ModelOptions(fin_segments=N, stopper=stopper)
     gait = Gait(frequency=freq)
-    ref = ex.run(exp, fish, gait, opt, keep_series=False).metrics()
+    ref = ex.run(exp, fish, gait, opt, keep_series=False, **proto).metrics()
     got = ff.evaluate_points({"freq": np.array([freq])}, 1, fish=fish, gait=Gait(),
-                             options=opt, experiment=exp)
+                             options=opt, experiment=exp, **proto)
     assert got["status"][0] == 0
     checked = 0
     for k, scale in _SCALE.items():
@@ -47,6 +50,30 @@ def _compare(exp: str, N: int, stopper: str, freq: float, fish: Fish | None = No
 
 def test_one_segment_anchored_agrees_with_the_reference():
     _compare("anchored", 1, "reset", 2.0)
+
+
+def _limited(lam_max: float = 0.25) -> Fish:
+    base = Fish()
+    return replace(base, joint=replace(base.joint, max_feathering=lam_max))
+
+
+@pytest.mark.parametrize("stopper", ["reset", "contact"])
+def test_the_upper_stop_agrees_with_the_reference(stopper):
+    # max_feathering 0.25 rad (14.3 deg, the free fin's maximum 34-45 deg at 2 Hz): impacts on
+    # the upper stop and rests at it (measured: max feathering exact, mean thrust 5e-6 (reset)
+    # and 7e-7 (contact); ~3 s each on the reference with N = 1; with N >= 2 the reference
+    # takes more than 5 minutes per design at the stop)
+    _compare("anchored", 1, stopper, 2.0, _limited())
+
+
+def test_a_current_and_the_upper_stop_agree_with_the_reference_on_a_short_run():
+    # a current across the heading (the body marched over every cycle's table) and the
+    # upper stop, forward, on a short protocol (the start at rest over ground still alive;
+    # measured: speed 2.8e-5, efficiency 8.3e-5, radius 2.8e-5, period 3.3e-5)
+    base = _limited(0.3)
+    fish = replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=-0.004))
+    _compare("forward", 1, "reset", 2.0, fish, settle=3.0, n_cycles=2)
+    _compare("turn", 1, "reset", 2.0, fish, settle=3.0, n_cycles=2)
 
 
 @pytest.mark.slow

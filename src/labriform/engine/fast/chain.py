@@ -81,7 +81,10 @@ done exactly (:func:`seg_sums1`, the same numbers as the 2-D rule to round-off).
 *Stopper* (DESIGN §3 item 6 on Lambda only): held on the stop, ``Lambda = Lambda_dot =
 Lambda_ddot = 0`` and the chain moves in its bending coordinates with the ``theta`` block of
 (1); the stop's reaction is ``r = (M q_ddot + b - Q - f_s)_Lambda``, and the fin stays while
-``-r <= HOLD_TOL`` (the net moment pushing it off, :func:`labriform.joint.held`). At a reset
+``-r <= HOLD_TOL`` (the net moment pushing it off, :func:`labriform.joint.held`). On the
+optional upper stop (``max_feathering``) the same holds at ``Lambda = max_feathering``: the mass
+matrix does not depend on Lambda, so the held block and its modal system are the stopper's,
+the loads are evaluated at the stop's angle, and the fin stays while ``-r >= -HOLD_TOL``. At a reset
 or an impact ``Lambda_dot := 0`` with the bending momenta ``p_theta = M_thth theta_dot +
 M_thLambda Lambda_dot`` conserved (an impulse along Lambda only): ``theta_dot+ = theta_dot- +
 M_thth^-1 M_thLambda Lambda_dot-`` (:func:`stop_impulse`); the kinetic energy removed,
@@ -747,7 +750,8 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
                Fst, mult, ws):
     """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
     coordinates of the active block (module notes); writes ``q1, qd1`` and the stage forcing
-    ``Fst[4, N_CH]``. ``free``: Lambda is a coordinate; else it is held at 0."""
+    ``Fst[4, N_CH]``. ``free``: Lambda is a coordinate; else it is held at ``q[0]`` (a stop's
+    angle)."""
     _Mm, _f, qdd, _Lw, _wk, _eg, _sums, _ch, X, Nst, qs, qds, _rhs, _dx = ws
     N = int(G[G_N])
     off = 0 if free else 1
@@ -787,7 +791,7 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
                 if st == 1:
                     xa[i] = xs[i]
                     va[i] = vs[i]
-        qs[0] = 0.0
+        qs[0] = q[0]             # held: the stop's angle (0 or max_feathering); free: below
         qds[0] = 0.0
         for j in range(n):
             s0 = 0.0
@@ -813,7 +817,7 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
                  + h * (c[C_B1 + 0] * n1_ + 2.0 * c[C_B23 + 0] * n23 + c[C_B4 + 0] * n4))
         vs[i] = (c[C_E + 2] * x0[i] + c[C_E + 3] * v0[i]
                  + h * (c[C_B1 + 1] * n1_ + 2.0 * c[C_B23 + 1] * n23 + c[C_B4 + 1] * n4))
-    q1[0] = 0.0
+    q1[0] = q[0]
     qd1[0] = 0.0
     for j in range(n):
         s0 = 0.0

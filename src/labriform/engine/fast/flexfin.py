@@ -30,10 +30,12 @@ fin's tip along the fin normal n, ``|sum_k ds sin Theta_k|``, over the window (t
 cubic of each step, as the feathering angle's maximum).
 
 Coverage (:func:`supports`): fin_segments >= 1 under the anchored flow, rigid and feathering
-joints without an upper feathering limit, both stoppers, every planform, forward / turn /
-anchored, ``fin_added_mass = "none"``, still water. Not covered: the relative flow, an
-ambient current, ``max_feathering``, ``fin_added_mass = "strip"`` (the chain with the strip's
-water is not written yet).
+joints with or without an upper feathering limit (``max_feathering``: impacts on it and rests
+at it, as on the stopper), both stoppers, every planform, forward / turn / anchored,
+``fin_added_mass = "none"``, still water or an ambient current (the anchored flow's fins do not
+see it; the body is then marched over every cycle's table, as it is for the crossflow lift in a
+turn: the body's shortcuts assume still water and the paper's lift). Not covered: the relative
+flow, ``fin_added_mass = "strip"`` (the chain with the strip's water is not written yet).
 
 Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
 :func:`step_settings` per stroke (events split it), chosen by the refinement study of
@@ -74,8 +76,8 @@ from numba import prange
 from ... import metrics as mt
 from ... import planform as pf
 from ...designspace import STATUS_CODES
-from ...joint import AT_STOP, FREE, HOLD_TOL
-from ...params import FeatheringJoint, Fish, Gait, ModelOptions, ParameterError
+from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
+from ...params import Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .chain import (
     B_CR,
@@ -108,7 +110,7 @@ from .chain import (
     stop_reaction,
 )
 from .events import hermite_cross, hermite_max
-from .jit import kernel, stroke_servo
+from .jit import held, kernel, stroke_servo
 from .layout import (
     EXP_ANCHORED,
     EXP_TURN,
@@ -126,21 +128,27 @@ from .layout import (
     O_METHOD,
     O_NCYCLES,
     O_STOPPER,
+    PATH_INVALID,
+    PATH_MARCH,
+    POWER,
     P_AMP,
     P_FLEX,
     P_K,
     P_KD,
     P_KS,
     P_L1,
+    P_LIFT,
+    P_LMAX,
+    P_MX,
+    P_MY,
     P_NP,
     P_NR,
     P_OK,
     P_T0,
     P_TP,
     P_TR,
-    PATH_INVALID,
-    PATH_MARCH,
-    POWER,
+    P_UX,
+    P_UY,
     R_ARC,
     R_DPSI,
     R_DUR,
@@ -153,8 +161,9 @@ from .layout import (
     STOPPER_RESET,
 )
 from .periodic import forward_body, replay_1d, surge_table
-from .step import segment
-from .turning import replay_turn, turn_body
+from .march import body_window
+from .step import new_work, segment
+from .turning import replay_3d, replay_turn, turn_body
 
 __all__ = [
     "N_OUT",
@@ -319,10 +328,6 @@ def _unsupported(fish: Fish, options: ModelOptions, experiment: str) -> str | No
         return "flow = 'relative' with a segmented fin"
     if options.fin_added_mass != "none":
         return "fin_added_mass = 'strip' with a segmented fin"
-    if isinstance(fish.joint, FeatheringJoint) and fish.joint.max_feathering is not None:
-        return "max_feathering with a segmented fin"
-    if fish.fluid.current_x != 0.0 or fish.fluid.current_y != 0.0:
-        return "an ambient current with a segmented fin"
     if experiment not in ("forward", "turn", "anchored"):
         return f"experiment {experiment!r}"
     return None
@@ -343,10 +348,6 @@ def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: 
                 valid: np.ndarray) -> np.ndarray:
     """Chain rows ``(n, row_size)`` of the designs (invalid designs get the base fin's)."""
     named = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in cols.items()}
-    for k in ("max_feathering", "current_x", "current_y"):
-        if k in named:
-            raise ParameterError(f"design parameter {k!r} is not supported by the fast engine "
-                                 "with fin_segments >= 1: use engine='reference'")
     geo = [k for k in _GEOMETRY if k in named]
     base = chain_row(fish.fin, fish.fluid.rho, options)
     rows = np.tile(base, (n, 1))
@@ -410,7 +411,7 @@ def window_start(G, q, qd, mode, acc, track):
     """Start tracking a metric window at the present state: the largest Lambda and tip
     deflection from here (``track``), and ``(work, thrust impulse)`` so far, returned."""
     track[2] = 1.0
-    track[0] = q[0] if mode[0] == FREE else 0.0
+    track[0] = q[0]             # (a held fin's q[0] is its stop's angle: 0 or max_feathering)
     d, _ = tip_of(G, q, qd)
     track[1] = abs(d)
     return acc[0], acc[1]
@@ -418,7 +419,9 @@ def window_start(G, q, qd, mode, acc, track):
 
 @kernel(_nrt=False)
 def held_moment(G, prm, opts, stroke, t, q, qd, ws):
-    """Net moment pushing the chain held on its stopper (``q[0] = qd[0] = 0``) off it [N m]."""
+    """Net moment on Lambda of the chain held on a stop (``q[0]`` its angle, ``qd[0] = 0``)
+    [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
+    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
@@ -435,7 +438,8 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
     """Advance one regular step ``[tau0, tau0 + H]`` of a stroke with every event inside
     (impact on the stopper, lift-off), as :func:`.step.advance` does for the rigid fin.
 
-    ``mode[0]``: FREE or AT_STOP; ``forced``: held whatever the moment (reset stopper in the
+    ``mode[0]``: FREE, AT_STOP or AT_LIMIT (on the upper stop, ``q[0] = max_feathering``,
+    ``prm[P_LMAX]``, inf without one); ``forced``: held whatever the moment (reset stopper in the
     power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
     impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
     are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
@@ -456,8 +460,8 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             break
         tau = tau0 + done
         last = it > MAX_EVENTS
-        if (flex and mode[0] == AT_STOP and not forced
-                and held_moment(G, prm, opts, stroke, tau, q, qd, ws) > HOLD_TOL):
+        if (flex and mode[0] != FREE and not forced
+                and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws))):
             mode[0] = FREE
         free = mode[0] == FREE
         if free:
@@ -472,16 +476,25 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                    Fst, mult, ws)
         kind = 0
         th = 2.0
+        stop = AT_STOP           # the stop of an impact
         if flex and not last:
             if free:
                 if q1[0] < 0.0:
                     th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, 0.0, 1.0)
                     kind = _IMPACT
+                elif q1[0] > prm[P_LMAX]:
+                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, prm[P_LMAX], -1.0)
+                    kind = _IMPACT
+                    stop = AT_LIMIT
             elif not forced:
                 m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws)
-                if m1 > HOLD_TOL:
+                if not held(mode[0], m1):
+                    # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
+                    # on the upper stop) in the step: linear between the step's ends
                     m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws)
-                    th = (HOLD_TOL - m0) / (m1 - m0) if m1 > m0 else 1.0
+                    thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
+                    towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
+                    th = (thr - m0) / (m1 - m0) if towards else 1.0
                     th = min(1.0, max(0.0, th))
                     kind = _LIFT
         if kind != 0 and th * h < 1e-13 * H:
@@ -493,11 +506,15 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                        qd1, Fst, mult, ws)
             if free and q1[0] < 0.0:
                 q1[0] = 0.0          # the located crossing, to round-off
+            elif free and q1[0] > prm[P_LMAX]:
+                q1[0] = prm[P_LMAX]
         if kind == 0 or th > 0.0:
             if track[2] != 0.0:
                 if free:
                     lm = hermite_max(q[0], qd[0], q1[0], qd1[0], h)
                     track[0] = max(track[0], lm)
+                elif mode[0] == AT_LIMIT:
+                    track[0] = max(track[0], q[0])
                 d0, dd0 = tip_of(G, q, qd)
                 d1, dd1 = tip_of(G, q1, qd1)
                 tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
@@ -518,12 +535,14 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                 qd[j] = qd1[j]
             done += h
         if kind == _IMPACT:
-            # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes)
-            q[0] = 0.0
+            # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes:
+            # Lambda does not change at the impact, so neither does the servo's coupling)
+            q[0] = 0.0 if stop == AT_STOP else prm[P_LMAX]
             mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
             acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
-            if forced or held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws) <= HOLD_TOL:
-                mode[0] = AT_STOP
+            if ((forced and stop == AT_STOP)
+                    or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws))):
+                mode[0] = stop
             else:
                 mode[0] = FREE
         elif kind == _LIFT:
@@ -634,6 +653,15 @@ def run_design(prm, G, opts, out):
         return
     turn = exp == EXP_TURN
     mult = 1.0 if turn else 2.0
+    # an ambient current (it breaks the straight line's symmetry and drives the body's drift)
+    # or the crossflow lift in a turn: the fins still do not see the body (anchored flow), but
+    # the body's shortcuts assume still water and the paper's lift, so the planar body is
+    # marched over every cycle's table (.turning.replay_3d, the rigid march's RK4 and
+    # eqs 23-31 with the current), its window metrics as the march's (.march.body_window)
+    whole = prm[P_UX] != 0.0 or prm[P_UY] != 0.0 or (turn and prm[P_LIFT] != 0.0)
+    Yb = np.zeros(K.N_BODY)
+    Yw0 = np.zeros(K.N_BODY)
+    bw = new_work(1)
     Kc = int(prm[P_K])
     cap = int(prm[P_NP]) + int(prm[P_NR]) + 16 * MAX_EVENTS
     tab = np.zeros((cap, N_TAB))
@@ -669,7 +697,17 @@ def run_design(prm, G, opts, out):
         if ns > cap:
             out[R_PATH] = PATH_INVALID
             return
-        if turn:
+        if whole:
+            if c == 0:
+                # at rest over ground (DESIGN §2), so at v_r = -U through the water (heading
+                # 0): P = -m U + the fins' momenta (.step.start_momenta)
+                Yb[K.B_PX] = tab[0, 1 + F_WX] - prm[P_MX] * prm[P_UX]
+                Yb[K.B_PY] = tab[0, 1 + F_WY] - prm[P_MY] * prm[P_UY]
+                Yb[K.B_H] = tab[0, 1 + F_WH]
+            if c == Kc:
+                Yw0[:] = Yb
+            replay_3d(Yb, tab, ns, prm, bw)
+        elif turn:
             if c == 0:
                 x[0] = tab[0, 1 + F_WX]
                 x[1] = tab[0, 1 + F_WY]
@@ -709,7 +747,15 @@ def run_design(prm, G, opts, out):
             out[R_WORK] = acc[0] - a0
             out[R_THRUST] = (acc[1] - a1) / T0
             extrap = opts[O_METHOD] == METHOD_AUTO
-            if turn:
+            if whole:
+                # the orbit's table drives the body through the rest of the protocol
+                for cc in range(c + 1, Kc + Nw):
+                    if cc == Kc:
+                        Yw0[:] = Yb
+                    replay_3d(Yb, tab, ns, prm, bw)
+                body_window(Yb, Yw0, Nw * T0, out)
+                out[R_PATH] = PATH_MARCH
+            elif turn:
                 Y = np.zeros(K.N_BODY)
                 Y[K.B_PX] = x[0]
                 Y[K.B_PY] = x[1]
@@ -723,7 +769,9 @@ def run_design(prm, G, opts, out):
     out[R_TIP] = tip_w
     out[R_WORK] = w_w / Nw
     out[R_THRUST] = th_w / (Nw * T0)
-    if turn:
+    if whole:
+        body_window(Yb, Yw0, Nw * T0, out)
+    elif turn:
         out[R_DPSI] = psi_w
         out[R_ARC] = arc_w
         out[R_DUR] = Nw * T0

@@ -20,7 +20,7 @@ from .layout import (B_ARC, B_PSI, B_PSIINT, B_THRUST, B_WORK, B_X, B_Y, EXP_ANC
                      R_LMAX, R_PATH, R_SPEED, R_THRUST, R_WORK, STOPPER_RESET)
 from .step import advance, new_state, reset_fin, segment, start_momenta
 
-__all__ = ["march"]
+__all__ = ["body_window", "march"]
 
 
 @kernel
@@ -106,6 +106,15 @@ def march(prm, opts, Q, coef_p, coef_r, out):
     out[R_LMAX] = track[0]
     out[R_WORK] = (Y[B_WORK] - Yw0[B_WORK]) / N if exp != EXP_ANCHORED else Y[B_WORK] - Yw0[B_WORK]
     out[R_THRUST] = (Y[B_THRUST] - Yw0[B_THRUST]) / dur
+    body_window(Y, Yw0, dur, out)
+    out[R_PATH] = PATH_MARCH
+
+
+@kernel(_nrt=False)
+def body_window(Y, Yw0, dur, out):
+    """The body's window metrics from its states at the window's start ``Yw0`` and end ``Y``
+    over ``dur`` [s]: heading change, path length, and the speed along the window's mean
+    heading (the reference protocol's, :mod:`labriform.metrics`)."""
     out[R_DPSI] = Y[B_PSI] - Yw0[B_PSI]
     out[R_ARC] = Y[B_ARC] - Yw0[B_ARC]
     out[R_DUR] = dur
@@ -113,4 +122,3 @@ def march(prm, opts, Q, coef_p, coef_r, out):
     dX = Y[B_X] - Yw0[B_X]
     dY = Y[B_Y] - Yw0[B_Y]
     out[R_SPEED] = (dX * math.cos(psi_mean) + dY * math.sin(psi_mean)) / dur
-    out[R_PATH] = PATH_MARCH
