@@ -399,6 +399,27 @@ def test_a_current_moves_the_chain_as_it_moves_the_rigid_march(exp):
             assert np.nanmax(np.abs(chain[k] / rigid[k] - 1.0)) < tol, k
 
 
+def test_the_crossflow_lift_reading_reaches_the_chains_turn():
+    # body_lift = "crossflow" in still water: the turn's sway makes it differ from the paper's
+    # lift (by 1e-4 .. 2e-4 in radius here), and by as much for the locked chain as for the
+    # rigid plate (their quadrature difference, ~5e-4, cancels in the ratio; measured 3.5e-7).
+    # (Before this routing the chain's turn replayed the paper's lift whatever the reading.)
+    base = Fish()
+    locked = replace(base, fin=replace(base.fin, E_f=base.fin.E_f * 1e9))
+    freq = np.array([1.5, 2.5])
+
+    def ratio(evaluate, fish, **kw):
+        r = {lift: evaluate({"freq": freq}, 2, fish=fish, gait=Gait(),
+                            options=ModelOptions(body_lift=lift, **kw), experiment="turn")
+             for lift in ("paper", "crossflow")}
+        return r["crossflow"]["turning_radius_m"] / r["paper"]["turning_radius_m"]
+
+    chain = ratio(ff.evaluate_points, locked, fin_segments=1)
+    rigid = ratio(fast.evaluate_points, base, fin_inertia="full")
+    assert np.all(np.abs(rigid - 1.0) > 5e-5)
+    np.testing.assert_allclose(chain, rigid, rtol=5e-6, atol=0.0)
+
+
 def test_a_current_changes_no_turning_period():
     # Galilean (below): the body's motion through the water is still water's once the start
     # has died away, so the turn's period (its heading rate) does not move in a current
