@@ -8,7 +8,8 @@ Prints, from measurements taken in this run (medians of repeats, after a warm-up
 compiles or loads the kernels): designs/s of a JF1 map (frequency 1-2 Hz x K_S around JF1's,
 the paper's fish, anchored flow) for N = 1, 2, 4, 8 segments with the reset stopper in the
 forward experiment (the goal of issue 10: at least 2,000 designs/s on 2 cores for N = 4), the
-contact stopper, the anchored and the turning experiments, and the default rigid map
+contact stopper, the anchored and the turning experiments, the upper feathering stop and an
+ambient current (the body marched over every cycle's table), and the default rigid map
 (``engine.fast``) on the same designs in the same run; the mean number of fin cycles marched
 to the orbit, and the share of designs whose body ran the periodic shortcut.
 """
@@ -19,11 +20,13 @@ import argparse
 import json
 import os
 import platform
+from dataclasses import replace
 
 import numpy as np
 
 from labriform.engine import fast
 from labriform.engine.fast import flexfin
+from labriform.engine.fast import layout as K
 from labriform.params import Gait, ModelOptions, paper_fish
 
 from bench_engine import _median_time  # the same timing rule (this folder is on sys.path)
@@ -51,28 +54,38 @@ def run(quick: bool = False) -> dict:
     t = _median_time(rigid, repeats)
     out["rigid_forward_designs_per_s"] = n / t
     print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
-    cases = [(4, "reset", "forward")] if quick else (
-        [(N, "reset", "forward") for N in (1, 2, 4, 8)]
-        + [(4, "contact", "forward"), (4, "reset", "anchored"), (4, "reset", "turn")])
-    for N, stopper, exp in cases:
+    # the fish of a case: the paper's, with the upper feathering stop at 0.3 rad (17 deg, below
+    # the free fin's 18-34 deg on this map), or in a current across the heading
+    fishes = {"": fish,
+              "stop 0.3 rad": replace(fish, joint=replace(fish.joint, max_feathering=0.3)),
+              "current": replace(fish, fluid=replace(fish.fluid, current_x=0.002,
+                                                     current_y=-0.004))}
+    cases = [(4, "reset", "forward", "")] if quick else (
+        [(N, "reset", "forward", "") for N in (1, 2, 4, 8)]
+        + [(4, "contact", "forward", ""), (4, "reset", "anchored", ""),
+           (4, "reset", "turn", ""), (4, "reset", "forward", "stop 0.3 rad"),
+           (4, "reset", "forward", "current"), (4, "reset", "turn", "current")])
+    for N, stopper, exp, variant in cases:
         opt = ModelOptions(fin_segments=N, stopper=stopper)
         raw: list = []
 
-        def go(raw=raw, opt=opt, exp=exp):
+        def go(raw=raw, opt=opt, exp=exp, f=fishes[variant]):
             raw.clear()
-            flexfin.evaluate_points(cols, n, fish=fish, gait=gait, options=opt, experiment=exp,
+            flexfin.evaluate_points(cols, n, fish=f, gait=gait, options=opt, experiment=exp,
                                     raw_out=raw)
 
         go()                                     # compile / load the kernels
         t = _median_time(go, repeats)
         r = raw[2]
-        cyc = float(np.nanmean(r[:, 10])) if exp != "anchored" else float("nan")
-        short = float(np.mean(r[:, 7] != 2.0))
-        row = {"N": N, "stopper": stopper, "experiment": exp, "designs_per_s": n / t,
-               "seconds": t, "mean_fin_cycles_to_orbit": cyc, "share_shortcut": short}
+        cyc = float(np.nanmean(r[:, K.R_FINCYC])) if exp != "anchored" else float("nan")
+        short = float(np.mean(r[:, K.R_PATH] != K.PATH_MARCH))
+        row = {"N": N, "stopper": stopper, "experiment": exp, "variant": variant,
+               "designs_per_s": n / t, "seconds": t, "mean_fin_cycles_to_orbit": cyc,
+               "share_shortcut": short}
         out["runs"].append(row)
-        print(f"N = {N}, {stopper:7s} {exp:8s}: {n / t:10.0f} designs/s "
-              f"(fin orbit after {cyc:.1f} cycles, {100 * short:.0f} % on the shortcut)")
+        print(f"N = {N}, {stopper:7s} {exp:8s} {variant:12s}: {n / t:10.0f} designs/s "
+              f"(fin orbit after {cyc:.1f} cycles, {100 * short:.0f} % with the body's "
+              "shortcut)")
     return out
 
 

@@ -52,14 +52,14 @@ own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last
 maximum is this engine's to 2e-9).
 
 Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, the rigid map
-at 11,200 designs/s in the same run, load ~0.8): forward with the reset stopper 1,850 (N = 1),
-1,740 (2), 1,260 (4), 650 (8) designs/s; N = 4 turning 900/s, contact stopper 45/s, anchored
-420/s. With the reset stopper the fin reaches its orbit after 3 cycles (:data:`ORBIT_TOL_RESET`),
-with the contact stopper after ~8. One cycle of N = 4 at 1.5 Hz is ~144 ETDRK4 steps of
-~3.6 us (4 stages of mass matrix 0.11 us, d'Alembert loads and blade elements 0.42 us, a
-Cholesky solve 0.09 us, the modal transforms): the step is bound by the first bending mode's
-ringing (~14 Hz; ``max_step`` 5 ms holds the metrics to 1e-4), so the goal of 2,000 designs/s
-for N = 4 is not met.
+at 9,700 designs/s in the same run, load ~0.7): forward with the reset stopper 1,920 (N = 1),
+1,550 (2), 1,240 (4), 615 (8) designs/s; N = 4 turning 890/s, contact stopper 44/s, anchored
+390/s, the upper stop 830/s, a current 820/s (forward) and 730/s (turn). With the reset stopper
+the fin reaches its orbit after 3 cycles (:data:`ORBIT_TOL_RESET`), with the contact stopper
+after ~8. One cycle of N = 4 at 1.5 Hz is ~144 ETDRK4 steps of ~3.6 us (4 stages of mass
+matrix 0.11 us, d'Alembert loads and blade elements 0.42 us, a Cholesky solve 0.09 us, the
+modal transforms): the step is bound by the first bending mode's ringing (~14 Hz; ``max_step``
+5 ms holds the metrics to 1e-4), so the goal of 2,000 designs/s for N = 4 is not met.
 """
 
 from __future__ import annotations
