@@ -9,7 +9,8 @@ compiles or loads the kernels): designs/s of a JF1 map (frequency 1-2 Hz x K_S a
 the paper's fish, anchored flow) for N = 1, 2, 4, 8 segments with the reset stopper in the
 forward experiment (the goal of issue 10: at least 2,000 designs/s on 2 cores for N = 4), the
 contact stopper, the anchored and the turning experiments, the upper feathering stop and an
-ambient current (the body marched over every cycle's table), and the default rigid map
+ambient current (the body marched over every cycle's table), ``flow = "relative"`` (fin and
+body marched together through the protocol), and the default rigid map
 (``engine.fast``) on the same designs in the same run; the mean number of fin cycles marched
 to the orbit, and the share of designs whose body ran the periodic shortcut.
 """
@@ -56,7 +57,7 @@ def run(quick: bool = False) -> dict:
     print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
     # the fish of a case: the paper's, with the upper feathering stop at 0.3 rad (17 deg, below
     # the free fin's 18-34 deg on this map), or in a current across the heading
-    fishes = {"": fish,
+    fishes = {"": fish, "relative": fish,
               "stop 0.3 rad": replace(fish, joint=replace(fish.joint, max_feathering=0.3)),
               "current": replace(fish, fluid=replace(fish.fluid, current_x=0.002,
                                                      current_y=-0.004))}
@@ -64,9 +65,11 @@ def run(quick: bool = False) -> dict:
         [(N, "reset", "forward", "") for N in (1, 2, 4, 8)]
         + [(4, "contact", "forward", ""), (4, "reset", "anchored", ""),
            (4, "reset", "turn", ""), (4, "reset", "forward", "stop 0.3 rad"),
-           (4, "reset", "forward", "current"), (4, "reset", "turn", "current")])
+           (4, "reset", "forward", "current"), (4, "reset", "turn", "current"),
+           (4, "reset", "forward", "relative")])
     for N, stopper, exp, variant in cases:
-        opt = ModelOptions(fin_segments=N, stopper=stopper)
+        opt = ModelOptions(fin_segments=N, stopper=stopper,
+                           flow="relative" if variant == "relative" else "anchored")
         raw: list = []
 
         def go(raw=raw, opt=opt, exp=exp, f=fishes[variant]):

@@ -61,7 +61,7 @@ def _free_run(G, prm, opts, q, qd, h, nsteps, Phi, Psi, mu, cd, coef):
     worst = 0.0
     for k in range(nsteps):
         ch.chain_step(G, prm, opts, 1, k * h, h, True, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
-                      Fst, 2.0, ws)
+                      Fst, 2.0, ws, np.zeros((0, K.N_BODY)))
         q[:] = q1
         qd[:] = qd1
         worst = max(worst, abs(ch.energy(G, prm, q, qd, ws) - E0))
@@ -101,7 +101,7 @@ def _cantilever_tip(N: int, qload: float) -> float:
     Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
     q = np.zeros(N + 1)
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
-    ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False)
+    ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False, 0.0)
     k = np.array([G[ch.G_SEG + ch.SB * s + ch.B_K] for s in range(N)])
     theta = f[1:] / k
     ds = fish.fin.S / N
@@ -186,7 +186,7 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
     Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
     ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f, chn, wk,
-                    sums, False)
+                    sums, False, 0.0)
     ch.solve_active(Mm, f, 0, N + 1, qdd, Lw)
     res, springs = _dalembert_residual(G, prm, q, qd, qdd.copy(), gam, gd, gdd)
     scale = max(springs, np.abs(Mm @ qdd).max())     # the largest term of the balance
@@ -340,10 +340,15 @@ def test_supports_and_refusals():
     fish = Fish()
     assert ff.supports(fish, ModelOptions(fin_segments=4), "forward")
     assert not ff.supports(fish, ModelOptions(fin_segments=0), "forward")
-    assert not ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "forward")
+    assert ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "forward")
+    assert not ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "turn")
     assert not ff.supports(fish, ModelOptions(fin_segments=4, fin_added_mass="strip"), "forward")
     with pytest.raises(ParameterError, match="relative"):
         ff.evaluate_points({"freq": np.array([1.0])}, 1, fish=fish, gait=Gait(),
+                           options=ModelOptions(fin_segments=4, flow="relative"),
+                           experiment="turn")
+    with pytest.raises(ParameterError, match="current_y"):
+        ff.evaluate_points({"current_y": np.array([0.01])}, 1, fish=fish, gait=Gait(),
                            options=ModelOptions(fin_segments=4, flow="relative"),
                            experiment="forward")
     limited = replace(fish, joint=replace(fish.joint, max_feathering=0.4))

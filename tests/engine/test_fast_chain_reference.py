@@ -31,9 +31,9 @@ TOL = 1e-4
 
 
 def _compare(exp: str, N: int, stopper: str, freq: float, fish: Fish | None = None,
-             **proto):
+             flow: str = "anchored", **proto):
     fish = fish or Fish()
-    opt = ModelOptions(fin_segments=N, stopper=stopper)
+    opt = ModelOptions(fin_segments=N, stopper=stopper, flow=flow)
     gait = Gait(frequency=freq)
     ref = ex.run(exp, fish, gait, opt, keep_series=False, **proto).metrics()
     got = ff.evaluate_points({"freq": np.array([freq])}, 1, fish=fish, gait=Gait(),
@@ -64,6 +64,23 @@ def test_the_upper_stop_agrees_with_the_reference(stopper):
     # and 7e-7 (contact); ~3 s each on the reference with N = 1; with N >= 2 the reference
     # takes more than 5 minutes per design at the stop)
     _compare("anchored", 1, stopper, 2.0, _limited())
+
+
+def test_the_relative_flow_agrees_with_the_reference_on_a_short_run():
+    # flow = "relative", forward: the fins see the body's surge, chain and body marched
+    # together (flexfin.relative_march); the speed falls from 2.3 to 0.99 cm/s against the
+    # anchored flow here (measured: speed 1.4e-6, efficiencies <= 4.4e-6, max feathering
+    # 1.4e-7; the reference ~5 s)
+    _compare("forward", 1, "reset", 2.0, flow="relative", settle=3.0, n_cycles=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("N,stopper,freq", [(2, "contact", 1.5), (4, "reset", 2.0)])
+def test_the_relative_flow_agrees_with_the_reference(N, stopper, freq):
+    # (measured, short runs: N = 2 contact 1.5 Hz <= 9.2e-7, the reference 31 s; N = 4 reset
+    # 2 Hz: speed 3.6e-5, efficiency 1.1e-4 of its 0.16 %, within 1e-4 of the scale 2 %,
+    # the reference 41 s)
+    _compare("forward", N, stopper, freq, flow="relative", settle=3.0, n_cycles=2)
 
 
 def test_a_current_and_the_upper_stop_agree_with_the_reference_on_a_short_run():

@@ -177,10 +177,10 @@ def test_engines_agree_on_the_full_protocol(options):
 
 def test_a_sweep_with_an_uncovered_segmented_fin_takes_the_reference_path():
     """A segmented fin that no fast kernel covers (the chain's driver, :mod:`.flexfin`, has no
-    relative flow) takes the reference path: the default engine says so in the dataset and
+    strip water) takes the reference path: the default engine says so in the dataset and
     the numbers are the reference path's."""
     import labriform as lf
-    opt = ModelOptions(fin_segments=1, flow="relative")
+    opt = ModelOptions(fin_segments=1, fin_added_mass="strip")
     ds = lf.evaluate_points({"freq": [2.0]}, fish=paper_fish("JF1"), options=opt,
                             experiment="anchored")
     assert ds.attrs["engine"] == "reference"

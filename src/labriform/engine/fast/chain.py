@@ -125,6 +125,7 @@ from .jit import FASTMATH, fin_frame, kernel, stroke_servo
 from .layout import (
     AOA_3D,
     AOA_PAPER,
+    B_PX,
     F_FX,
     F_FY,
     F_M,
@@ -134,6 +135,7 @@ from .layout import (
     F_WX,
     F_WY,
     MOMENT_FULL,
+    N_BODY,
     N_CH,
     O_AOA,
     O_MOMENT,
@@ -143,10 +145,12 @@ from .layout import (
     P_KD,
     P_KS,
     P_L1,
+    P_MX,
     P_RHO,
     P_TP,
     P_TR,
 )
+from .step import body_rhs
 
 __all__ = [
     "G_DS",
@@ -158,7 +162,9 @@ __all__ = [
     "G_SEG",
     "N_MAX",
     "SB",
+    "body_surge",
     "chain_forces",
+    "chain_momentum",
     "chain_step",
     "energy",
     "eval_stage",
@@ -361,14 +367,18 @@ def seg_sums1(G, o, nq, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign, out):
 
 
 @kernel(_nrt=False)
-def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water):
+def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water, ub):
     """The right-hand side of eq 1 at ``q_ddot = 0``: ``f = Q - b + f_s`` (water, d'Alembert
     loads of the motion at zero ``q_ddot``, springs and dampers), generalised, into
     ``f[0:N+1]``; the left fin's body-frame channels ``ch[C_*]``.
 
     :func:`mass_matrix` must have been called at the same ``q`` (it leaves the segment
-    geometry in ``wk``). ``cg, sg``: cos, sin of the servo angle; ``gd, gdd``: its rate and acceleration [rad/s, rad/s^2];
-    ``water`` False leaves the water out (free vibration tests).
+    geometry in ``wk``). ``cg, sg``: cos, sin of the servo angle; ``gd, gdd``: its rate and
+    acceleration [rad/s, rad/s^2]; ``water`` False leaves the water out (free vibration
+    tests). ``ub`` [m/s]: the body's surge velocity through the water, added to every blade
+    element's velocity for the water's loads and power (``flow = "relative"`` of the forward
+    run, DESIGN §3 item 12: the body point's velocity; 0 under the anchored flow). The
+    fin's own dynamics stay those of a base fixed in the body (the reference's reading).
     """
     N = int(G[G_N])
     ds = G[G_DS]
@@ -390,6 +400,10 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     dw1 = 0.0
     dw2 = -gdd * sL - gd * Ld * cL
     dw3 = -gdd * cL + gd * Ld * sL
+    # the body's velocity (ub, 0, 0) in the fin frame (m, n, p) of eqs 8-10: (m_x, n_x, p_x) ub
+    Ubm = ub * cg
+    Ubn = ub * sg * cL
+    Ubp = -ub * sg * sL
     # hinge 1 at r_1 = l1 m: V = omega x r_1, A = omega_dot x r_1 + omega x (omega x r_1)
     Vx, Vy, Vz = _cross(w1, w2, w3, l1, 0.0, 0.0)
     ax_, ay_, az_ = _cross(dw1, dw2, dw3, l1, 0.0, 0.0)
@@ -481,17 +495,21 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
             Hy += hy
             Hz += hz
         if water and rho > 0.0:
-            # v = V + u A + c B with A = w_k x m_k, B = w_k x p (module notes)
+            # v = V + u A + c B with A = w_k x m_k, B = w_k x p (module notes); through the
+            # water V + U_b (the body's velocity: uniform, so A and B are the fin's own)
+            Wx = Vx + Ubm
+            Wy = Vy + Ubn
+            Wz = Vz + Ubp
             Avx, Avy, Avz = _cross(ox, oy, oz, C, S, 0.0)
             Bvx = oy
             Bvy = -ox
-            Vn = -S * Vx + C * Vy
-            Vm = C * Vx + S * Vy
+            Vn = -S * Wx + C * Wy
+            Vm = C * Wx + S * Wy
             An = -S * Avx + C * Avy
             Am = C * Avx + S * Avy
-            VV = Vx * Vx + Vy * Vy + Vz * Vz
+            VV = Wx * Wx + Wy * Wy + Wz * Wz
             AA = Avx * Avx + Avy * Avy + Avz * Avz
-            VA2 = 2.0 * (Vx * Avx + Vy * Avy + Vz * Avz)
+            VA2 = 2.0 * (Wx * Avx + Wy * Avy + Wz * Avz)
             if held:
                 seg_sums1(G, o1 + 4 * nq1 * s, nq1, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign,
                           sums)
@@ -499,7 +517,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
                 Bn = -S * Bvx + C * Bvy
                 Bm = C * Bvx + S * Bvy
                 BB = Bvx * Bvx + Bvy * Bvy
-                VB2 = 2.0 * (Vx * Bvx + Vy * Bvy)
+                VB2 = 2.0 * (Wx * Bvx + Wy * Bvy)
                 AB2 = 2.0 * (Avx * Bvx + Avy * Bvy)
                 seg_sums2(G, o2 + 3 * nq2 * s, nq2, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2,
                           VB2, AB2, aoa, ssign, sums)
@@ -512,15 +530,15 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
             Scc = sums[5]
             Bx_ = oy
             By_ = -ox
-            fwx = K0 * (Vx * S1 + Avx * Su_ + Bx_ * Sc_)
-            fwy = K0 * (Vy * S1 + Avy * Su_ + By_ * Sc_)
-            fwz = K0 * (Vz * S1 + Avz * Su_)
+            fwx = K0 * (Wx * S1 + Avx * Su_ + Bx_ * Sc_)
+            fwy = K0 * (Wy * S1 + Avy * Su_ + By_ * Sc_)
+            fwz = K0 * (Wz * S1 + Avz * Su_)
             # moment about the hinge: m_k x (V Su + A Suu + B Suc) + p x (V Sc + A Suc + B Scc)
-            qx = Vx * Su_ + Avx * Suu + Bx_ * Suc
-            qy = Vy * Su_ + Avy * Suu + By_ * Suc
-            qz = Vz * Su_ + Avz * Suu
-            rx = Vx * Sc_ + Avx * Suc + Bx_ * Scc
-            ry = Vy * Sc_ + Avy * Suc + By_ * Scc
+            qx = Wx * Su_ + Avx * Suu + Bx_ * Suc
+            qy = Wy * Su_ + Avy * Suu + By_ * Suc
+            qz = Wz * Su_ + Avz * Suu
+            rx = Wx * Sc_ + Avx * Suc + Bx_ * Scc
+            ry = Wy * Sc_ + Avy * Suc + By_ * Scc
             m1x, m1y, m1z = _cross(C, S, 0.0, qx, qy, qz)
             mwx = K0 * (m1x - ry)
             mwy = K0 * (m1y + rx)
@@ -712,10 +730,62 @@ def new_chain(N):
 
 
 @kernel(_nrt=False)
-def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult):
+def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
+    """The left fin's momentum ``sum_k m_k v_Gk`` along the body's x [kg m/s] (the channel
+    ``C_WX`` of :func:`chain_forces`, by the same recursion without the loads);
+    :func:`mass_matrix` must have left the segment geometry of ``q`` in ``wk``."""
+    N = int(G[G_N])
+    ds = G[G_DS]
+    Lam = q[0]
+    if Lam == 0.0:
+        cL = 1.0
+        sL = 0.0
+    else:
+        cL = math.cos(Lam)
+        sL = math.sin(Lam)
+    w1 = qd[0]
+    w2 = -gd * sL
+    w3 = -gd * cL
+    Vx, Vy, Vz = _cross(w1, w2, w3, prm[P_L1], 0.0, 0.0)
+    Thd = 0.0
+    Px = 0.0
+    Py = 0.0
+    Pz = 0.0
+    for s in range(N):
+        Thd += qd[s + 1]
+        C = wk[s, W_C]
+        S = wk[s, W_S]
+        o = G_SEG + SB * s
+        m = G[o + B_M]
+        Su = G[o + B_SU]
+        u1x, u1y, u1z = _cross(w1, w2, w3 + Thd, Su * C, Su * S, G[o + B_SC])
+        Px += m * Vx + u1x
+        Py += m * Vy + u1y
+        Pz += m * Vz + u1z
+        vx_, vy_, vz_ = _cross(w1, w2, w3 + Thd, ds * C, ds * S, 0.0)
+        Vx += vx_
+        Vy += vy_
+        Vz += vz_
+    mx_, _my, nx_, _ny, _nz, px_, _py, _pz = fin_frame(cg, sg, cL, sL)
+    return Px * mx_ + Py * nx_ + Pz * px_
+
+
+@kernel(_nrt=False)
+def body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb):
+    """The body's surge velocity through the water [m/s] that the fins see: ``(P_x - w_x) /
+    m_x`` (the momentum form of :func:`.step.body_rhs`, ``w_x`` both fins' momenta, ``mult``
+    times the left one's) where ``coupled`` (``flow = "relative"``), else 0."""
+    if not coupled:
+        return 0.0
+    return (pxb - mult * chain_momentum(G, prm, cg, sg, gd, q, qd, wk)) / prm[P_MX]
+
+
+@kernel(_nrt=False)
+def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, pxb):
     """Everything at one stage: the accelerations ``qdd`` (in ``ws``) and the body forcing
     channels ``F[r, :]`` (:mod:`.layout`; ``mult = 2``: the mirrored pair, one fin counted
-    twice)."""
+    twice). ``coupled``: the fins see the body's surge, from its momentum ``pxb`` [kg m/s] at
+    this stage (:func:`body_surge`)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
@@ -723,7 +793,9 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult):
     sg = math.sin(g)
     mass_matrix(G, prm[P_L1], qs, Mm, wk, eg)
     ssign = -1.0 if stroke == 0 else 1.0
-    chain_forces(G, prm, opts[O_AOA], ssign, cg, sg, gd, gdd, qs, qds, f, ch, wk, sums, True)
+    ub = body_surge(G, prm, cg, sg, gd, qs, qds, wk, mult, coupled, pxb)
+    chain_forces(G, prm, opts[O_AOA], ssign, cg, sg, gd, gdd, qs, qds, f, ch, wk, sums, True,
+                 ub)
     off = 0 if free else 1
     solve_active(Mm, f, off, N + 1 - off, qdd, Lw)
     cp = prm[P_CP]
@@ -747,11 +819,18 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult):
 
 @kernel(_nrt=False)
 def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
-               Fst, mult, ws):
+               Fst, mult, ws, bd):
     """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
     coordinates of the active block (module notes); writes ``q1, qd1`` and the stage forcing
     ``Fst[4, N_CH]``. ``free``: Lambda is a coordinate; else it is held at ``q[0]`` (a stop's
-    angle)."""
+    angle).
+
+    ``bd`` (7, N_BODY): the body marched with the chain (``flow = "relative"``; no rows: not
+    coupled): ``bd[0]`` its state at ``tau``, ``bd[1]`` written at ``tau + h``, ``bd[2:6]``
+    its stage derivatives, ``bd[6]`` the stage state. Its classical RK4 takes the chain's
+    stage times (``tau``, two at ``tau + h/2``, ``tau + h``) and forcing, as the rigid
+    engine's coupled march does (:func:`.step.step`)."""
+    coupled = bd.shape[0] > 0
     _Mm, _f, qdd, _Lw, _wk, _eg, _sums, _ch, X, Nst, qs, qds, _rhs, _dx = ws
     N = int(G[G_N])
     off = 0 if free else 1
@@ -802,7 +881,15 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
             qs[off + j] = s0
             qds[off + j] = s1
         ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
-        eval_stage(G, prm, opts, stroke, ts, free, qs, qds, ws, Fst, st, mult)
+        pxb = 0.0
+        if coupled:
+            fb = 0.0 if st == 0 else (h if st == 3 else 0.5 * h)
+            for k in range(N_BODY):
+                bd[6, k] = bd[0, k] + (fb * bd[1 + st, k] if st > 0 else 0.0)
+            pxb = bd[6, B_PX]
+        eval_stage(G, prm, opts, stroke, ts, free, qs, qds, ws, Fst, st, mult, coupled, pxb)
+        if coupled:
+            body_rhs(bd[6], Fst, st, prm, bd[2:6], st)
         for i in range(n):
             s0 = 0.0
             for j in range(n):
@@ -817,6 +904,10 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
                  + h * (c[C_B1 + 0] * n1_ + 2.0 * c[C_B23 + 0] * n23 + c[C_B4 + 0] * n4))
         vs[i] = (c[C_E + 2] * x0[i] + c[C_E + 3] * v0[i]
                  + h * (c[C_B1 + 1] * n1_ + 2.0 * c[C_B23 + 1] * n23 + c[C_B4 + 1] * n4))
+    if coupled:
+        for k in range(N_BODY):
+            bd[1, k] = bd[0, k] + h / 6.0 * (bd[2, k] + 2.0 * bd[3, k] + 2.0 * bd[4, k]
+                                             + bd[5, k])
     q1[0] = q[0]
     qd1[0] = 0.0
     for j in range(n):

@@ -29,13 +29,22 @@ Outputs: the rigid engine's raw row (:data:`.layout.OUT_NAMES`) plus ``max_tip_d
 fin's tip along the fin normal n, ``|sum_k ds sin Theta_k|``, over the window (the Hermite
 cubic of each step, as the feathering angle's maximum).
 
+Under ``flow = "relative"`` (the forward run in still water: the mirrored pair) the fins see
+the body's surge, so no orbit of the fin alone exists: chain and body are marched together,
+stage by stage (:func:`relative_march`; the body's RK4 at the chain's ETDRK4 stage times, the
+body's velocity through the water added to every blade element, :func:`.chain.body_surge`),
+through the whole protocol. The anchored experiment under the relative flow is the anchored
+flow's (a held body in still water: the fins see nothing more).
+
 Coverage (:func:`supports`): fin_segments >= 1 under the anchored flow, rigid and feathering
 joints with or without an upper feathering limit (``max_feathering``: impacts on it and rests
 at it, as on the stopper), both stoppers, every planform, forward / turn / anchored,
 ``fin_added_mass = "none"``, still water or an ambient current (the anchored flow's fins do not
 see it; the body is then marched over every cycle's table, as it is for the crossflow lift in a
-turn: the body's shortcuts assume still water and the paper's lift). Not covered: the relative
-flow, ``fin_added_mass = "strip"`` (the chain with the strip's water is not written yet).
+turn: the body's shortcuts assume still water and the paper's lift); the relative flow in the
+forward and anchored experiments in still water. Not covered: the relative flow in a turn or a
+current (the two fins' flows differ: a chain per fin), ``fin_added_mass = "strip"`` (the chain
+with the strip's water is not written yet).
 
 Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
 :func:`step_settings` per stroke (events split it), chosen by the refinement study of
@@ -80,6 +89,8 @@ from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
 from ...params import Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .chain import (
+    body_surge,
+    chain_momentum,
     B_CR,
     B_D,
     B_JCC,
@@ -114,6 +125,7 @@ from .jit import held, kernel, stroke_servo
 from .layout import (
     EXP_ANCHORED,
     EXP_TURN,
+    FLOW_RELATIVE,
     F_PW,
     F_TH,
     F_WH,
@@ -125,6 +137,7 @@ from .layout import (
     N_TAB,
     N_TAB_CH,
     O_EXPERIMENT,
+    O_FLOW,
     O_METHOD,
     O_NCYCLES,
     O_STOPPER,
@@ -324,8 +337,11 @@ def _unsupported(fish: Fish, options: ModelOptions, experiment: str) -> str | No
         return "fin_segments = 0 (the rigid fin: the rigid engine's)"
     if options.fin_segments > N_MAX:
         return f"fin_segments = {options.fin_segments} (at most {N_MAX})"
-    if options.flow != "anchored":
-        return "flow = 'relative' with a segmented fin"
+    if options.flow != "anchored" and (
+            experiment == "turn"
+            or (fish.fluid.current_x != 0.0 or fish.fluid.current_y != 0.0)):
+        return ("flow = 'relative' with a segmented fin in a turn or a current (the fins' "
+                "flows differ: the chain marched for each fin is not written yet)")
     if options.fin_added_mass != "none":
         return "fin_added_mass = 'strip' with a segmented fin"
     if experiment not in ("forward", "turn", "anchored"):
@@ -348,6 +364,12 @@ def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: 
                 valid: np.ndarray) -> np.ndarray:
     """Chain rows ``(n, row_size)`` of the designs (invalid designs get the base fin's)."""
     named = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in cols.items()}
+    if options.flow != "anchored":
+        for k in ("current_x", "current_y"):
+            if k in named and np.any(named[k][valid] != 0.0):
+                raise ParameterError(f"design parameter {k!r} with flow = 'relative' is not "
+                                     "supported by the fast engine with fin_segments >= 1: "
+                                     "use engine='reference'")
     geo = [k for k in _GEOMETRY if k in named]
     base = chain_row(fish.fin, fish.fluid.rho, options)
     rows = np.tile(base, (n, 1))
@@ -418,23 +440,27 @@ def window_start(G, q, qd, mode, acc, track):
 
 
 @kernel(_nrt=False)
-def held_moment(G, prm, opts, stroke, t, q, qd, ws):
+def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, coupled, pxb):
     """Net moment on Lambda of the chain held on a stop (``q[0]`` its angle, ``qd[0] = 0``)
     [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
-    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop)."""
+    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop).
+    ``coupled``: the fins see the body's surge (momentum ``pxb``, :func:`.chain.body_surge`)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
     mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
-    chain_forces(G, prm, opts[K.O_AOA], -1.0 if stroke == POWER else 1.0, math.cos(g),
-                 math.sin(g), gd, gdd, q, qd, f, ch, wk, sums, True)
+    cg = math.cos(g)
+    sg = math.sin(g)
+    ub = body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb)
+    chain_forces(G, prm, opts[K.O_AOA], -1.0 if stroke == POWER else 1.0, cg, sg, gd, gdd, q,
+                 qd, f, ch, wk, sums, True, ub)
     solve_active(Mm, f, 1, N, qdd, Lw)
     return stop_reaction(Mm, f, qdd, N + 1)
 
 
 @kernel
 def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, qd, mode, acc,
-                  track, tab, ntab, mult, ws, q1, qd1, Fst):
+                  track, tab, ntab, mult, ws, q1, qd1, Fst, bd):
     """Advance one regular step ``[tau0, tau0 + H]`` of a stroke with every event inside
     (impact on the stopper, lift-off), as :func:`.step.advance` does for the rigid fin.
 
@@ -443,7 +469,10 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
     power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
     impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
     are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
+    ``bd``: the body marched with the chain (:func:`.chain.chain_step`; no rows: not coupled),
+    its state ``bd[0]`` advanced with the chain's.
     """
+    coupled = bd.shape[0] > 0
     PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF = sysd
     Mm = ws[0]
     rhs = ws[12]
@@ -461,7 +490,8 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
         tau = tau0 + done
         last = it > MAX_EVENTS
         if (flex and mode[0] != FREE and not forced
-                and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws))):
+                and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult,
+                                                  coupled, bd[0, K.B_PX] if coupled else 0.0))):
             mode[0] = FREE
         free = mode[0] == FREE
         if free:
@@ -473,7 +503,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
         else:
             cf = modal_coefficients(mu, cd, h, n)
         chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1, qd1,
-                   Fst, mult, ws)
+                   Fst, mult, ws, bd)
         kind = 0
         th = 2.0
         stop = AT_STOP           # the stop of an impact
@@ -487,11 +517,13 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                     kind = _IMPACT
                     stop = AT_LIMIT
             elif not forced:
-                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws)
+                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, coupled,
+                                 bd[1, K.B_PX] if coupled else 0.0)
                 if not held(mode[0], m1):
                     # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
                     # on the upper stop) in the step: linear between the step's ends
-                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws)
+                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, coupled,
+                                     bd[0, K.B_PX] if coupled else 0.0)
                     thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
                     towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
                     th = (thr - m0) / (m1 - m0) if towards else 1.0
@@ -503,7 +535,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             h = th * h
             cf = modal_coefficients(mu, cd, h, n)
             chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1,
-                       qd1, Fst, mult, ws)
+                       qd1, Fst, mult, ws, bd)
             if free and q1[0] < 0.0:
                 q1[0] = 0.0          # the located crossing, to round-off
             elif free and q1[0] > prm[P_LMAX]:
@@ -533,6 +565,9 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             for j in range(N + 1):
                 q[j] = q1[j]
                 qd[j] = qd1[j]
+            if coupled:
+                for k in range(K.N_BODY):
+                    bd[0, k] = bd[1, k]
             done += h
         if kind == _IMPACT:
             # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes:
@@ -541,7 +576,8 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
             acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
             if ((forced and stop == AT_STOP)
-                    or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws))):
+                    or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws, mult,
+                                              coupled, bd[0, K.B_PX] if coupled else 0.0))):
                 mode[0] = stop
             else:
                 mode[0] = FREE
@@ -566,7 +602,7 @@ def reset_chain(G, prm, q, qd, mode, acc, ws):
 
 @kernel
 def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab, mult,
-                  ws, q1, qd1, Fst):
+                  ws, q1, qd1, Fst, bd):
     """Segment ``seg`` (:func:`.step.segment`) of a cycle, the reset at a power stroke's start
     included. ``coefs = (held power, held recovery, free power, free recovery)``."""
     flex = prm[P_FLEX] != 0.0
@@ -580,7 +616,7 @@ def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, 
     cF = coefs[2] if stroke == POWER else coefs[3]
     for j in range(nst):
         chain_advance(G, prm, opts, stroke, forced, tau0 + j * H, H, sysd, cH, cF, q, qd,
-                      mode, acc, track, tab, ntab, mult, ws, q1, qd1, Fst)
+                      mode, acc, track, tab, ntab, mult, ws, q1, qd1, Fst, bd)
 
 
 @kernel
@@ -635,6 +671,7 @@ def run_design(prm, G, opts, out):
     Nw = opts[O_NCYCLES]
     notab = np.zeros((0, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)
+    nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
     if exp == EXP_ANCHORED:
         # the reference protocol: Nw cycles from rest, the last one from its recovery start
         for c in range(Nw + 1):
@@ -644,7 +681,7 @@ def run_design(prm, G, opts, out):
                 if c == Nw - 1 and seg == 1:
                     a0, a1 = window_start(G, q, qd, mode, acc, track)
                 chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab,
-                              ntab, 2.0, ws, q1, qd1, Fst)
+                              ntab, 2.0, ws, q1, qd1, Fst, nobody)
         out[R_LMAX] = track[0]
         out[R_THRUST] = (acc[1] - a1) / T0
         out[R_WORK] = acc[0] - a0
@@ -653,6 +690,13 @@ def run_design(prm, G, opts, out):
         return
     turn = exp == EXP_TURN
     mult = 1.0 if turn else 2.0
+    if opts[O_FLOW] == FLOW_RELATIVE:
+        # the relative flow (forward, still water: the mirrored pair; .supports): the fins see
+        # the body's surge, so the body is marched with the chain, stage by stage, through the
+        # whole protocol (no orbit of the fin alone exists)
+        relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track,
+                       out)
+        return
     # an ambient current (it breaks the straight line's symmetry and drives the body's drift)
     # or the crossflow lift in a turn: the fins still do not see the body (anchored flow), but
     # the body's shortcuts assume still water and the paper's lift, so the planar body is
@@ -692,7 +736,7 @@ def run_design(prm, G, opts, out):
         ntab[0] = 0
         for seg in range(3):
             chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab,
-                          mult, ws, q1, qd1, Fst)
+                          mult, ws, q1, qd1, Fst, nobody)
         ns = ntab[0]
         if ns > cap:
             out[R_PATH] = PATH_INVALID
@@ -777,6 +821,42 @@ def run_design(prm, G, opts, out):
         out[R_DUR] = Nw * T0
     else:
         out[R_SPEED] = Xs / (Nw * T0)
+    out[R_PATH] = PATH_MARCH
+
+
+@kernel
+def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out):
+    """The forward run under ``flow = "relative"``: chain and body (momentum form, eqs 23-31)
+    marched together from rest (:func:`.chain.chain_step`'s ``bd``) over the protocol's
+    ``K + N`` cycles, the metrics over the last ``N`` as the rigid engine's march
+    (:func:`.march.march`, :func:`.march.body_window`)."""
+    T0 = prm[P_T0]
+    Nw = opts[O_NCYCLES]
+    Kc = int(prm[P_K])
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    bd = np.zeros((7, K.N_BODY))
+    # at rest (V = 0) with the fins moving at mid power stroke: P = the fins' momenta
+    # (.step.start_momenta), at t = 0, i.e. tau = T_p / 2 of the power stroke
+    Mm, _f, _qdd, _Lw, wk, eg = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
+    g, gd, _gdd = stroke_servo(POWER, 0.5 * prm[P_TP], prm[P_AMP], prm[P_TP], prm[P_TR])
+    bd[0, K.B_PX] = 2.0 * chain_momentum(G, prm, math.cos(g), math.sin(g), gd, q, qd, wk)
+    Yw0 = np.zeros(K.N_BODY)
+    a0 = 0.0
+    a1 = 0.0
+    for c in range(Kc + Nw):
+        if c == Kc:
+            Yw0[:] = bd[0]
+            a0, a1 = window_start(G, q, qd, mode, acc, track)
+        for seg in range(3):
+            chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab, ntab,
+                          2.0, ws, q1, qd1, Fst, bd)
+    out[R_LMAX] = track[0]
+    out[R_TIP] = track[1]
+    out[R_WORK] = (acc[0] - a0) / Nw
+    out[R_THRUST] = (acc[1] - a1) / (Nw * T0)
+    body_window(bd[0], Yw0, Nw * T0, out)
     out[R_PATH] = PATH_MARCH
 
 
