@@ -80,7 +80,8 @@ def run(quick: bool = False) -> dict:
         go()                                     # compile / load the kernels
         t = _median_time(go, repeats)
         r = raw[2]
-        cyc = float(np.nanmean(r[:, K.R_FINCYC])) if exp != "anchored" else float("nan")
+        fc = r[:, K.R_FINCYC]
+        cyc = float(np.nanmean(fc)) if np.isfinite(fc).any() else float("nan")
         short = float(np.mean(r[:, K.R_PATH] != K.PATH_MARCH))
         row = {"N": N, "stopper": stopper, "experiment": exp, "variant": variant,
                "designs_per_s": n / t, "seconds": t, "mean_fin_cycles_to_orbit": cyc,

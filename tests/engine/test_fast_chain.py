@@ -425,17 +425,20 @@ def test_the_crossflow_lift_reading_reaches_the_chains_turn():
     np.testing.assert_allclose(chain, rigid, rtol=5e-6, atol=0.0)
 
 
-def test_a_current_changes_no_turning_period():
-    # Galilean (below): the body's motion through the water is still water's once the start
-    # has died away, so the turn's period (its heading rate) does not move in a current
+def _still_and_moved(exp, current):
+    """One experiment (N = 2, the paper's lift) in still water and in ``current`` (m/s)."""
     base = Fish()
     opt = ModelOptions(fin_segments=2, body_lift="paper")
     freq = np.array([1.5, 2.0, 2.5])
-    still = ff.evaluate_points({"freq": freq}, 3, fish=base, gait=Gait(), options=opt,
-                               experiment="turn")
-    fish = replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=0.003))
-    moved = ff.evaluate_points({"freq": freq}, 3, fish=fish, gait=Gait(), options=opt,
-                               experiment="turn")
+    fish = replace(base, fluid=replace(base.fluid, current_x=current[0], current_y=current[1]))
+    return [ff.evaluate_points({"freq": freq}, 3, fish=f, gait=Gait(), options=opt,
+                               experiment=exp) for f in (base, fish)]
+
+
+def test_a_current_changes_no_turning_period():
+    # Galilean (below): the body's motion through the water is still water's once the start
+    # has died away, so the turn's period (its heading rate) does not move in a current
+    still, moved = _still_and_moved("turn", (0.002, 0.003))
     np.testing.assert_allclose(moved["turning_period_s"], still["turning_period_s"], rtol=1e-8)
     assert not np.allclose(moved["turning_radius_m"], still["turning_radius_m"], rtol=1e-4)
 
@@ -444,13 +447,6 @@ def test_a_current_along_the_heading_adds_to_the_speed_over_ground():
     # Galilean: the fins do not see the water (anchored flow) and the body's momenta are those
     # of its velocity through the water, so a current U along the heading adds U to the speed
     # over ground once the start (at rest over ground, -U through the water) has died away
-    base = Fish()
-    opt = ModelOptions(fin_segments=2, body_lift="paper")
-    freq = np.array([1.5, 2.0, 2.5])
-    still = ff.evaluate_points({"freq": freq}, 3, fish=base, gait=Gait(), options=opt,
-                               experiment="forward")
-    fish = replace(base, fluid=replace(base.fluid, current_x=0.003))
-    moved = ff.evaluate_points({"freq": freq}, 3, fish=fish, gait=Gait(), options=opt,
-                               experiment="forward")
+    still, moved = _still_and_moved("forward", (0.003, 0.0))
     np.testing.assert_allclose(moved["speed_m_s"] - still["speed_m_s"], 0.003, atol=1e-8)
     assert (moved["max_feathering_deg"] == still["max_feathering_deg"]).all()

@@ -165,6 +165,7 @@ __all__ = [
     "body_surge",
     "chain_forces",
     "chain_momentum",
+    "fin_rotation",
     "chain_step",
     "energy",
     "eval_stage",
@@ -367,6 +368,21 @@ def seg_sums1(G, o, nq, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign, out):
 
 
 @kernel(_nrt=False)
+def fin_rotation(q, qd, gd):
+    """``(cos Lambda, sin Lambda)`` (exactly ``(1, 0)`` on the stopper) and the fin frame's
+    angular velocity ``omega = gamma_dot k + Lambda_dot m`` in (m, n, p) [rad/s] (module
+    notes)."""
+    Lam = q[0]
+    if Lam == 0.0:
+        cL = 1.0
+        sL = 0.0
+    else:
+        cL = math.cos(Lam)
+        sL = math.sin(Lam)
+    return cL, sL, qd[0], -gd * sL, -gd * cL
+
+
+@kernel(_nrt=False)
 def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water, ub):
     """The right-hand side of eq 1 at ``q_ddot = 0``: ``f = Q - b + f_s`` (water, d'Alembert
     loads of the motion at zero ``q_ddot``, springs and dampers), generalised, into
@@ -388,15 +404,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     qt = G[G_QTEST]
     Lam = q[0]
     Ld = qd[0]
-    if Lam == 0.0:
-        cL = 1.0
-        sL = 0.0
-    else:
-        cL = math.cos(Lam)
-        sL = math.sin(Lam)
-    w1 = Ld
-    w2 = -gd * sL
-    w3 = -gd * cL
+    cL, sL, w1, w2, w3 = fin_rotation(q, qd, gd)
     dw1 = 0.0
     dw2 = -gdd * sL - gd * Ld * cL
     dw3 = -gdd * cL + gd * Ld * sL
@@ -736,16 +744,7 @@ def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
     :func:`mass_matrix` must have left the segment geometry of ``q`` in ``wk``."""
     N = int(G[G_N])
     ds = G[G_DS]
-    Lam = q[0]
-    if Lam == 0.0:
-        cL = 1.0
-        sL = 0.0
-    else:
-        cL = math.cos(Lam)
-        sL = math.sin(Lam)
-    w1 = qd[0]
-    w2 = -gd * sL
-    w3 = -gd * cL
+    cL, sL, w1, w2, w3 = fin_rotation(q, qd, gd)
     Vx, Vy, Vz = _cross(w1, w2, w3, prm[P_L1], 0.0, 0.0)
     Thd = 0.0
     Px = 0.0
