@@ -343,14 +343,16 @@ def test_the_papers_fin_keeps_the_papers_columns():
 def test_supports_every_rigid_fin_option(experiment):
     """The rigid fin's options are all on the fast engine, in every combination; a segmented
     fin is on it only where its own driver (:mod:`.flexfin`) covers the case -- not with the
-    strip water, nor under the relative flow -- and the rigid fin's design table refuses it."""
+    strip water, nor under the relative flow in a turn -- and the rigid fin's design table
+    refuses it."""
     for opt in (ModelOptions(fin_added_mass="strip"), ModelOptions(fin_inertia="full"),
                 ModelOptions(fin_added_mass="strip", fin_inertia="full", stopper="contact",
                              flow="relative")):
         assert fast.supports(_with_fin(FISH, **PLANFORMS["table"]), opt, experiment)
-    for seg in (ModelOptions(fin_segments=4, fin_added_mass="strip"),
-                ModelOptions(fin_segments=2, flow="relative")):
-        assert not fast.supports(FISH, seg, experiment)
+    assert not fast.supports(FISH, ModelOptions(fin_segments=4, fin_added_mass="strip"),
+                             experiment)
+    relative = ModelOptions(fin_segments=2, flow="relative")
+    assert fast.supports(FISH, relative, experiment) == (experiment != "turn")
     with pytest.raises(ParameterError, match="fin_segments"):
         fast.design_table({}, 1, fish=FISH, gait=Gait(), options=ModelOptions(fin_segments=4),
                           experiment=experiment)
