@@ -63,6 +63,21 @@ class _StderrProgress:
                   flush=True)
 
 
+def _compile_announced(quiet: bool) -> None:
+    """On a fresh install, compile the fast engine's batch kernels before the studies, saying
+    so on stderr with the time (:func:`.simulation._announce_compile`; silent where numba's
+    cache already holds them), the segmented fin's compiling beside them on the other core."""
+    from ..engine.fast import warm
+    from .simulation import _announce_compile
+    if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
+        warm.compile_in_background("chain")
+    stop = (lambda: None) if quiet else _announce_compile()
+    try:
+        warm.ensure_compiled("parallel")
+    finally:
+        stop()
+
+
 def _run_reproduce(args) -> int:
     from ..io import apply_option
     from ..params import ModelOptions
@@ -82,6 +97,8 @@ def _run_reproduce(args) -> int:
     resolution = QUICK if args.quick else FULL
     progress = None if args.quiet else _StderrProgress()
     t0 = time.perf_counter()
+    if args.engine == "fast":
+        _compile_announced(quiet=args.quiet)
     run = run_all(resolution, options=options, engine=args.engine, progress=progress)
     command = " ".join(["labriform reproduce --out", shlex.quote(str(args.out))]
                        + (["--quick"] if args.quick else [])

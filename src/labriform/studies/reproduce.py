@@ -131,7 +131,7 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
         # the segmented fin's kernels compile (~1 min once per install) in a child while the
         # paper's stages run; the fin stage then loads them from numba's cache
         from ..engine.fast import warm
-        if not warm.is_compiled("chain"):
+        if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
             warm.compile_in_background("chain")
     res: dict[str, StudyResult] = {}
     timings: dict[str, float] = {}
