@@ -11,7 +11,6 @@ import pytest
 import xarray as xr
 
 from labriform.params import paper_fish
-from labriform.studies import QUICK
 from labriform.studies import fin as fs
 from labriform.studies.common import StudyResult
 

@@ -368,7 +368,8 @@ def test_swept_limit_and_current_equal_the_fishs_own():
                                    experiment=exp)
         for i in range(2):
             base = Fish()
-            fish = replace(base, joint=replace(base.joint, max_feathering=cols["max_feathering"][i]),
+            joint = replace(base.joint, max_feathering=cols["max_feathering"][i])
+            fish = replace(base, joint=joint,
                            fluid=replace(base.fluid, current_x=cols["current_x"][i],
                                          current_y=cols["current_y"][i]))
             own = ff.evaluate_points({}, 1, fish=fish, gait=Gait(), options=opt, experiment=exp)

@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass, fields
 
-import numpy as np
 import pytest
 
 from labriform import designspace as dsp

@@ -8,8 +8,9 @@ stopper mode, ``q = (Lambda, theta_1..theta_N)`` and ``q_dot`` -- is compared wi
 one. With a flexible fin even the reset stopper does not restart the fin: the reset takes
 Lambda and Lambda_dot only, the bending coordinates keep their momenta. The orbit is accepted,
 as the contact stopper's (:mod:`.orbit`), when the state repeats exactly or to
-:data:`ORBIT_TOL` (:data:`ORBIT_TOL_RESET`) while still contracting, before the metric window: the march from rest
-reaches it, and its period is the fin-beat period. Every cycle marched so far drives the body
+:data:`ORBIT_TOL` (:data:`ORBIT_TOL_RESET` with the reset stopper) while still contracting,
+before the metric window: the march from rest reaches it, and its period is the fin-beat
+period. Every cycle marched so far drives the body
 (the same RK4 over the same stages as the coupled march, :func:`.periodic.replay_1d`,
 :func:`.turning.replay_turn`), and from the orbit on the last cycle is the forcing table of
 every later cycle: the body's own shortcuts (:func:`.periodic.forward_body`,
@@ -693,7 +694,11 @@ def run_design(prm, G, opts, out):
     if opts[O_FLOW] == FLOW_RELATIVE:
         # the relative flow (forward, still water: the mirrored pair; .supports): the fins see
         # the body's surge, so the body is marched with the chain, stage by stage, through the
-        # whole protocol (no orbit of the fin alone exists)
+        # whole protocol (no orbit of the fin alone exists). A turn or a current (the fins'
+        # flows differ) is refused before the kernel; never answered as if mirrored here
+        if turn or prm[P_UX] != 0.0 or prm[P_UY] != 0.0:
+            out[R_PATH] = PATH_INVALID
+            return
         relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track,
                        out)
         return
