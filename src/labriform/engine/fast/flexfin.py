@@ -441,12 +441,15 @@ def window_start(G, q, qd, mode, acc, track):
 
 
 @kernel(_nrt=False)
-def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, coupled, pxb):
+def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, bd, row):
     """Net moment on Lambda of the chain held on a stop (``q[0]`` its angle, ``qd[0] = 0``)
     [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
-    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop).
-    ``coupled``: the fins see the body's surge (momentum ``pxb``, :func:`.chain.body_surge`)."""
+    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop). Where a body
+    is marched with the chain (``bd`` has rows, :func:`chain_advance`) the fins see its surge,
+    from the body state ``bd[row]`` (:func:`.chain.body_surge`)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
+    coupled = bd.shape[0] > 0
+    pxb = bd[row, K.B_PX] if coupled else 0.0
     N = int(G[G_N])
     g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
     mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
@@ -492,7 +495,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
         last = it > MAX_EVENTS
         if (flex and mode[0] != FREE and not forced
                 and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult,
-                                                  coupled, bd[0, K.B_PX] if coupled else 0.0))):
+                                                  bd, 0))):
             mode[0] = FREE
         free = mode[0] == FREE
         if free:
@@ -518,13 +521,11 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                     kind = _IMPACT
                     stop = AT_LIMIT
             elif not forced:
-                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, coupled,
-                                 bd[1, K.B_PX] if coupled else 0.0)
+                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, bd, 1)
                 if not held(mode[0], m1):
                     # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
                     # on the upper stop) in the step: linear between the step's ends
-                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, coupled,
-                                     bd[0, K.B_PX] if coupled else 0.0)
+                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, bd, 0)
                     thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
                     towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
                     th = (thr - m0) / (m1 - m0) if towards else 1.0
@@ -578,7 +579,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
             if ((forced and stop == AT_STOP)
                     or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws, mult,
-                                              coupled, bd[0, K.B_PX] if coupled else 0.0))):
+                                              bd, 0))):
                 mode[0] = stop
             else:
                 mode[0] = FREE
