@@ -266,11 +266,15 @@ ANIMATION = {"E_f": 2.15e8, "fin_segments": 2, "freq": 2.0, "n_cycles": 2, "fram
 def fin_animation() -> tuple[bytes, str]:
     """A GIF of the flexible JF1 fin over one cycle (:data:`ANIMATION`) from the reference
     path's anchored run (the frames from the model's own kinematics,
-    :mod:`labriform.animation`), and its caption."""
+    :mod:`labriform.animation`), and its caption. The run takes the reference path's quick
+    setting (:data:`labriform.engine.reference.QUICK`, LSODA at rtol 1e-5): a picture, whose
+    frames lie within 1.2 um of an rtol-1e-8 run's (measured) on a 50 mm fin, in half the time
+    (2.5 s instead of 5.2 s of the report's 90-s budget)."""
     import tempfile
     from pathlib import Path
 
     from .. import animation
+    from ..engine.reference import QUICK
     from ..params import Gait
     a = ANIMATION
     fish = paper_fish("JF1")
@@ -278,7 +282,7 @@ def fin_animation() -> tuple[bytes, str]:
     gait = Gait.from_deg(a["freq"], AMPLITUDE_DEG, 1.0)
     opts = ModelOptions(fin_segments=a["fin_segments"])
     frames = animation.anchored_frames(fish, gait, opts, a["frames"], fins="left",
-                                       n_cycles=a["n_cycles"])
+                                       n_cycles=a["n_cycles"], **QUICK)
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "fin.gif"
         animation.write_animation(frames, path, fps=8.0, dpi=70.0)
