@@ -10,7 +10,8 @@ the paper's fish, anchored flow) for N = 1, 2, 4, 8 segments with the reset stop
 forward experiment (the goal of issue 10: at least 2,000 designs/s on 2 cores for N = 4), the
 contact stopper, the anchored and the turning experiments, the upper feathering stop and an
 ambient current (the body marched over every cycle's table), ``flow = "relative"`` (fin and
-body marched together through the protocol), and the default rigid map
+body marched together through the protocol), the strip water (``fin_added_mass = "strip"``,
+forward and turn), and the default rigid map
 (``engine.fast``) on the same designs in the same run; the mean number of fin cycles marched
 to the orbit, and the share of designs whose body ran the periodic shortcut.
 """
@@ -57,7 +58,7 @@ def run(quick: bool = False) -> dict:
     print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
     # the fish of a case: the paper's, with the upper feathering stop at 0.3 rad (17 deg, below
     # the free fin's 18-34 deg on this map), or in a current across the heading
-    fishes = {"": fish, "relative": fish,
+    fishes = {"": fish, "relative": fish, "strip": fish,
               "stop 0.3 rad": replace(fish, joint=replace(fish.joint, max_feathering=0.3)),
               "current": replace(fish, fluid=replace(fish.fluid, current_x=0.002,
                                                      current_y=-0.004))}
@@ -66,10 +67,12 @@ def run(quick: bool = False) -> dict:
         + [(4, "contact", "forward", ""), (4, "reset", "anchored", ""),
            (4, "reset", "turn", ""), (4, "reset", "forward", "stop 0.3 rad"),
            (4, "reset", "forward", "current"), (4, "reset", "turn", "current"),
-           (4, "reset", "forward", "relative")])
+           (4, "reset", "forward", "relative"), (4, "reset", "forward", "strip"),
+           (4, "reset", "turn", "strip")])
     for N, stopper, exp, variant in cases:
         opt = ModelOptions(fin_segments=N, stopper=stopper,
-                           flow="relative" if variant == "relative" else "anchored")
+                           flow="relative" if variant == "relative" else "anchored",
+                           fin_added_mass="strip" if variant == "strip" else "none")
         raw: list = []
 
         def go(raw=raw, opt=opt, exp=exp, f=fishes[variant]):

@@ -1,10 +1,10 @@
 """The fast engine's segmented flexible fin (DESIGN §7 item 4; engine/fast/chain.py, flexfin.py).
 
-Physics by invariants and limits: free vibration without water conserves the chain's energy to
-the integrator's order; the static cantilever (a test-only uniform load applied to the chain)
+Physics by invariants and limits: free vibration without water (with or without the strip
+water's inertia) conserves the chain's energy to the integrator's order; the static cantilever (a test-only uniform load applied to the chain)
 reproduces Euler-Bernoulli's q L^4 / 8 E I within 1 % at N = 16 and converges as 1/N^2; the
-equations of motion against a second derivation (the Lagrangian differentiated numerically);
-the time-step refinement of the default settings; a stiff fin tends to the rigid plate under
+equations of motion against a second derivation (the Lagrangian differentiated numerically;
+the strip water's terms against its kinetic energy differentiated numerically); the time-step refinement of the default settings; a stiff fin tends to the rigid plate under
 the full inertia at the rate 1/E_f; the stopper's impulse removes energy >= 0 and keeps the
 bending momenta; results are bitwise the same whatever the batch.
 """
@@ -34,9 +34,11 @@ from labriform.params import (
 )
 
 
-def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test: float = 0.0):
-    """(G, prm, opts) of one design: the chain row and the rigid engine's parameter row."""
-    opt = ModelOptions(fin_segments=N)
+def _rows(fish: Fish, N: int, *, water: bool = True, servo: bool = True, q_test: float = 0.0,
+          added_mass: str = "none"):
+    """(G, prm, opts) of one design: the chain row and the rigid engine's parameter row
+    (``water`` False: no blade-element loads; the strip water, ``added_mass``, stays)."""
+    opt = ModelOptions(fin_segments=N, fin_added_mass=added_mass)
     # the rigid engine's row (body, joint, gait) is built for the rigid fin, as flexfin does
     P, opts = design_table({}, 1, fish=fish, gait=Gait(), options=ModelOptions(),
                            experiment="anchored", steps=ff.STEP_SETTINGS)
@@ -68,13 +70,18 @@ def _free_run(G, prm, opts, q, qd, h, nsteps, Phi, Psi, mu, cd, coef):
     return worst / E0
 
 
-def test_free_vibration_conserves_energy_to_fourth_order():
-    # no water, servo at rest, no dampers: T + V is conserved; ETDRK4's error ~ h^4
+@pytest.mark.parametrize("added_mass", ["none", "strip"])
+def test_free_vibration_conserves_energy_to_fourth_order(added_mass):
+    # no blade-element loads, servo at rest, no dampers: T + V is conserved; ETDRK4's error ~
+    # h^4. With the strip water (potential flow: conservative) T holds the water's kinetic
+    # energy in the mass matrix, and only the Kirchhoff loads consistent with it (the
+    # velocity terms of chain_forces) conserve it
     fish = Fish()
     fish = replace(fish, fin=replace(fish.fin, kappa_f=0.0),
                    joint=FeatheringJoint(K_S=1.31e-4, K_D=0.0))
     N = 4
-    G, prm, opts = _rows(fish, N, water=False, servo=False)
+    G, prm, opts = _rows(fish, N, water=False, servo=False, added_mass=added_mass)
+    assert (G[ch.G_STRIP] != 0.0) == (added_mass == "strip")
     _, sysd, _ = ff.chain_setup(G, prm)
     Phi, Psi, mu, cd = sysd[4:]
     errs = []
@@ -194,6 +201,106 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
     # ... and the residual is not small by accident: 1 % off in q_ddot is seen
     res2, _ = _dalembert_residual(G, prm, q, qd, 1.01 * qdd, gam, gd, gdd)
     assert np.max(np.abs(res2)) > 1e-3 * scale
+
+
+def _strip_lagrange(N, rho, C, S, l1, q, qd, qdd, gam, gd, gdd):
+    """Lagrange's terms ``d/dt dT/dqdot - dT/dq`` of the strip water's kinetic energy (DESIGN
+    §7 item 2: ``T = sum 1/2 mu2 w^2 + 1/2 mu4 varpi^2``, ``w`` the mid-chord's normal
+    velocity, ``varpi = -(dp/dt) . n_k``) of a rectangular chain, from the positions alone:
+    velocities by the complex step of the body-frame positions (exact), ``dT/dq`` by central
+    differences, ``d/dt`` by central differences along ``q + qd t + qdd t^2/2`` with
+    Richardson's extrapolation. Independent of the kernel's Kirchhoff form."""
+    ds = S / N
+    xu, wu = np.polynomial.legendre.leggauss(4)
+    u = 0.5 * ds * (xu + 1.0)
+    mu2 = rho * np.pi * C * C / 4.0 * 0.5 * ds * wu
+    mu4 = rho * np.pi * C ** 4 / 128.0 * 0.5 * ds * wu
+
+    def geometry(x):
+        # x = (Lambda, theta_1..theta_N, gamma), real or complex: mid-chord points, the
+        # segments' normals, the chord direction p (eqs 8-10 and the bending angles)
+        cg, sg, cL, sL = np.cos(x[-1]), np.sin(x[-1]), np.cos(x[0]), np.sin(x[0])
+        m = np.array([cg, sg, 0.0 * cg])
+        n = np.array([sg * cL, -cg * cL, -sL])
+        p = np.array([-sg * sL, cg * sL, -cL])
+        th = np.cumsum(x[1:N + 1])
+        hinge, mids, nrm = l1 * m, [], []
+        for k in range(N):
+            mk = np.cos(th[k]) * m + np.sin(th[k]) * n
+            mids.append(hinge + u[:, None] * mk + 0.5 * C * p)
+            nrm.append(np.broadcast_to(-np.sin(th[k]) * m + np.cos(th[k]) * n, (u.size, 3)))
+            hinge = hinge + ds * mk
+        return np.concatenate(mids), np.concatenate(nrm), p
+
+    def parts(qq, qqd, g, gdot):
+        x = np.concatenate([qq, [g]])
+        xd = np.concatenate([qqd, [gdot]])
+        r0, nk, _p = geometry(x)
+        Jr, Jp = [], []
+        for j in range(x.size):
+            e = np.zeros(x.size, dtype=complex)
+            e[j] = 1e-30j
+            rj, _, pj = geometry(x + e)
+            Jr.append(rj.imag / 1e-30)
+            Jp.append(pj.imag / 1e-30)
+        nk = nk.real
+        gw = np.stack([np.sum(nk * Jr[j], axis=1) for j in range(x.size)])   # dw/dxdot
+        gp = np.stack([-np.sum(nk * Jp[j][None, :], axis=1) for j in range(x.size)])
+        w = xd @ gw
+        vp = xd @ gp
+        T = 0.5 * np.sum(np.tile(mu2, N) * w * w + np.tile(mu4, N) * vp * vp)
+        dT = gw @ (np.tile(mu2, N) * w) + gp @ (np.tile(mu4, N) * vp)
+        return T, dT[:N + 1]
+
+    def momenta_at(t):
+        return parts(q + qd * t + 0.5 * qdd * t * t, qd + qdd * t,
+                     gam + gd * t + 0.5 * gdd * t * t, gd + gdd * t)[1]
+
+    def rate(dt):
+        return (momenta_at(dt) - momenta_at(-dt)) / (2.0 * dt)
+
+    ddt = (4.0 * rate(5e-5) - rate(1e-4)) / 3.0
+    dq = np.zeros(N + 1)
+    for j in range(N + 1):
+        e = np.zeros(N + 1)
+        e[j] = 1e-5
+        dq[j] = (parts(q + e, qd, gam, gd)[0] - parts(q - e, qd, gam, gd)[0]) / 2e-5
+    return ddt - dq
+
+
+@pytest.mark.parametrize("N", [1, 3])
+def test_strip_water_loads_are_the_lagrange_terms_of_its_kinetic_energy(N):
+    # the kernel's strip water (engine/fast/chain.py: the mass matrix's water block and
+    # Kirchhoff's -dP/dt, -(dH/dt + v x P) per strip) against the Lagrangian of T_strip
+    # differentiated numerically, with the servo turning (gamma_dot, gamma_ddot) and the chain
+    # feathered and bent: the same solid with and without the water, so the difference of the
+    # kernel's equations is the water's alone
+    fish = Fish()
+    Gs, prm, _opts = _rows(fish, N, water=False, added_mass="strip")
+    Gn = Gs.copy()
+    Gn[ch.G_STRIP] = 0.0
+    rng = np.random.default_rng(10 + N)
+    q = np.concatenate([[0.4], rng.normal(0.0, 0.15, N)])
+    qd = np.concatenate([[3.0], rng.normal(0.0, 4.0, N)])
+    gam, gd, gdd = 1.2, 5.0, -40.0
+    fin = fish.fin
+    # q_ddot = 0 isolates the velocity terms (Coriolis, centrifugal, Munk, the servo's);
+    # then the mass matrix's water block joins (~20x larger here)
+    for qdd in (np.zeros(N + 1), np.concatenate([[-200.0], rng.normal(0.0, 300.0, N)])):
+        E = []
+        for G in (Gs, Gn):
+            ws = ch.new_chain(N)
+            Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
+            ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
+            ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f,
+                            chn, wk, sums, False, 0.0)
+            E.append(Mm @ qdd - f)
+        kernel = E[0] - E[1]
+        lag = _strip_lagrange(N, fish.fluid.rho, fin.C, fin.S, prm[K.P_L1], q, qd, qdd, gam,
+                              gd, gdd)
+        scale = np.abs(lag).max()
+        assert scale > 1e-5                   # the water's terms are not negligible here
+        assert np.max(np.abs(kernel - lag)) < 1e-6 * scale, (kernel, lag)
 
 
 def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
@@ -342,7 +449,8 @@ def test_supports_and_refusals():
     assert not ff.supports(fish, ModelOptions(fin_segments=0), "forward")
     assert ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "forward")
     assert not ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "turn")
-    assert not ff.supports(fish, ModelOptions(fin_segments=4, fin_added_mass="strip"), "forward")
+    for exp in ("forward", "turn", "anchored"):
+        assert ff.supports(fish, ModelOptions(fin_segments=4, fin_added_mass="strip"), exp)
     with pytest.raises(ParameterError, match="relative"):
         ff.evaluate_points({"freq": np.array([1.0])}, 1, fish=fish, gait=Gait(),
                            options=ModelOptions(fin_segments=4, flow="relative"),

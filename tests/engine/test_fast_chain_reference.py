@@ -31,9 +31,9 @@ TOL = 1e-4
 
 
 def _compare(exp: str, N: int, stopper: str, freq: float, fish: Fish | None = None,
-             flow: str = "anchored", **proto):
+             flow: str = "anchored", options: dict | None = None, **proto):
     fish = fish or Fish()
-    opt = ModelOptions(fin_segments=N, stopper=stopper, flow=flow)
+    opt = ModelOptions(fin_segments=N, stopper=stopper, flow=flow, **(options or {}))
     gait = Gait(frequency=freq)
     ref = ex.run(exp, fish, gait, opt, keep_series=False, **proto).metrics()
     got = ff.evaluate_points({"freq": np.array([freq])}, 1, fish=fish, gait=Gait(),
@@ -91,6 +91,44 @@ def test_a_current_and_the_upper_stop_agree_with_the_reference_on_a_short_run():
     fish = replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=-0.004))
     _compare("forward", 1, "reset", 2.0, fish, settle=3.0, n_cycles=2)
     _compare("turn", 1, "reset", 2.0, fish, settle=3.0, n_cycles=2)
+
+
+STRIP = {"fin_added_mass": "strip"}
+
+
+def test_the_strip_water_agrees_with_the_reference():
+    # fin_added_mass = "strip" on the chain: Kirchhoff's loads per strip (engine/fast/chain.py)
+    # against the reference's Lagrange terms of T_strip (labriform.fin), N = 1, 2 Hz (measured:
+    # max feathering 9e-9, mean thrust 7e-7; the reference ~5 s)
+    _compare("anchored", 1, "reset", 2.0, options=STRIP)
+
+
+def test_the_full_body_moment_of_a_segmented_fin_agrees_with_the_reference():
+    # body_moment = "full" in a turn: the segments' angular momentum about the servo base,
+    # their spin included, and the strip water's r_mid x P with the moment its folding misses
+    # (measured, short run: radius 3.7e-5 (none) and 2.1e-5 (strip), period 7e-6 and 6e-6;
+    # before the spin was counted the radius was 2.2 % off; the reference ~5 and ~10 s)
+    for am in ("none", "strip"):
+        _compare("turn", 1, "reset", 2.0, options={"body_moment": "full",
+                                                   "fin_added_mass": am},
+                 settle=3.0, n_cycles=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("exp,N,stopper,freq,flow,opts", [
+    ("anchored", 2, "reset", 2.0, "anchored", STRIP),
+    ("anchored", 2, "contact", 2.0, "anchored", STRIP),
+    ("forward", 1, "reset", 2.0, "anchored", STRIP),
+    ("forward", 1, "reset", 2.0, "relative", STRIP),
+    ("turn", 2, "reset", 2.0, "anchored", {"fin_added_mass": "strip", "body_moment": "full"}),
+    ("forward", 4, "reset", 2.0, "anchored", STRIP),
+])
+def test_the_strip_water_agrees_with_the_reference_everywhere(exp, N, stopper, freq, flow,
+                                                              opts):
+    # (measured, short runs: N = 2 anchored 1.5e-7; N = 1 forward: speed 1.0e-5, efficiency
+    # 2.8e-5; relative flow: speed 8.8e-6, efficiency 2.4e-5)
+    proto = {} if exp == "anchored" else {"settle": 3.0, "n_cycles": 2}
+    _compare(exp, N, stopper, freq, flow=flow, options=opts, **proto)
 
 
 @pytest.mark.slow

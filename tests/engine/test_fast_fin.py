@@ -342,15 +342,15 @@ def test_the_papers_fin_keeps_the_papers_columns():
 @pytest.mark.parametrize("experiment", ["forward", "turn", "anchored"])
 def test_supports_every_rigid_fin_option(experiment):
     """The rigid fin's options are all on the fast engine, in every combination; a segmented
-    fin is on it only where its own driver (:mod:`.flexfin`) covers the case -- not with the
-    strip water, nor under the relative flow in a turn -- and the rigid fin's design table
+    fin is on it only where its own driver (:mod:`.flexfin`) covers the case -- with the strip
+    water too, not under the relative flow in a turn -- and the rigid fin's design table
     refuses it."""
     for opt in (ModelOptions(fin_added_mass="strip"), ModelOptions(fin_inertia="full"),
                 ModelOptions(fin_added_mass="strip", fin_inertia="full", stopper="contact",
                              flow="relative")):
         assert fast.supports(_with_fin(FISH, **PLANFORMS["table"]), opt, experiment)
-    assert not fast.supports(FISH, ModelOptions(fin_segments=4, fin_added_mass="strip"),
-                             experiment)
+    assert fast.supports(FISH, ModelOptions(fin_segments=4, fin_added_mass="strip"),
+                         experiment)
     relative = ModelOptions(fin_segments=2, flow="relative")
     assert fast.supports(FISH, relative, experiment) == (experiment != "turn")
     with pytest.raises(ParameterError, match="fin_segments"):
@@ -409,7 +409,10 @@ def test_vectorised_fin_columns_equal_the_physics_layers(shape, options):
             continue
         assert ok[d]
         for c, x in ref.items():
-            assert out[c][d] == pytest.approx(x, rel=1e-13, abs=1e-300), (K.PARAM_NAMES[c], d)
+            # the product of inertia spin_sc is 0 for a rectangle (by symmetry): compared at
+            # the scale of the plate's other second moments
+            floor = (1e-13 * (ref[K.P_JSS] + ref[K.P_JCC]) if c == K.P_JSC else 1e-300)
+            assert out[c][d] == pytest.approx(x, rel=1e-13, abs=floor), (K.PARAM_NAMES[c], d)
 
 
 @pytest.mark.parametrize("stopper", ["reset", "contact"])

@@ -101,6 +101,9 @@ CASES = [
                                                       fin_inertia="full")),
     ("forward", "JF1", "trapezoid", {"freq": 2.0}, BOTH),
     ("forward", "rigid", "trapezoid", {"freq": 1.0, "pr": 3.0}, STRIP),
+    # the full inertia's plate spins about its centre: under body_moment = "full" its angular
+    # momentum about z enters the yaw (loads.plate_spin; without it the radius was 2.4 % off)
+    ("turn", "JF1", "trapezoid", {"freq": 2.0}, _opt(fin_inertia="full", body_moment="full")),
 ]
 
 SLOW_CASES = [
@@ -176,15 +179,16 @@ def test_engines_agree_on_the_full_protocol(options):
 
 
 def test_a_sweep_with_an_uncovered_segmented_fin_takes_the_reference_path():
-    """A segmented fin that no fast kernel covers (the chain's driver, :mod:`.flexfin`, has no
-    strip water) takes the reference path: the default engine says so in the dataset and
-    the numbers are the reference path's."""
+    """A segmented fin that no fast kernel covers (the chain's driver, :mod:`.flexfin`, has
+    no chain per fin for the relative flow in a current) takes the reference path: the
+    default engine says so in the dataset and the numbers are the reference path's."""
     import labriform as lf
-    opt = ModelOptions(fin_segments=1, fin_added_mass="strip")
-    ds = lf.evaluate_points({"freq": [2.0]}, fish=paper_fish("JF1"), options=opt,
-                            experiment="anchored")
+    opt = ModelOptions(fin_segments=1, flow="relative")
+    f = paper_fish("JF1")
+    fish = dataclasses.replace(f, fluid=dataclasses.replace(f.fluid, current_x=0.002))
+    ds = lf.evaluate_points({"freq": [2.0]}, fish=fish, options=opt, experiment="anchored")
     assert ds.attrs["engine"] == "reference"
-    ref = _reference(paper_fish("JF1"), {"freq": 2.0}, opt, "anchored", {})
+    ref = _reference(fish, {"freq": 2.0}, opt, "anchored", {})
     assert float(ds["max_feathering_deg"][0]) == ref["max_feathering_deg"]
 
 

@@ -47,11 +47,13 @@ moments about m, :func:`.loads.axis_moment`, a forcing beside the exponential in
 unchanged linear part) and ``fin_added_mass = "strip"`` (the water's Lagrange terms in the
 feathering equation and its momentum folded into the body's momentum variables,
 :func:`.loads.strip_momentum`, so its jumps at resets and impacts are impulses on the body);
-the fin columns come from :mod:`labriform.planform` (:mod:`.finrow`). The paper's fin takes
+the fin columns come from :mod:`labriform.planform` (:mod:`.finrow`); under ``body_moment =
+"full"`` the full inertia's plate also spins about its centre (:func:`.loads.plate_spin`).
+The paper's fin takes
 exactly the paper's branches (bitwise). The segmented fin (``fin_segments >= 1``, item 4) has its
 own driver, :mod:`.flexfin` (:mod:`.dispatch` routes): the anchored flow with both stoppers, an
-upper feathering stop and an ambient current, and the relative flow in the forward run; with
-strip water, or under the relative flow in a turn or a current, :func:`supports` says no and the
+upper feathering stop, an ambient current and the strip water, and the relative flow in the
+forward run; under the relative flow in a turn or a current :func:`supports` says no and the
 sweep takes the reference path. Agreement with the
 reference path on these options (``tests/engine/test_fast_fin_reference.py``): ~1e-7 .. 1e-5 on
 forward and anchored runs, up to ~2e-4 on turning and contact-stopper runs, within the

@@ -78,6 +78,36 @@ of seven quadrature sums (:func:`seg_sums2`). On the stopper (``Lambda = Lambda_
 ``omega_k x p = 0``: the velocity does not depend on the depth, and the chord integrals are
 done exactly (:func:`seg_sums1`, the same numbers as the 2-D rule to round-off).
 
+*Water of the strips* (``fin_added_mass = "strip"``, DESIGN §7 item 2; the reference's
+Lagrange terms of ``T_strip``, :mod:`labriform.fin`, in Kirchhoff's form). A span strip of
+segment k at local span ``u``, chord ``c``, is a 2-D plate rigid with the segment: its water
+has the momentum ``P = mu2 w n_k`` at the mid-chord point ``r' = u m_k + c/2 p`` and the
+angular momentum ``H = mu4 varpi m_k`` about it (``mu2 = rho pi c^2/4 ds_i``, ``mu4 = rho pi
+c^4/128 ds_i``), with ``w = n_k . v_mid`` and the pitch rate ``varpi = omega_k . m_k``. For a
+kinetic energy quadratic in a rigid body's (v_mid, omega_k) with constant body-frame
+coefficients, Lagrange's terms ``d/dt dT/dqdot_i - dT/dq_i`` are the partial velocities times
+Kirchhoff's ``dP/dt`` and ``dH/dt + v_mid x P`` (DESIGN §7 item 2's water acts on the fin
+with ``-dP/dt`` at mid-chord and the couple ``-(dH/dt + v_mid x P)``, Munk's included): so the
+water enters (1) as one more load and couple per strip. In the segment's basis
+``(m_k, n_k, p)``, with ``omega_k = (varpi, omega_n, Omega)``, ``alpha_k = (alpha_m, ., alpha_p)``
+and the hinge's ``V_k = (V_m, V_n, V_p)``, ``A_k``::
+
+    w = V_n + u Omega - c/2 varpi,
+    w_dot = D0 + u alpha_p - c/2 alpha_m,   D0 = n_k . A_k - Omega V_m + varpi V_p,
+    dP/dt = mu2 (-w Omega, w_dot, w varpi),   dH/dt = mu4 (alpha_m, varpi Omega, -varpi omega_n),
+
+so, per segment, a few moments ``sum mu2 (1, u, c/2, u^2, u c/2, c^2/4)`` and ``sum mu4``
+(:data:`B_A0` .. :data:`B_J4`, exact integrals over the segment) carry every sum. Their
+``q_ddot`` parts add ``sum mu2 g_i g_l + mu4 h_i h_l`` to the mass matrix (``g_i = dw/dqdot_i``:
+``-c/2 cos Theta_k`` for Lambda, ``n_k . e_j + u`` for ``theta_j``, j <= k; ``h_i =
+dvarpi/dqdot_i``: ``cos Theta_k`` for Lambda, 0 for the bending angles); it still depends on
+the bending angles only. The water's momentum ``sum P`` joins the fins' momenta (``C_WX``,
+``C_WY``; so its jumps at resets and impacts are impulses on the body, as the rigid engine's
+:func:`.loads.strip_momentum`), ``sum r_mid x P`` their angular momentum (``C_HZ``), and
+``sum (v_mid x P)_z`` is the moment on the body that this folding misses (``C_MST``; the
+reference's and the rigid engine's reading, :func:`.loads.strip_moment_correction`, the
+arm loaded by ``-dP/dt`` at each mid-chord). Velocities are the fin's relative to the body.
+
 *Stopper* (DESIGN §3 item 6 on Lambda only): held on the stop, ``Lambda = Lambda_dot =
 Lambda_ddot = 0`` and the chain moves in its bending coordinates with the ``theta`` block of
 (1); the stop's reaction is ``r = (M q_ddot + b - Q - f_s)_Lambda``, and the fin stays while
@@ -160,15 +190,16 @@ __all__ = [
     "G_NQ2",
     "G_QTEST",
     "G_SEG",
+    "G_STRIP",
     "N_MAX",
     "SB",
     "body_surge",
     "chain_forces",
     "chain_momentum",
-    "fin_rotation",
     "chain_step",
     "energy",
     "eval_stage",
+    "fin_rotation",
     "mass_matrix",
     "modal_coefficients",
     "modal_system",
@@ -183,14 +214,18 @@ __all__ = [
 # the chain's row: per-design geometry, mass, springs and quadrature (built by .flexfin)
 #: number of segments, segment length [m], inertia on the feathering axis [kg m^2],
 #: quadrature points per segment of the 2-D rule and of the span rule, a test-only uniform
-#: load per unit span along each segment's normal [N/m] (0 in every experiment)
-G_N, G_DS, G_IEX, G_NQ2, G_NQ1, G_QTEST = range(6)
+#: load per unit span along each segment's normal [N/m] (0 in every experiment), 1.0 where
+#: the strip water is on (``fin_added_mass = "strip"``, else 0.0)
+G_N, G_DS, G_IEX, G_NQ2, G_NQ1, G_QTEST, G_STRIP = range(7)
 #: first segment block; each block holds SB floats:
 #: m, Su, Sc, Juu, Juc, Jcc (kg, kg m, kg m, kg m^2 x3), hinge stiffness [N m], damping
-#: [N m s], the chord at the hinge c(s_k) [m]
+#: [N m s], the chord at the hinge c(s_k) [m]; then the strip water's moments over the
+#: segment (module notes, Water of the strips): ``sum mu2 (1, u, c/2, u^2, u c/2, c^2/4)``
+#: [kg, kg m, kg m, kg m^2 x3] and ``sum mu4`` [kg m^2] (zeros without ``strip``)
 G_SEG = 8
-SB = 9
-B_M, B_SU, B_SC, B_JUU, B_JUC, B_JCC, B_K, B_D, B_CR = range(SB)
+SB = 16
+(B_M, B_SU, B_SC, B_JUU, B_JUC, B_JCC, B_K, B_D, B_CR,
+ B_A0, B_AU, B_AC, B_AUU, B_AUC, B_ACC, B_J4) = range(SB)
 #: the most segments the fast engine takes (ParameterError beyond, see .flexfin)
 N_MAX = 64
 
@@ -206,9 +241,10 @@ def row_size(N: int, nq2: int, nq1: int) -> int:
 N_WK = 24
 #: output channels of :func:`chain_forces` (left fin, body frame): water force x, y [N],
 #: water power [W], momentum sum m_k v_Gk x, y [kg m/s], water moment about the servo axis z
-#: [N m], angular momentum of the segment centres about the servo base z [kg m^2/s], tip
-#: deflection along n [m] and its rate [m/s]
-C_FX, C_FY, C_PW, C_WX, C_WY, C_TZ, C_HZ, C_TIP, C_TIPD = range(9)
+#: [N m], angular momentum of the segments about the servo base z [kg m^2/s], tip
+#: deflection along n [m] and its rate [m/s], the strip water's moment on the body that the
+#: momentum form misses (z, [N m]; module notes)
+C_FX, C_FY, C_PW, C_WX, C_WY, C_TZ, C_HZ, C_TIP, C_TIPD, C_MST = range(10)
 N_CC = 10
 
 
@@ -229,6 +265,7 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
         for j in range(n):
             Mm[i, j] = 0.0
     Mm[0, 0] = G[G_IEX]
+    strip = G[G_STRIP] != 0.0
     Th = 0.0
     a = l1
     b = 0.0
@@ -268,6 +305,21 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
         for j in range(s + 1):
             eg[j, 0] = -(b_s - wk[j, W_B])
             eg[j, 1] = a_s - wk[j, W_A]
+        if strip:
+            # the strip water (module notes): sum mu2 g_i g_l + mu4 h_i h_l, g_Lambda =
+            # -c/2 C, g_theta_j = n_k . e_j + u, h_Lambda = C
+            A0 = G[o + B_A0]
+            Au = G[o + B_AU]
+            Ac = G[o + B_AC]
+            Auu = G[o + B_AUU]
+            Auc = G[o + B_AUC]
+            Mm[0, 0] += (G[o + B_ACC] + G[o + B_J4]) * C * C
+            for i in range(s + 1):
+                ni = -S * eg[i, 0] + C * eg[i, 1]
+                Mm[0, i + 1] += -C * (Ac * ni + Auc)
+                for l in range(i, s + 1):
+                    nl = -S * eg[l, 0] + C * eg[l, 1]
+                    Mm[i + 1, l + 1] += A0 * ni * nl + Au * (ni + nl) + Auu
         for i in range(s + 1):
             exi = eg[i, 0]
             eyi = eg[i, 1]
@@ -434,6 +486,9 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     Hy = 0.0
     Hz = 0.0
     tip_d = 0.0
+    Cy = 0.0
+    Cz = 0.0
+    strip = G[G_STRIP] != 0.0
     held = Lam == 0.0 and Ld == 0.0
     o2 = G_SEG + SB * N
     nq2 = int(G[G_NQ2])
@@ -494,14 +549,57 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
         Pz += pmz
         a_s = wk[s, W_A]
         b_s = wk[s, W_B]
-        if m > 0.0:
-            gx_ = a_s + sx / m
-            gy_ = b_s + sy / m
-            gz_ = sz / m
-            hx, hy, hz = _cross(gx_, gy_, gz_, pmx, pmy, pmz)
-            Hx += hx
-            Hy += hy
-            Hz += hz
+        # its angular momentum about the servo base, r_k x m v_G + s x V + I omega_k (the
+        # segment's spin included: the reference's mass points, labriform.fin)
+        hx, hy, hz = _cross(a_s, b_s, 0.0, pmx, pmy, pmz)
+        h2x, h2y, h2z = _cross(sx, sy, sz, Vx, Vy, Vz)
+        Hx += hx + h2x + iox
+        Hy += hy + h2y + ioy
+        Hz += hz + h2z + ioz
+        if strip:
+            # the strip water's load and couple about the hinge (module notes), in the
+            # segment's basis (m_k, n_k, p), then turned into (m, n, p)
+            A0 = G[o + B_A0]
+            Au = G[o + B_AU]
+            Ac = G[o + B_AC]
+            Auu = G[o + B_AUU]
+            Auc = G[o + B_AUC]
+            Acc = G[o + B_ACC]
+            J4 = G[o + B_J4]
+            vw = ox * C + oy * S
+            wn = -ox * S + oy * C
+            am = lx * C + ly * S
+            Vm_ = Vx * C + Vy * S
+            Vn_ = -Vx * S + Vy * C
+            D0 = -Ax * S + Ay * C - oz * Vm_ + vw * Vz
+            Sw = Vn_ * A0 + oz * Au - vw * Ac
+            Swu = Vn_ * Au + oz * Auu - vw * Auc
+            Swc = Vn_ * Ac + oz * Auc - vw * Acc
+            Sd = D0 * A0 + lz * Au - am * Ac
+            Sdu = D0 * Au + lz * Auu - am * Auc
+            Sdc = D0 * Ac + lz * Auc - am * Acc
+            # -dP/dt at the mid-chords, its moment about the hinge and the couple
+            # -(dH/dt + v_mid x P)
+            fm = oz * Sw
+            fn = -Sd
+            Fx += fm * C - fn * S
+            Fy += fm * S + fn * C
+            Fz += -vw * Sw
+            tm = Sdc - J4 * am + Vz * Sw - wn * Swu
+            tn = oz * Swc + vw * Swu - J4 * vw * oz
+            Mx += tm * C - tn * S
+            My += tm * S + tn * C
+            Mz += -Sdu + J4 * vw * wn - Vm_ * Sw - wn * Swc
+            # the water's momentum sum P = Sw n_k, about the servo base r_k x n_k Sw + p Swu
+            # - m_k Swc, and the moment its folding misses, sum v_mid x P
+            Px += -S * Sw
+            Py += C * Sw
+            Hy += -S * Swc
+            Hz += (a_s * C + b_s * S) * Sw + Swu
+            xm = wn * Swu - Vz * Sw
+            xz = Vm_ * Sw + wn * Swc
+            Cy += xm * S
+            Cz += xz
         if water and rho > 0.0:
             # v = V + u A + c B with A = w_k x m_k, B = w_k x p (module notes); through the
             # water V + U_b (the body's velocity: uniform, so A and B are the fin's own)
@@ -625,6 +723,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     ch[C_HZ] = -sL * Hy - cL * Hz
     ch[C_TIP] = wk[N - 1, W_B] + ds * wk[N - 1, W_S]
     ch[C_TIPD] = tip_d
+    ch[C_MST] = -sL * Cy - cL * Cz
 
 
 # ----------------------------------------------------------------------------------------------
@@ -739,11 +838,12 @@ def new_chain(N):
 
 @kernel(_nrt=False)
 def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
-    """The left fin's momentum ``sum_k m_k v_Gk`` along the body's x [kg m/s] (the channel
-    ``C_WX`` of :func:`chain_forces`, by the same recursion without the loads);
-    :func:`mass_matrix` must have left the segment geometry of ``q`` in ``wk``."""
+    """The left fin's momentum ``sum_k m_k v_Gk`` (with its strip water's) along the body's x
+    [kg m/s] (the channel ``C_WX`` of :func:`chain_forces`, by the same recursion without the
+    loads); :func:`mass_matrix` must have left the segment geometry of ``q`` in ``wk``."""
     N = int(G[G_N])
     ds = G[G_DS]
+    strip = G[G_STRIP] != 0.0
     cL, sL, w1, w2, w3 = fin_rotation(q, qd, gd)
     Vx, Vy, Vz = _cross(w1, w2, w3, prm[P_L1], 0.0, 0.0)
     Thd = 0.0
@@ -761,6 +861,12 @@ def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
         Px += m * Vx + u1x
         Py += m * Vy + u1y
         Pz += m * Vz + u1z
+        if strip:
+            # the strip water's sum P = Sw n_k (:func:`chain_forces`)
+            Sw = ((-Vx * S + Vy * C) * G[o + B_A0] + (w3 + Thd) * G[o + B_AU]
+                  - (w1 * C + w2 * S) * G[o + B_AC])
+            Px += -S * Sw
+            Py += C * Sw
         vx_, vy_, vz_ = _cross(w1, w2, w3 + Thd, ds * C, ds * S, 0.0)
         Vx += vx_
         Vy += vy_
@@ -810,6 +916,8 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, 
         F[r, F_WY] = ch[C_WY]
         if opts[O_MOMENT] == MOMENT_FULL:
             F[r, F_M] = ch[C_TZ] - cp * Fx
+            if G[G_STRIP] != 0.0:
+                F[r, F_M] += ch[C_MST]
             F[r, F_WH] = ch[C_HZ] - cp * ch[C_WX]
         else:
             F[r, F_M] = -cp * Fx

@@ -62,10 +62,15 @@ def fin_row_values(fin, rho: float, fin_added_mass: str, fin_inertia: str) -> di
     gam_D = 0.0
     gam_J = 0.0
     if full:
-        # the solid plate's moments about m (.loads.axis_moment notes)
+        # the solid plate's moments about m (.loads.axis_moment notes) and about its centre
+        # (.loads.plate_spin)
         sigma, _ = pf.plate_distribution(fin, rho, fin_added_mass)
         gam_D += sigma * pf.span_integral(fin, lambda s, c: (l1 + s) * c * c / 2.0)
         gam_J += sigma * ig.J3
+        v[K.P_JSS] = sigma * pf.span_integral(fin, lambda s, c: c * (s - s_c) ** 2)
+        v[K.P_JCC] = sigma * pf.span_integral(
+            fin, lambda s, c: c ** 3 / 3.0 - c * c * c_c + c * c_c * c_c)
+        v[K.P_JSC] = sigma * pf.span_integral(fin, lambda s, c: (s - s_c) * (c * c / 2.0 - c * c_c))
     A1 = A2h = E_a = D_a = B4 = 0.0
     if strip:
         # the strip water, m' = rho pi c^2 / 4 per unit span (.loads.strip_momentum notes)
@@ -160,6 +165,11 @@ def fin_rows(fin, cols: Mapping[str, np.ndarray], fin_added_mass: str,
         sigma = m_solid / A
         gam_D = gam_D + sigma * integral(R * c2 / 2.0)
         gam_J = gam_J + sigma * J3
+        ds_ = s - s_c[:, None]
+        cc_ = c_c[:, None]
+        out[K.P_JSS] = sigma * integral(c * ds_ * ds_)
+        out[K.P_JCC] = sigma * integral(c ** 3 / 3.0 - c2 * cc_ + c * cc_ * cc_)
+        out[K.P_JSC] = sigma * integral(ds_ * (c2 / 2.0 - c * cc_))
     A1 = A2h = E_a = D_a = B4 = zero
     if strip:
         q = rho * math.pi / 4.0

@@ -40,12 +40,12 @@ flow's (a held body in still water: the fins see nothing more).
 Coverage (:func:`supports`): fin_segments >= 1 under the anchored flow, rigid and feathering
 joints with or without an upper feathering limit (``max_feathering``: impacts on it and rests
 at it, as on the stopper), both stoppers, every planform, forward / turn / anchored,
-``fin_added_mass = "none"``, still water or an ambient current (the anchored flow's fins do not
+``fin_added_mass`` none or strip (the strip water's Kirchhoff loads, :mod:`.chain` notes),
+still water or an ambient current (the anchored flow's fins do not
 see it; the body is then marched over every cycle's table, as it is for the crossflow lift in a
 turn: the body's shortcuts assume still water and the paper's lift); the relative flow in the
 forward and anchored experiments in still water. Not covered: the relative flow in a turn or a
-current (the two fins' flows differ: a chain per fin), ``fin_added_mass = "strip"`` (the chain
-with the strip's water is not written yet).
+current (the two fins' flows differ: a chain per fin).
 
 Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
 :func:`step_settings` per stroke (events split it), chosen by the refinement study of
@@ -90,10 +90,15 @@ from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
 from ...params import Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .chain import (
-    body_surge,
-    chain_momentum,
+    B_A0,
+    B_AC,
+    B_ACC,
+    B_AU,
+    B_AUC,
+    B_AUU,
     B_CR,
     B_D,
+    B_J4,
     B_JCC,
     B_JUC,
     B_JUU,
@@ -108,9 +113,12 @@ from .chain import (
     G_NQ2,
     G_QTEST,
     G_SEG,
+    G_STRIP,
     N_MAX,
     SB,
+    body_surge,
     chain_forces,
+    chain_momentum,
     chain_step,
     mass_matrix,
     modal_coefficients,
@@ -126,12 +134,12 @@ from .jit import held, kernel, stroke_servo
 from .layout import (
     EXP_ANCHORED,
     EXP_TURN,
-    FLOW_RELATIVE,
     F_PW,
     F_TH,
     F_WH,
     F_WX,
     F_WY,
+    FLOW_RELATIVE,
     METHOD_AUTO,
     METHOD_INTEGRATE,
     N_CH,
@@ -142,9 +150,6 @@ from .layout import (
     O_METHOD,
     O_NCYCLES,
     O_STOPPER,
-    PATH_INVALID,
-    PATH_MARCH,
-    POWER,
     P_AMP,
     P_FLEX,
     P_K,
@@ -163,6 +168,9 @@ from .layout import (
     P_TR,
     P_UX,
     P_UY,
+    PATH_INVALID,
+    PATH_MARCH,
+    POWER,
     R_ARC,
     R_DPSI,
     R_DUR,
@@ -174,8 +182,8 @@ from .layout import (
     R_WORK,
     STOPPER_RESET,
 )
-from .periodic import forward_body, replay_1d, surge_table
 from .march import body_window
+from .periodic import forward_body, replay_1d, surge_table
 from .step import new_work, segment
 from .turning import replay_3d, replay_turn, turn_body
 
@@ -275,6 +283,7 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
     row[G_IEX] = I_ex
     row[G_NQ2] = nq2
     row[G_NQ1] = ns
+    row[G_STRIP] = 1.0 if fin_added_mass == "strip" else 0.0
     xc, wc = np.polynomial.legendre.leggauss(n_chord)
     o2 = G_SEG + SB * N
     o1 = o2 + 3 * nq2 * N
@@ -293,6 +302,17 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
         row[o + B_JCC] = sigma * np.sum(w * c ** 3 / 3.0)
         croot[k] = float(pf.chord(fin, a))
         row[o + B_CR] = croot[k]
+        if fin_added_mass == "strip":
+            # the strip water's moments (.chain notes): mu2 = rho pi c^2/4 ds, mu4 = rho pi
+            # c^4/128 ds per strip
+            m2 = w * rho * math.pi * c * c / 4.0
+            row[o + B_A0] = np.sum(m2)
+            row[o + B_AU] = np.sum(m2 * u)
+            row[o + B_AC] = np.sum(m2 * c / 2.0)
+            row[o + B_AUU] = np.sum(m2 * u * u)
+            row[o + B_AUC] = np.sum(m2 * u * c / 2.0)
+            row[o + B_ACC] = np.sum(m2 * c * c / 4.0)
+            row[o + B_J4] = np.sum(w * rho * math.pi * c ** 4 / 128.0)
         # blade elements: ns span points on the segment x n_chord on [0, c(s)]
         x, wx = np.polynomial.legendre.leggauss(ns)
         if fin.planform == "ellipse":
@@ -343,8 +363,6 @@ def _unsupported(fish: Fish, options: ModelOptions, experiment: str) -> str | No
             or (fish.fluid.current_x != 0.0 or fish.fluid.current_y != 0.0)):
         return ("flow = 'relative' with a segmented fin in a turn or a current (the fins' "
                 "flows differ: the chain marched for each fin is not written yet)")
-    if options.fin_added_mass != "none":
-        return "fin_added_mass = 'strip' with a segmented fin"
     if experiment not in ("forward", "turn", "anchored"):
         return f"experiment {experiment!r}"
     return None

@@ -144,7 +144,11 @@ METHOD_REPLAY = 2
 #: ``strip_E`` [kg m^2], ``strip_D`` [kg m^2]: its angular impulse about the servo axis,
 #: ``cos L (gamma_dot cos L strip_E + Lambda_dot strip_D)`` (:func:`.loads.strip_momentum`);
 #: ``strip_B4`` [kg m^2]: ``int rho pi c^4/16 ds``, for the water's moment on the body under
-#: ``body_moment = "full"`` (:func:`.loads.strip_moment_correction`).
+#: ``body_moment = "full"`` (:func:`.loads.strip_moment_correction`); ``spin_ss``, ``spin_cc``,
+#: ``spin_sc`` [kg m^2]: the solid plate's second moments about its centre of mass,
+#: ``sigma int int (s - s_c)^2, (c - c_c)^2, (s - s_c)(c - c_c) dA`` (``fin_inertia = "full"``
+#: only, else 0), for its spin's angular momentum about the body's z under ``body_moment =
+#: "full"`` (:func:`.loads.plate_spin`).
 #: ``n_table``: the number of points of a ``table`` planform, whose ``(s_k, c_k)`` [m] follow the
 #: named columns, ``prm[N_PARAM + 2 k], prm[N_PARAM + 2 k + 1]`` (a table is fixed per map, so
 #: every row of a map has the same width); 0 for the other planforms.
@@ -153,9 +157,10 @@ METHOD_REPLAY = 2
 #: the total feathering inertia (solid + water), so the ETD linear part is unchanged.
 PARAM_NAMES = PARAM_NAMES + ("planform", "C_root", "C_tip", "Q2f", "Q3f", "Q2ccf", "s_cen2",
                              "c_cen2", "gam_D", "gam_J", "strip_A1", "strip_A2h", "strip_E",
-                             "strip_D", "strip_B4", "n_table")
+                             "strip_D", "strip_B4", "spin_ss", "spin_cc", "spin_sc",
+                             "n_table")
 (P_PLAN, P_CROOT, P_CTIP, P_Q2F, P_Q3F, P_Q2CCF, P_SC2, P_CC2, P_GD, P_GJ, P_SA1, P_SA2H,
- P_SE, P_SD, P_SB4, P_NTABLE) = range(N_PARAM, len(PARAM_NAMES))
+ P_SE, P_SD, P_SB4, P_JSS, P_JCC, P_JSC, P_NTABLE) = range(N_PARAM, len(PARAM_NAMES))
 N_PARAM = len(PARAM_NAMES)
 PLAN_RECTANGLE, PLAN_TRAPEZOID, PLAN_ELLIPSE, PLAN_TABLE = 0, 1, 2, 3
 #: appended options: ``fin_added_mass`` (:data:`FINADD_NONE`, :data:`FINADD_STRIP`) and the

@@ -37,11 +37,12 @@ from .layout import (AOA_3D, AOA_PAPER, B_H, B_PX, B_PY, F_FX, F_FY, F_M, F_PW, 
                      S_RR, S_V2, T_GD, T_KIN, T_LOADS, T_TRIG, N_TMP, FINADD_STRIP,
                      FININ_FULL, N_PARAM, O_FINADD, O_FININERTIA, P_CC2, P_CROOT, P_CTIP,
                      P_GD, P_GJ, P_NTABLE, P_PLAN, P_Q2CCF, P_Q2F, P_Q3F, P_SA1, P_SA2H, P_SC2,
-                     P_SB4, P_SD, P_SE, PLAN_ELLIPSE, PLAN_RECTANGLE, PLAN_TABLE,
-                     PLAN_TRAPEZOID, T_GDD)
+                     P_SB4, P_SD, P_SE, P_JCC, P_JSC, P_JSS, PLAN_ELLIPSE, PLAN_RECTANGLE,
+                     PLAN_TABLE, PLAN_TRAPEZOID, T_GDD)
 
 __all__ = ["quad_nodes", "quad_nodes_fin", "axis_moment", "strip_momentum",
-           "strip_moment_correction", "quad_sums", "fin_loads", "fin_centre", "trig", "stage",
+           "strip_moment_correction", "plate_spin", "quad_sums", "fin_loads", "fin_centre",
+           "trig", "stage",
            "store_fin_kin", "stop_moment", "fin_servo", "T_SERVO", "N_SERVO"]
 
 #: the stepped simulation's hook (:mod:`.stepping`, DESIGN §7 item 6): a scratch ``tmp`` longer
@@ -252,6 +253,25 @@ def strip_moment_correction(prm, gd, cL, sL, ld):
     return -gd * (sL * cL) * (gd * cL * prm[P_SD] + ld * prm[P_SB4])
 
 
+@kernel(_nrt=False)
+def plate_spin(prm, gd, cL, sL, ld):
+    """The z component [kg m^2/s] (body frame, a left fin) of the solid plate's angular
+    momentum about its centre of mass (``fin_inertia = "full"``, DESIGN §7 item 3), which the
+    fin centre's ``r_c x m v_c`` leaves out.
+
+    The plate lies in the fin's (m, p) plane and turns at ``omega = gamma_dot k + Lambda_dot
+    m`` with ``k = -sin L n - cos L p`` (:func:`labriform.kinematics.fin_frame`); about its
+    centre its inertia is ``I_pp = J_ss``, ``I_mm = J_cc``, ``I_nn = J_ss + J_cc``, ``I_mp =
+    -J_sc`` (columns ``spin_ss, spin_cc, spin_sc``), so::
+
+        k . I omega = gamma_dot (J_ss + sin^2 L J_cc) + cos L Lambda_dot J_sc.
+
+    The reference path's mass points (:mod:`labriform.fin`) carry it by their own moments; the
+    axis inertia ``I_ex`` turns about m, which has no z component.
+    """
+    return gd * (prm[P_JSS] + sL * sL * prm[P_JCC]) + cL * ld * prm[P_JSC]
+
+
 @kernel(fastmath=FASTMATH, _nrt=False)
 def quad_sums(Q, An, Bn, Un, Am, Bm, Um, AA, BB, UU, AB2, AU2, BU2, aoa, ssign, S, o):
     """Blade-element sums over the quadrature points for an element velocity ``R A + c B + U``.
@@ -432,6 +452,7 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     sched = tmp.shape[0] > N_TMP
     strip = opts[O_FINADD] == FINADD_STRIP
     axis = strip or opts[O_FININERTIA] == FININ_FULL
+    spin = full and opts[O_FININERTIA] == FININ_FULL
     for j in range(N_CH):
         F[r, j] = 0.0
     # fin-centre kinematics first: the body velocity needs them
@@ -458,6 +479,8 @@ def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
         F[r, F_WY] += sgn * mp * vcy
         if full:
             F[r, F_WH] += sgn * mp * (rcx * vcy - (cp + rcy) * vcx)
+            if spin:
+                F[r, F_WH] += sgn * plate_spin(prm, gd, cL, sL, ld[i])
         else:
             F[r, F_WH] += -sgn * cp * mp * vcx
         if strip:
@@ -576,6 +599,8 @@ def stop_moment(ctx, opts, prm, Q, stroke, tau, i, mode, Y, coupled, tmp):
             wy += sgn * prm[P_MP] * vcy
             if opts[O_MOMENT] == MOMENT_FULL:
                 wh += sgn * prm[P_MP] * (rcx * vcy - (prm[P_CP] + rcy) * vcx)
+                if opts[O_FININERTIA] == FININ_FULL:
+                    wh += sgn * plate_spin(prm, gdk, cLk, sLk, ldk)
             else:
                 wh += -sgn * prm[P_CP] * prm[P_MP] * vcx
             if strip:
