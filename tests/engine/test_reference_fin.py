@@ -105,6 +105,20 @@ def test_mirror_symmetry_of_a_flexible_fin(opts):
     assert float(np.max(np.abs(ds["theta_left"].values))) > 1e-3   # it bends
 
 
+def test_a_mirrored_pair_lifts_off_its_stopper_together():
+    """Both fins of a symmetric gait lift off the contact stopper at the same instant: the
+    second lift-off is taken with the first (engine.reference._lift_offs). Under the relative
+    flow a held fin that missed it stayed on the stopper until the next stroke change (61 ms
+    at 1.56 s here), the pair split by 0.29 rad and the fish yawed (found against the fast
+    engine, whose mirrored pair swam 3 % faster)."""
+    opts = lf.ModelOptions(fin_segments=1, flow="relative", stopper="contact", aoa="3d")
+    r = lf.forward(JF1, lf.Gait(frequency=2.0), opts, settle=2.0, n_cycles=1)
+    ds = r.series
+    assert float(np.max(np.abs(ds["omega"].values))) < 1e-12
+    np.testing.assert_allclose(ds["Lambda_left"].values, ds["Lambda_right"].values, rtol=0,
+                               atol=1e-12)
+
+
 def test_series_carry_the_bending_angles_and_anchored_reports_the_tip_deflection():
     N = 3
     a = lf.anchored(JF1, GAIT, lf.ModelOptions(fin_segments=N), n_cycles=1)

@@ -515,15 +515,47 @@ def _release_turned(m: _March, y: np.ndarray) -> None:
                 m.modes[side] = FREE
 
 
+#: a held fin lifts off with the one whose lift-off event ended the segment when its net
+#: moment at the stop is this close (relative) to the other's, or farther along: the
+#: mirror-symmetric pair, whose event solve_ivp locates once
+LIFTOFF_TWIN_RTOL = 1e-9
+
+
+def _lift_offs(m: _March, p: Model, y: np.ndarray, side: int) -> list[int]:
+    """The fins lifting off at ``m.t``: ``side``, whose event ended the segment, and any other
+    held fin (not forced) on the same stop whose moment has reached the same point.
+
+    Without it the twin of a mirror-symmetric pair stayed held: at the located root its
+    moment is a rounding short of the threshold (so :func:`_release_turned` keeps it), and
+    the next segment starts with its event function already past zero, so solve_ivp sees no
+    crossing -- the pair lost its symmetry until the next stroke change (found on a
+    segmented fin under ``flow = "relative"`` with the contact stopper at 2 Hz: the right fin
+    held 61 ms longer, the run swimming 3 % slower than the mirrored pair).
+    """
+    mode = m.modes[side]
+    sign = 1.0 if mode == AT_STOP else -1.0        # the event's direction
+    m_hit = moment_at_stop(m.t, y, p, side, mode)
+    out = [side]
+    for o in (0, 1):
+        if o == side or m.modes[o] != mode or _forced(p, o, m.t + 1e-12):
+            continue
+        m_o = moment_at_stop(m.t, y, p, o, mode)
+        if sign * (m_o - m_hit) >= -LIFTOFF_TWIN_RTOL * (abs(m_hit) + abs(m_o) + HOLD_TOL):
+            out.append(o)
+    return out
+
+
 def _transitions(m: _March, hit) -> None:
     """The discrete logic of DESIGN §3 items 6-7 at a segment's end, in place on ``m.ya``:
-    impacts, a lift-off, the scheduled stroke changes, then any fin no longer held."""
+    impacts, lift-offs (:func:`_lift_offs`), the scheduled stroke changes, then any fin no
+    longer held."""
     p = m.current()            # the modes the segment ran with
     y = m.ya[:p.n_state]       # a view: the jumps change the state carried on
     for kind, side in _contacts(m, y, hit):
         _impact(m, p, y, kind, side)
     if hit is not None and hit[0] == "liftoff":
-        _lift_off(m, p, y, hit[1])
+        for side in _lift_offs(m, p, y, hit[1]):
+            _lift_off(m, p, y, side)
     _stroke_changes(m, p, y)
     _release_turned(m, y)
 
