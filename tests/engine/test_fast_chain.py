@@ -1,4 +1,5 @@
-"""The fast engine's segmented flexible fin (DESIGN §7 item 4; engine/fast/chain.py, flexfin.py).
+"""The fast engine's segmented flexible fin (DESIGN §7 item 4; engine/fast/chain.py,
+chainstep.py, flexfin.py).
 
 Physics by invariants and limits: free vibration without water (with or without the strip
 water's inertia) conserves the chain's energy to the integrator's order; the static cantilever (a test-only uniform load applied to the chain)
@@ -21,6 +22,7 @@ from numba import njit
 
 from labriform.engine import fast
 from labriform.engine.fast import chain as ch
+from labriform.engine.fast import chainstep as cs
 from labriform.engine.fast import flexfin as ff
 from labriform.engine.fast import layout as K
 from labriform.engine.fast.table import design_table
@@ -55,18 +57,18 @@ def _free_run(G, prm, opts, q, qd, h, nsteps, Phi, Psi, mu, cd, coef):
     """March the free chain (Lambda a coordinate) ``nsteps`` steps in the recovery stroke's
     servo law; return the largest energy change relative to the start."""
     N = int(G[0])
-    ws = ch.new_chain(N)
+    ws = cs.new_chain(N)
     q1 = np.zeros(N + 1)
     qd1 = np.zeros(N + 1)
     Fst = np.zeros((4, 8))
-    E0 = ch.energy(G, prm, q, qd, ws)
+    E0 = cs.energy(G, prm, q, qd, ws)
     worst = 0.0
     for k in range(nsteps):
-        ch.chain_step(G, prm, opts, 1, k * h, h, True, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
+        cs.chain_step(G, prm, opts, 1, k * h, h, True, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
                       Fst, 2.0, ws, np.zeros((0, K.N_BODY)))
         q[:] = q1
         qd[:] = qd1
-        worst = max(worst, abs(ch.energy(G, prm, q, qd, ws) - E0))
+        worst = max(worst, abs(cs.energy(G, prm, q, qd, ws) - E0))
     return worst / E0
 
 
@@ -91,7 +93,7 @@ def test_free_vibration_conserves_energy_to_fourth_order(added_mass):
         q[0] = 0.3
         q[1:] = 0.02
         qd[0] = 1.0
-        coef = ch.modal_coefficients(mu, cd, h, N + 1)
+        coef = cs.modal_coefficients(mu, cd, h, N + 1)
         errs.append(_free_run(G, prm, opts, q, qd, h, round(0.2 / h), Phi, Psi, mu, cd,
                               coef))
     assert errs[-1] < 1e-9
@@ -104,7 +106,7 @@ def _cantilever_tip(N: int, qload: float) -> float:
     # linear static deflection is theta = K^-1 Q (the springs are diagonal)
     fish = Fish(joint=RigidJoint())
     G, prm, _opts = _rows(fish, N, water=False, servo=False, q_test=qload)
-    ws = ch.new_chain(N)
+    ws = cs.new_chain(N)
     Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
     q = np.zeros(N + 1)
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
@@ -189,12 +191,12 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
     q = np.concatenate([[0.4], rng.normal(0.0, 0.15, N)])
     qd = np.concatenate([[3.0], rng.normal(0.0, 4.0, N)])
     gam, gd, gdd = 1.2, 5.0, -40.0
-    ws = ch.new_chain(N)
+    ws = cs.new_chain(N)
     Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
     ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f, chn, wk,
                     sums, False, 0.0)
-    ch.solve_active(Mm, f, 0, N + 1, qdd, Lw)
+    cs.solve_active(Mm, f, 0, N + 1, qdd, Lw)
     res, springs = _dalembert_residual(G, prm, q, qd, qdd.copy(), gam, gd, gdd)
     scale = max(springs, np.abs(Mm @ qdd).max())     # the largest term of the balance
     assert np.max(np.abs(res)) < 1e-5 * scale
@@ -289,7 +291,7 @@ def test_strip_water_loads_are_the_lagrange_terms_of_its_kinetic_energy(N):
     for qdd in (np.zeros(N + 1), np.concatenate([[-200.0], rng.normal(0.0, 300.0, N)])):
         E = []
         for G in (Gs, Gn):
-            ws = ch.new_chain(N)
+            ws = cs.new_chain(N)
             Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
             ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
             ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f,
@@ -306,7 +308,7 @@ def test_strip_water_loads_are_the_lagrange_terms_of_its_kinetic_energy(N):
 def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
     N = 4
     G, prm, _opts = _rows(Fish(), N, water=False, servo=False)
-    ws = ch.new_chain(N)
+    ws = cs.new_chain(N)
     Mm, _f, _qdd, Lw, wk, eg = ws[:6]
     rng = np.random.default_rng(3)
     q = np.concatenate([[0.0], rng.normal(0.0, 0.1, N)])
@@ -316,7 +318,7 @@ def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
     p_before = M @ qd
     E_before = 0.5 * qd @ M @ qd
     qd2 = qd.copy()
-    removed = ch.stop_impulse(Mm, qd2, N + 1, ws[12], ws[13], Lw)
+    removed = cs.stop_impulse(Mm, qd2, N + 1, ws[12], ws[13], Lw)
     assert qd2[0] == 0.0
     np.testing.assert_allclose((M @ qd2)[1:], p_before[1:], rtol=0, atol=1e-12 * np.abs(p_before).max())
     E_after = 0.5 * qd2 @ M @ qd2
@@ -441,6 +443,40 @@ def test_rigid_joint_holds_lambda_and_a_flexible_fin_bends():
     a = _eval(4, "anchored", 2.0, fish=Fish(joint=RigidJoint()))
     assert a["max_feathering_deg"][0] == 0.0
     assert a["max_tip_deflection_m"][0] > 1e-5
+
+
+@pytest.mark.parametrize("N", [1, 2, 3])
+def test_the_blade_elements_integrate_a_kinked_chord_table_exactly(N):
+    # a table planform's chord is piecewise linear: Gauss points on each piece between its
+    # kinks (the reference's rule, labriform.fin.geometry) integrate the area and the first
+    # and second span moments exactly, both on the 2-D rule and on the span rule; one rule
+    # across a kink (the chain's rule before) missed them by ~1e-3
+    fish = Fish()
+    fish = replace(fish, fin=replace(fish.fin, planform="table",
+                                     chord_table=((0.0, 0.018), (0.02, 0.024), (0.035, 0.01))))
+    G = ff.chain_row(fish.fin, fish.fluid.rho, ModelOptions(fin_segments=N))
+    ds = G[ch.G_DS]
+    nq2, nq1 = int(G[ch.G_NQ2]), int(G[ch.G_NQ1])
+    o2 = ch.G_SEG + ch.SB * N
+    o1 = o2 + 3 * nq2 * N
+    pts = G[o2:o1].reshape(N, nq2, 3)
+    span = G[o1:o1 + 4 * nq1 * N].reshape(N, nq1, 4)
+    s2 = pts[:, :, 0] + ds * np.arange(N)[:, None]
+    s1 = span[:, :, 0] + ds * np.arange(N)[:, None]
+    sk, ck = np.array(fish.fin.chord_table).T
+    for k in range(3):
+        # int c(s) s^k ds over the piecewise-linear chord, in closed form per piece
+        exact = sum(_piecewise_moment(a, b, ca, cb, k)
+                    for a, b, ca, cb in zip(sk[:-1], sk[1:], ck[:-1], ck[1:]))
+        assert np.sum(pts[:, :, 2] * s2 ** k) == pytest.approx(exact, rel=1e-12)
+        assert np.sum(span[:, :, 1] * s1 ** k) == pytest.approx(exact, rel=1e-12)
+
+
+def _piecewise_moment(a, b, ca, cb, k):
+    """int_a^b c(s) s^k ds for c linear from ca to cb (closed form)."""
+    m = (cb - ca) / (b - a)
+    c0 = ca - m * a
+    return c0 * (b ** (k + 1) - a ** (k + 1)) / (k + 1) + m * (b ** (k + 2) - a ** (k + 2)) / (k + 2)
 
 
 def test_supports_and_refusals():

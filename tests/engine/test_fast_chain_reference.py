@@ -96,6 +96,27 @@ def test_a_current_and_the_upper_stop_agree_with_the_reference_on_a_short_run():
 STRIP = {"fin_added_mass": "strip"}
 
 
+def _table() -> Fish:
+    base = Fish()
+    return replace(base, fin=replace(base.fin, planform="table",
+                                     chord_table=((0.0, 0.018), (0.02, 0.024), (0.035, 0.01))))
+
+
+def test_a_kinked_chord_table_agrees_with_the_reference():
+    # the table's kink at s = 20 mm inside a segment: the blade elements on each piece, as the
+    # reference's (before, one Gauss rule across the kink: mean thrust 3e-3 off with N = 2 and
+    # the contact stopper at 1.5 Hz, 1e-6 after)
+    _compare("anchored", 1, "reset", 2.0, _table())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("am", ["none", "strip"])
+def test_a_kinked_chord_table_agrees_with_the_reference_at_the_contact_stopper(am):
+    # (measured: mean thrust 1.0e-6 (none) and 3.6e-7 (strip), max feathering 6e-7, 3e-8;
+    # the reference ~60 s each)
+    _compare("anchored", 2, "contact", 1.5, _table(), options={"fin_added_mass": am})
+
+
 def test_the_strip_water_agrees_with_the_reference():
     # fin_added_mass = "strip" on the chain: Kirchhoff's loads per strip (engine/fast/chain.py)
     # against the reference's Lagrange terms of T_strip (labriform.fin), N = 1, 2 Hz (measured:

@@ -33,7 +33,7 @@ cubic of each step, as the feathering angle's maximum).
 Under ``flow = "relative"`` (the forward run in still water: the mirrored pair) the fins see
 the body's surge, so no orbit of the fin alone exists: chain and body are marched together,
 stage by stage (:func:`relative_march`; the body's RK4 at the chain's ETDRK4 stage times, the
-body's velocity through the water added to every blade element, :func:`.chain.body_surge`),
+body's velocity through the water added to every blade element, :func:`.chainstep.body_surge`),
 through the whole protocol. The anchored experiment under the relative flow is the anchored
 flow's (a held body in still water: the fins see nothing more).
 
@@ -116,15 +116,17 @@ from .chain import (
     G_STRIP,
     N_MAX,
     SB,
-    body_surge,
     chain_forces,
     chain_momentum,
-    chain_step,
     mass_matrix,
+    row_size,
+)
+from .chainstep import (
+    body_surge,
+    chain_step,
     modal_coefficients,
     modal_system,
     new_chain,
-    row_size,
     solve_active,
     stop_impulse,
     stop_reaction,
@@ -269,13 +271,43 @@ def _segment_nodes(fin, a: float, b: float, n: int) -> tuple[np.ndarray, np.ndar
     return np.concatenate(ss), np.concatenate(ws)
 
 
+def _segment_pieces(fin, a: float, b: float) -> list[tuple[float, float]]:
+    """The span interval ``[a, b]`` of a segment cut at the chord table's points inside it
+    (one piece but for a ``table`` planform; pieces shorter than 1e-15 S dropped, as
+    :func:`labriform.fin.geometry` does)."""
+    cuts = [a, b]
+    if fin.planform == "table":
+        cuts = sorted({a, b, *[p[0] for p in fin.chord_table if a < p[0] < b]})
+    return [(lo, hi) for lo, hi in itertools.pairwise(cuts) if hi - lo > 1e-15 * fin.S]
+
+
+def _piece_nodes(fin, pieces, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` Gauss points on each piece (``theta``-substituted for the ellipse,
+    :func:`labriform.fin.span_nodes`): nodes ``s`` [m] and weights [m]."""
+    x, wx = np.polynomial.legendre.leggauss(n)
+    ss, ws = [], []
+    for lo, hi in pieces:
+        if fin.planform == "ellipse":
+            sq, wq = _segment_nodes(fin, lo, hi, n)
+        else:
+            sq, wq = 0.5 * (hi - lo) * (x + 1.0) + lo, 0.5 * (hi - lo) * wx
+        ss.append(sq)
+        ws.append(wq)
+    return np.concatenate(ss), np.concatenate(ws)
+
+
 @functools.lru_cache(maxsize=256)
 def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord: int
               ) -> tuple[np.ndarray, np.ndarray]:
     """The chain row without its springs ``(row, root chords c(s_k))``."""
     sigma, I_ex = pf.plate_distribution(fin, rho, fin_added_mass, segments=N)
     ds = fin.S / N
-    ns = segment_rule(N, n_span)
+    # the blade elements: ns Gauss points on each piece of a segment between the chord
+    # table's kinks (the reference's rule, labriform.fin.geometry), every segment padded with
+    # zero-weight points to the most pieces any segment has (1 but for a table planform)
+    pieces = [_segment_pieces(fin, k * ds, (k + 1) * ds if k < N - 1 else fin.S)
+              for k in range(N)]
+    ns = segment_rule(N, n_span) * max(len(pc) for pc in pieces)
     nq2 = ns * n_chord
     row = np.zeros(row_size(N, nq2, ns))
     row[G_N] = N
@@ -313,15 +345,11 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
             row[o + B_AUC] = np.sum(m2 * u * c / 2.0)
             row[o + B_ACC] = np.sum(m2 * c * c / 4.0)
             row[o + B_J4] = np.sum(w * rho * math.pi * c ** 4 / 128.0)
-        # blade elements: ns span points on the segment x n_chord on [0, c(s)]
-        x, wx = np.polynomial.legendre.leggauss(ns)
-        if fin.planform == "ellipse":
-            sq, wq = _segment_nodes(fin, a, b, ns)
-        else:
-            sq, wq = 0.5 * (b - a) * (x + 1.0) + a, 0.5 * (b - a) * wx
+        # blade elements: the segment's span points x n_chord on [0, c(s)]
+        sq, wq = _piece_nodes(fin, pieces[k], segment_rule(N, n_span))
         cq = np.asarray(pf.chord(fin, sq), dtype=float)
         uq = sq - a
-        for i in range(ns):
+        for i in range(sq.size):
             for j in range(n_chord):
                 r = o2 + 3 * (nq2 * k + i * n_chord + j)
                 row[r] = uq[i]
@@ -464,7 +492,7 @@ def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, bd, row):
     [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
     says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop). Where a body
     is marched with the chain (``bd`` has rows, :func:`chain_advance`) the fins see its surge,
-    from the body state ``bd[row]`` (:func:`.chain.body_surge`)."""
+    from the body state ``bd[row]`` (:func:`.chainstep.body_surge`)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     coupled = bd.shape[0] > 0
     pxb = bd[row, K.B_PX] if coupled else 0.0
@@ -491,7 +519,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
     power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
     impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
     are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
-    ``bd``: the body marched with the chain (:func:`.chain.chain_step`; no rows: not coupled),
+    ``bd``: the body marched with the chain (:func:`.chainstep.chain_step`; no rows: not coupled),
     its state ``bd[0]`` advanced with the chain's.
     """
     coupled = bd.shape[0] > 0
@@ -851,7 +879,7 @@ def run_design(prm, G, opts, out):
 @kernel
 def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out):
     """The forward run under ``flow = "relative"``: chain and body (momentum form, eqs 23-31)
-    marched together from rest (:func:`.chain.chain_step`'s ``bd``) over the protocol's
+    marched together from rest (:func:`.chainstep.chain_step`'s ``bd``) over the protocol's
     ``K + N`` cycles, the metrics over the last ``N`` as the rigid engine's march
     (:func:`.march.march`, :func:`.march.body_window`)."""
     T0 = prm[P_T0]

@@ -50,7 +50,7 @@ _CHILD_CODE = {
     "stepping": (
         "from labriform.engine.fast import stepping\n"
         "stepping.warmup()\n"),
-    # the segmented fin's kernels (.chain, .flexfin: one parallel entry for every experiment)
+    # the segmented fin's kernels (.chain, .chainstep, .flexfin: one parallel entry for every experiment)
     "chain": (
         "import numpy as np\n"
         "from labriform.engine.fast import flexfin\n"
