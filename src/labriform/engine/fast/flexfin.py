@@ -56,7 +56,7 @@ Agreement with the reference path (:mod:`labriform.fin`, an independent derivati
 stopper: max feathering within 3e-9 relative for N = 1, 2, 4 and 2e-8 for N = 8; mean thrust
 within 4e-7 (N = 1, 2, 4) and 7e-6 (N = 8); contact stopper, N = 4: 2e-6 and 2e-8 N;
 turning (N = 2, reset, 2 Hz, the body driven over the fin's orbit): radius 3e-7, period
-4e-6. The
+4e-6; the strip water (N = 1, anchored, 2 Hz): max feathering 9e-9, mean thrust 7e-7. The
 contact stopper with N = 1 at 2 Hz is an ill-conditioned impact oscillator (the reference's
 own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last cycle's
 maximum is this engine's to 2e-9).
@@ -64,7 +64,8 @@ maximum is this engine's to 2e-9).
 Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, the rigid map
 at 9,700 designs/s in the same run, load ~0.7): forward with the reset stopper 1,920 (N = 1),
 1,550 (2), 1,240 (4), 615 (8) designs/s; N = 4 turning 890/s, contact stopper 44/s, anchored
-390/s, the upper stop 830/s, a current 820/s (forward) and 730/s (turn). With the reset stopper
+390/s, the upper stop 830/s, a current 820/s (forward) and 730/s (turn); the strip water
+costs ~9 % (1,100/s against 1,200/s forward in one run). With the reset stopper
 the fin reaches its orbit after 3 cycles (:data:`ORBIT_TOL_RESET`), with the contact stopper
 after ~8. One cycle of N = 4 at 1.5 Hz is ~144 ETDRK4 steps of ~3.6 us (4 stages of mass
 matrix 0.11 us, d'Alembert loads and blade elements 0.42 us, a Cholesky solve 0.09 us, the
