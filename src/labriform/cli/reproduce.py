@@ -63,19 +63,52 @@ class _StderrProgress:
                   flush=True)
 
 
-def _compile_announced(quiet: bool) -> None:
+def _compile_announced(quiet: bool, meanwhile=None):
     """On a fresh install, compile the fast engine's batch kernels before the studies, saying
     so on stderr with the time (:func:`.simulation._announce_compile`; silent where numba's
-    cache already holds them), the segmented fin's compiling beside them on the other core."""
+    cache already holds them), the segmented fin's compiling beside them on the other core.
+
+    ``meanwhile`` (a callable, no numba in it) runs in a thread while this process waits for
+    the compiling child, where there is a compile to wait for; returns a callable giving its
+    result (or None without one), which re-raises what it raised."""
     from ..engine.fast import warm
     from .simulation import _announce_compile
     if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
         warm.compile_in_background("chain")
+    pending = None
+    if meanwhile is not None and not warm.is_compiled("parallel"):
+        pending = _Background(meanwhile)
     stop = (lambda: None) if quiet else _announce_compile()
     try:
         warm.ensure_compiled("parallel")
     finally:
         stop()
+    return pending.result if pending is not None else None
+
+
+class _Background:
+    """``fn()`` in a daemon thread (Ctrl-C never waits for it); :meth:`result` joins it and
+    returns its value or re-raises its exception."""
+
+    def __init__(self, fn):
+        import threading
+        self._out: list = []
+        self._thread = threading.Thread(target=self._run, args=(fn,), daemon=True,
+                                        name="labriform-reproduce-meanwhile")
+        self._thread.start()
+
+    def _run(self, fn) -> None:
+        try:
+            self._out.append((True, fn()))
+        except BaseException as e:          # handed to the caller of result()
+            self._out.append((False, e))
+
+    def result(self):
+        self._thread.join()
+        ok, value = self._out[0]
+        if not ok:
+            raise value
+        return value
 
 
 def _run_reproduce(args) -> int:
@@ -97,9 +130,14 @@ def _run_reproduce(args) -> int:
     resolution = QUICK if args.quick else FULL
     progress = None if args.quiet else _StderrProgress()
     t0 = time.perf_counter()
+    animation = None
     if args.engine == "fast":
-        _compile_announced(quiet=args.quiet)
-    run = run_all(resolution, options=options, engine=args.engine, progress=progress)
+        # the fin study's animation (the reference path: scipy, no numba) is drawn while the
+        # kernels compile, on the core the segmented fin's compile leaves free once done
+        from ..studies.fin import fin_animation
+        animation = _compile_announced(quiet=args.quiet, meanwhile=fin_animation)
+    run = run_all(resolution, options=options, engine=args.engine, progress=progress,
+                  animation=animation)
     command = " ".join(["labriform reproduce --out", shlex.quote(str(args.out))]
                        + (["--quick"] if args.quick else [])
                        + ([f"--engine {args.engine}"] if args.engine != "fast" else [])

@@ -63,5 +63,9 @@ def save(fig, stem) -> tuple[list[str], bytes]:
     png = buf.getvalue()
     with open(paths[0], "wb") as fh:
         fh.write(png)
+    # the SVG keeps the layout just computed for the PNG (the same in points): the
+    # constrained layout's second pass was ~40 % of the report's figure time
+    if fig.get_layout_engine() is not None:
+        fig.set_layout_engine("none")
     fig.savefig(paths[1], format="svg")
     return paths, png

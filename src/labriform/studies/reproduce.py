@@ -106,7 +106,8 @@ class ReproduceRun:
 
 def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = None,
             engine: str = "fast", progress: RunProgress | None = None,
-            stages: tuple[str, ...] | None = None) -> ReproduceRun:
+            stages: tuple[str, ...] | None = None,
+            animation: Callable[[], tuple[bytes, str]] | None = None) -> ReproduceRun:
     """Run every study (or only ``stages``, names of :data:`STAGES`) and check the findings.
 
     Parameters
@@ -120,6 +121,10 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
         Passed to :func:`labriform.evaluate`.
     progress : callable(stage, done, total), optional
         Called as designs finish.
+    animation : callable() -> (gif bytes, caption), optional
+        The fin study's animation (:func:`labriform.studies.fin.fin_animation`) where the
+        caller has it already (the CLI draws it while the kernels compile); else it is drawn
+        in the fin stage.
     """
     options = options or ModelOptions()
     stages = tuple(STAGES) if stages is None else tuple(stages)
@@ -196,7 +201,7 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
                          stage_progress(prog("fin"), sizes)):
             r = fn(resolution, progress=p, **kw)
             res[r.key] = r
-        gif, cap = fin_animation()
+        gif, cap = animation() if animation is not None else fin_animation()
         res["fin_flex"].extra.update(animation_gif=gif, animation_caption=cap)
 
     for name, fn in (("fig08", s_fig08), ("joints", s_joints), ("fig09", s_fig09),
