@@ -63,52 +63,53 @@ class _StderrProgress:
                   flush=True)
 
 
-def _compile_announced(quiet: bool, meanwhile=None):
+def _compile_announced(quiet: bool) -> None:
     """On a fresh install, compile the fast engine's batch kernels before the studies, saying
     so on stderr with the time (:func:`.simulation._announce_compile`; silent where numba's
-    cache already holds them), the segmented fin's compiling beside them on the other core.
-
-    ``meanwhile`` (a callable, no numba in it) runs in a thread while this process waits for
-    the compiling child, where there is a compile to wait for; returns a callable giving its
-    result (or None without one), which re-raises what it raised."""
+    cache already holds them), the segmented fin's compiling beside them on the other core."""
     from ..engine.fast import warm
     from .simulation import _announce_compile
     if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
         warm.compile_in_background("chain")
-    pending = None
-    if meanwhile is not None and not warm.is_compiled("parallel"):
-        pending = _Background(meanwhile)
     stop = (lambda: None) if quiet else _announce_compile()
     try:
         warm.ensure_compiled("parallel")
     finally:
         stop()
-    return pending.result if pending is not None else None
 
 
-class _Background:
-    """``fn()`` in a daemon thread (Ctrl-C never waits for it); :meth:`result` joins it and
-    returns its value or re-raises its exception."""
+_ANIMATION_CHILD = (
+    "import pathlib, sys\n"
+    "from labriform.studies.fin import fin_animation\n"
+    "gif, cap = fin_animation()\n"
+    "d = pathlib.Path(sys.argv[1])\n"
+    "(d / 'caption.txt').write_text(cap, encoding='utf-8')\n"
+    "(d / 'fin.gif').write_bytes(gif)\n")
 
-    def __init__(self, fn):
-        import threading
-        self._out: list = []
-        self._thread = threading.Thread(target=self._run, args=(fn,), daemon=True,
-                                        name="labriform-reproduce-meanwhile")
-        self._thread.start()
 
-    def _run(self, fn) -> None:
+class _AnimationChild:
+    """The fin study's animation (:func:`labriform.studies.fin.fin_animation`: the reference
+    path, scipy, one core) drawn by a child process while the paper's studies run in this one
+    (the design stage's optimiser leaves a core free); :meth:`result` waits for it, and draws
+    it here instead if the child failed."""
+
+    def __init__(self):
+        import subprocess
+        import tempfile
+        self._dir = tempfile.TemporaryDirectory(prefix="labriform-animation-")
+        self._proc = subprocess.Popen([sys.executable, "-c", _ANIMATION_CHILD, self._dir.name],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def result(self) -> tuple[bytes, str]:
+        from pathlib import Path
         try:
-            self._out.append((True, fn()))
-        except BaseException as e:          # handed to the caller of result()
-            self._out.append((False, e))
-
-    def result(self):
-        self._thread.join()
-        ok, value = self._out[0]
-        if not ok:
-            raise value
-        return value
+            d = Path(self._dir.name)
+            if self._proc.wait() == 0 and (d / "fin.gif").is_file():
+                return (d / "fin.gif").read_bytes(), (d / "caption.txt").read_text("utf-8")
+            from ..studies.fin import fin_animation
+            return fin_animation()
+        finally:
+            self._dir.cleanup()
 
 
 def _run_reproduce(args) -> int:
@@ -130,14 +131,11 @@ def _run_reproduce(args) -> int:
     resolution = QUICK if args.quick else FULL
     progress = None if args.quiet else _StderrProgress()
     t0 = time.perf_counter()
-    animation = None
     if args.engine == "fast":
-        # the fin study's animation (the reference path: scipy, no numba) is drawn while the
-        # kernels compile, on the core the segmented fin's compile leaves free once done
-        from ..studies.fin import fin_animation
-        animation = _compile_announced(quiet=args.quiet, meanwhile=fin_animation)
+        _compile_announced(quiet=args.quiet)
+    animation = _AnimationChild()
     run = run_all(resolution, options=options, engine=args.engine, progress=progress,
-                  animation=animation)
+                  animation=animation.result)
     command = " ".join(["labriform reproduce --out", shlex.quote(str(args.out))]
                        + (["--quick"] if args.quick else [])
                        + ([f"--engine {args.engine}"] if args.engine != "fast" else [])
