@@ -86,6 +86,36 @@ def test_stepped_equals_reference_other_readings(opt):
     _compare(opt, TIMELINE, 20.0)
 
 
+def _trapezoid():
+    from dataclasses import replace
+
+    from labriform.params import paper_fish
+    f = paper_fish("JF1")
+    return replace(f, fin=replace(f.fin, planform="trapezoid", C_root=0.026, C_tip=0.012))
+
+
+def test_stepped_equals_reference_full_inertia_and_body_moment():
+    """The full inertia under the full body moment, through the left fin's restart at 5.7 s:
+    the reference's restart impulse is minus the jump of labriform.fin.momenta (with the
+    plate's spin; before, the paper's point mass: 1.5e-2 rad of heading off by 7.2 s)."""
+    _compare(ModelOptions(fin_inertia="full", body_moment="full"),
+             [c for c in TIMELINE if c[0] <= 7.2], 8.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("opt", [{"fin_added_mass": "strip", "body_moment": "full"},
+                                 {"body_moment": "full"},
+                                 {"fin_added_mass": "strip", "fin_inertia": "full",
+                                  "flow": "relative", "body_moment": "full"}],
+                         ids=["strip-full-moment", "planform", "strip-full-relative"])
+def test_stepped_equals_reference_fin_options(opt):
+    """A trapezoid (its centroid, not the rectangle's centre, at the restarts) with the strip
+    water and the full inertia (measured, 12 s: positions 1e-6 .. 1e-4 of the distance,
+    heading <= 9e-6 rad)."""
+    _compare(ModelOptions(**opt), [c for c in TIMELINE if c[0] <= 12.0], 12.0,
+             fish=_trapezoid())
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("joint", ["rigid", "JF4"])
 def test_stepped_equals_reference_other_joints(joint):
