@@ -110,6 +110,17 @@ def test_a_kinked_chord_table_agrees_with_the_reference():
 
 
 @pytest.mark.slow
+def test_an_ellipse_with_the_strip_water_agrees_with_the_reference():
+    # the ellipse's chord (a square-root zero at the tip) is not polynomial: the plate's mass
+    # and the strips are taken at the blade elements' span nodes, the reference's own rule
+    # (with exact integrals instead: mean thrust 9.6e-4 off at N = 4; 5.4e-5 now; the
+    # reference ~50 s)
+    base = Fish()
+    fish = replace(base, fin=replace(base.fin, planform="ellipse", C_root=0.025))
+    _compare("anchored", 4, "reset", 2.0, fish, options=STRIP)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("am", ["none", "strip"])
 def test_a_kinked_chord_table_agrees_with_the_reference_at_the_contact_stopper(am):
     # (measured: mean thrust 1.0e-6 (none) and 3.6e-7 (strip), max feathering 6e-7, 3e-8;

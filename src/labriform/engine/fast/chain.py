@@ -97,7 +97,8 @@ and the hinge's ``V_k = (V_m, V_n, V_p)``, ``A_k``::
     dP/dt = mu2 (-w Omega, w_dot, w varpi),   dH/dt = mu4 (alpha_m, varpi Omega, -varpi omega_n),
 
 so, per segment, a few moments ``sum mu2 (1, u, c/2, u^2, u c/2, c^2/4)`` and ``sum mu4``
-(:data:`B_A0` .. :data:`B_J4`, exact integrals over the segment) carry every sum. Their
+(:data:`B_A0` .. :data:`B_J4`, on the strips at the blade elements' span nodes, the
+reference's, :func:`labriform.fin.geometry`) carry every sum. Their
 ``q_ddot`` parts add ``sum mu2 g_i g_l + mu4 h_i h_l`` to the mass matrix (``g_i = dw/dqdot_i``:
 ``-c/2 cos Theta_k`` for Lambda, ``n_k . e_j + u`` for ``theta_j``, j <= k; ``h_i =
 dvarpi/dqdot_i``: ``cos Theta_k`` for Lambda, 0 for the bending angles); it still depends on
@@ -202,6 +203,14 @@ def _cross(ax, ay, az, bx, by, bz):
 
 
 @kernel(_nrt=False)
+def _strip_moments(G, o):
+    """The strip water's moments of the segment block at ``G[o:]`` (:data:`B_A0` ..
+    :data:`B_J4`)."""
+    return (G[o + B_A0], G[o + B_AU], G[o + B_AC], G[o + B_AUU], G[o + B_AUC], G[o + B_ACC],
+            G[o + B_J4])
+
+
+@kernel(_nrt=False)
 def mass_matrix(G, l1, q, Mm, wk, eg):
     """Mass matrix ``Mm[(N+1), (N+1)]`` of the chain at ``q`` (module notes, eq 1); writes the
     segments' ``cos, sin`` of ``Theta_k`` and hinge positions into ``wk``. ``eg`` is an
@@ -256,12 +265,8 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
         if strip:
             # the strip water (module notes): sum mu2 g_i g_l + mu4 h_i h_l, g_Lambda =
             # -c/2 C, g_theta_j = n_k . e_j + u, h_Lambda = C
-            A0 = G[o + B_A0]
-            Au = G[o + B_AU]
-            Ac = G[o + B_AC]
-            Auu = G[o + B_AUU]
-            Auc = G[o + B_AUC]
-            Mm[0, 0] += (G[o + B_ACC] + G[o + B_J4]) * C * C
+            A0, Au, Ac, Auu, Auc, Acc, J4 = _strip_moments(G, o)
+            Mm[0, 0] += (Acc + J4) * C * C
             for i in range(s + 1):
                 ni = -S * eg[i, 0] + C * eg[i, 1]
                 Mm[0, i + 1] += -C * (Ac * ni + Auc)
@@ -507,13 +512,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
         if strip:
             # the strip water's load and couple about the hinge (module notes), in the
             # segment's basis (m_k, n_k, p), then turned into (m, n, p)
-            A0 = G[o + B_A0]
-            Au = G[o + B_AU]
-            Ac = G[o + B_AC]
-            Auu = G[o + B_AUU]
-            Auc = G[o + B_AUC]
-            Acc = G[o + B_ACC]
-            J4 = G[o + B_J4]
+            A0, Au, Ac, Auu, Auc, Acc, J4 = _strip_moments(G, o)
             vw = ox * C + oy * S
             wn = -ox * S + oy * C
             am = lx * C + ly * S

@@ -254,6 +254,22 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, 
 
 
 @kernel(_nrt=False)
+def _from_modal(Phi, xs, vs, off, n, lam_held, q, qd):
+    """``q = Phi x``, ``qd = Phi v`` on the active block; ``q[0] = lam_held``, ``qd[0] = 0``
+    first (overwritten where Lambda is active, ``off = 0``)."""
+    q[0] = lam_held
+    qd[0] = 0.0
+    for j in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for i in range(n):
+            s0 += Phi[j, i] * xs[i]
+            s1 += Phi[j, i] * vs[i]
+        q[off + j] = s0
+        qd[off + j] = s1
+
+
+@kernel(_nrt=False)
 def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
                Fst, mult, ws, bd):
     """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
@@ -306,16 +322,8 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
                 if st == 1:
                     xa[i] = xs[i]
                     va[i] = vs[i]
-        qs[0] = q[0]             # held: the stop's angle (0 or max_feathering); free: below
-        qds[0] = 0.0
-        for j in range(n):
-            s0 = 0.0
-            s1 = 0.0
-            for i in range(n):
-                s0 += Phi[j, i] * xs[i]
-                s1 += Phi[j, i] * vs[i]
-            qs[off + j] = s0
-            qds[off + j] = s1
+        # held: Lambda at the stop's angle (0 or max_feathering); free: from the modes
+        _from_modal(Phi, xs, vs, off, n, q[0], qs, qds)
         ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
         pxb = 0.0
         if coupled:
@@ -344,16 +352,7 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
         for k in range(N_BODY):
             bd[1, k] = bd[0, k] + h / 6.0 * (bd[2, k] + 2.0 * bd[3, k] + 2.0 * bd[4, k]
                                              + bd[5, k])
-    q1[0] = q[0]
-    qd1[0] = 0.0
-    for j in range(n):
-        s0 = 0.0
-        s1 = 0.0
-        for i in range(n):
-            s0 += Phi[j, i] * xs[i]
-            s1 += Phi[j, i] * vs[i]
-        q1[off + j] = s0
-        qd1[off + j] = s1
+    _from_modal(Phi, xs, vs, off, n, q[0], q1, qd1)
 
 
 @kernel(_nrt=False)

@@ -322,8 +322,11 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
     o1 = o2 + 3 * nq2 * N
     croot = np.zeros(N)
     for k in range(N):
-        a, b = k * ds, (k + 1) * ds if k < N - 1 else fin.S
-        s, w = _segment_nodes(fin, a, b, 32)
+        a = k * ds
+        # the plate's mass moments on the blade elements' span nodes, whose points carry the
+        # reference's mass (labriform.fin.geometry): exact for the rectangle, a trapezoid and
+        # a table (piecewise linear chords), the reference's own quadrature for the ellipse
+        s, w = _piece_nodes(fin, pieces[k], segment_rule(N, n_span))
         c = np.asarray(pf.chord(fin, s), dtype=float)
         u = s - a
         o = G_SEG + SB * k
@@ -337,7 +340,7 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
         row[o + B_CR] = croot[k]
         if fin_added_mass == "strip":
             # the strip water's moments (.chain notes): mu2 = rho pi c^2/4 ds, mu4 = rho pi
-            # c^4/128 ds per strip
+            # c^4/128 ds per strip, the strips at the blade elements' span nodes
             m2 = w * rho * math.pi * c * c / 4.0
             row[o + B_A0] = np.sum(m2)
             row[o + B_AU] = np.sum(m2 * u)
@@ -346,21 +349,18 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
             row[o + B_AUC] = np.sum(m2 * u * c / 2.0)
             row[o + B_ACC] = np.sum(m2 * c * c / 4.0)
             row[o + B_J4] = np.sum(w * rho * math.pi * c ** 4 / 128.0)
-        # blade elements: the segment's span points x n_chord on [0, c(s)]
-        sq, wq = _piece_nodes(fin, pieces[k], segment_rule(N, n_span))
-        cq = np.asarray(pf.chord(fin, sq), dtype=float)
-        uq = sq - a
-        for i in range(sq.size):
+        # blade elements: the span points x n_chord on [0, c(s)]
+        for i in range(s.size):
             for j in range(n_chord):
                 r = o2 + 3 * (nq2 * k + i * n_chord + j)
-                row[r] = uq[i]
-                row[r + 1] = 0.5 * cq[i] * (xc[j] + 1.0)
-                row[r + 2] = wq[i] * 0.5 * cq[i] * wc[j]
+                row[r] = u[i]
+                row[r + 1] = 0.5 * c[i] * (xc[j] + 1.0)
+                row[r + 2] = w[i] * 0.5 * c[i] * wc[j]
             r = o1 + 4 * (ns * k + i)
-            row[r] = uq[i]
-            row[r + 1] = wq[i] * cq[i]
-            row[r + 2] = wq[i] * cq[i] ** 2 / 2.0
-            row[r + 3] = wq[i] * cq[i] ** 3 / 3.0
+            row[r] = u[i]
+            row[r + 1] = w[i] * c[i]
+            row[r + 2] = w[i] * c[i] ** 2 / 2.0
+            row[r + 3] = w[i] * c[i] ** 3 / 3.0
     row.setflags(write=False)
     croot.setflags(write=False)
     return row, croot
