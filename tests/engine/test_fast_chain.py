@@ -305,6 +305,34 @@ def test_strip_water_loads_are_the_lagrange_terms_of_its_kinetic_energy(N):
         assert np.max(np.abs(kernel - lag)) < 1e-6 * scale, (kernel, lag)
 
 
+@pytest.mark.parametrize("N,added_mass", [(1, "none"), (3, "none"), (1, "strip"),
+                                          (3, "strip")])
+def test_momentum_channels_equal_the_reference_momenta(N, added_mass):
+    # the fins' momentum and its z moment about the servo base, which the momentum-form body
+    # folds in (its jumps the body's impulses): the kernel's recursion (segments with their
+    # spin, the strip water's P and its pitch water's H) against labriform.fin.momenta's
+    # mass points and strips, at a bent, feathered state with the servo turning
+    from labriform import fin as fin_mod
+    fish = Fish()
+    G, prm, _opts = _rows(fish, N, added_mass=added_mass)
+    opt = ModelOptions(fin_segments=N, fin_added_mass=added_mass)
+    geo = fin_mod.geometry(fish.fin, fish.fluid.rho, opt.n_span, opt.n_chord, N, "full",
+                           added_mass)
+    rng = np.random.default_rng(N)
+    q = np.concatenate([[0.4], rng.normal(0.0, 0.15, N)])
+    qd = np.concatenate([[3.0], rng.normal(0.0, 4.0, N)])
+    gam, gd = 1.2, 5.0
+    ref = fin_mod.momenta(geo, gam, gd, q, qd)
+    ws = cs.new_chain(N)
+    Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
+    ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
+    ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, 0.0, q, qd, f, chn, wk,
+                    sums, False, 0.0)
+    assert chn[ch.C_WX] == pytest.approx(ref["P"][0], rel=1e-12)
+    assert chn[ch.C_WY] == pytest.approx(ref["P"][1], rel=1e-12)
+    assert chn[ch.C_HZ] == pytest.approx(ref["Lz"], rel=1e-12)
+
+
 def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():
     N = 4
     G, prm, _opts = _rows(Fish(), N, water=False, servo=False)

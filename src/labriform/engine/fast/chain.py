@@ -104,7 +104,8 @@ reference's, :func:`labriform.fin.geometry`) carry every sum. Their
 dvarpi/dqdot_i``: ``cos Theta_k`` for Lambda, 0 for the bending angles); it still depends on
 the bending angles only. The water's momentum ``sum P`` joins the fins' momenta (``C_WX``,
 ``C_WY``; so its jumps at resets and impacts are impulses on the body, as the rigid engine's
-:func:`.loads.strip_momentum`), ``sum r_mid x P`` their angular momentum (``C_HZ``), and
+:func:`.loads.strip_momentum`), ``sum r_mid x P + H`` their angular momentum (``C_HZ``; H has a
+z component where a bent segment feathers), and
 ``sum (v_mid x P)_z`` is the moment on the body that this folding misses (``C_MST``; the
 reference's and the rigid engine's reading, :func:`.loads.strip_moment_correction`, the
 arm loaded by ``-dP/dt`` at each mid-chord). Velocities are the fin's relative to the body.
@@ -538,10 +539,11 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
             My += tm * S + tn * C
             Mz += -Sdu + J4 * vw * wn - Vm_ * Sw - wn * Swc
             # the water's momentum sum P = Sw n_k, about the servo base r_k x n_k Sw + p Swu
-            # - m_k Swc, and the moment its folding misses, sum v_mid x P
+            # - m_k Swc plus the pitch water's J4 varpi m_k, and the moment its folding
+            # misses, sum v_mid x P
             Px += -S * Sw
             Py += C * Sw
-            Hy += -S * Swc
+            Hy += -S * Swc + J4 * vw * S
             Hz += (a_s * C + b_s * S) * Sw + Swu
             xm = wn * Swu - Vz * Sw
             xz = Vm_ * Sw + wn * Swc
