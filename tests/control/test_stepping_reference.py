@@ -95,11 +95,14 @@ def _trapezoid():
 
 
 def test_stepped_equals_reference_full_inertia_and_body_moment():
-    """The full inertia under the full body moment, through the left fin's restart at 5.7 s:
-    the reference's restart impulse is minus the jump of labriform.fin.momenta (with the
-    plate's spin; before, the paper's point mass: 1.5e-2 rad of heading off by 7.2 s)."""
-    _compare(ModelOptions(fin_inertia="full", body_moment="full"),
-             [c for c in TIMELINE if c[0] <= 7.2], 8.0)
+    """The full inertia under the full body moment, through a restart of the left fin: the
+    reference's restart impulse is minus the jump of labriform.fin.momenta (with the plate's
+    spin; measured: positions 7e-5 of the distance, heading 2e-7 rad; with the paper's point
+    mass before: 1.5e-2 of the distance and 3.2e-2 rad)."""
+    timeline = [(0.0, None, 2.0, D(25), 1.0, False), (0.5, 0, 2.0, D(25), 1.0, True),
+                (1.5, 0, 2.0, D(25), 1.0, False)]
+    _compare(ModelOptions(fin_inertia="full", body_moment="full"), timeline, 4.0,
+             min_dist=0.02)
 
 
 @pytest.mark.slow

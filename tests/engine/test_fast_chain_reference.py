@@ -102,10 +102,12 @@ def _table() -> Fish:
                                      chord_table=((0.0, 0.018), (0.02, 0.024), (0.035, 0.01))))
 
 
+@pytest.mark.slow
 def test_a_kinked_chord_table_agrees_with_the_reference():
     # the table's kink at s = 20 mm inside a segment: the blade elements on each piece, as the
     # reference's (before, one Gauss rule across the kink: mean thrust 3e-3 off with N = 2 and
-    # the contact stopper at 1.5 Hz, 1e-6 after)
+    # the contact stopper at 1.5 Hz, 1e-6 after; the default suite holds the rule's exactness,
+    # test_fast_chain.py)
     _compare("anchored", 1, "reset", 2.0, _table())
 
 
@@ -135,11 +137,14 @@ def test_the_strip_water_agrees_with_the_reference():
     _compare("anchored", 1, "reset", 2.0, options=STRIP)
 
 
+@pytest.mark.slow
 def test_the_full_body_moment_of_a_segmented_fin_agrees_with_the_reference():
     # body_moment = "full" in a turn: the segments' angular momentum about the servo base,
     # their spin included, and the strip water's r_mid x P with the moment its folding misses
     # (measured, short run: radius 3.7e-5 (none) and 2.1e-5 (strip), period 7e-6 and 6e-6;
-    # before the spin was counted the radius was 2.2 % off; the reference ~5 and ~10 s)
+    # before the spin was counted the radius was 2.2 % off; the reference ~5 and ~10 s; the
+    default suite holds the momentum channels to labriform.fin.momenta instead,
+    test_fast_chain.py)
     for am in ("none", "strip"):
         _compare("turn", 1, "reset", 2.0, options={"body_moment": "full",
                                                    "fin_added_mass": am},
