@@ -143,8 +143,8 @@ def test_the_full_body_moment_of_a_segmented_fin_agrees_with_the_reference():
     # their spin included, and the strip water's r_mid x P with the moment its folding misses
     # (measured, short run: radius 3.7e-5 (none) and 2.1e-5 (strip), period 7e-6 and 6e-6;
     # before the spin was counted the radius was 2.2 % off; the reference ~5 and ~10 s; the
-    default suite holds the momentum channels to labriform.fin.momenta instead,
-    test_fast_chain.py)
+    # default suite holds the momentum channels to labriform.fin.momenta instead,
+    # test_fast_chain.py)
     for am in ("none", "strip"):
         _compare("turn", 1, "reset", 2.0, options={"body_moment": "full",
                                                    "fin_added_mass": am},
