@@ -2,10 +2,13 @@
 chainstep.py, flexfin.py).
 
 Physics by invariants and limits: free vibration without water (with or without the strip
-water's inertia) conserves the chain's energy to the integrator's order; the static cantilever (a test-only uniform load applied to the chain)
-reproduces Euler-Bernoulli's q L^4 / 8 E I within 1 % at N = 16 and converges as 1/N^2; the
-equations of motion against a second derivation (the Lagrangian differentiated numerically;
-the strip water's terms against its kinetic energy differentiated numerically); the time-step refinement of the default settings; a stiff fin tends to the rigid plate under
+water's inertia) conserves the chain's energy to the integrator's order; the static
+cantilever (a test-only uniform load applied to the chain) reproduces Euler-Bernoulli's
+q L^4 / 8 E I within 1 % at N = 16 and converges as 1/N^2; the equations of motion against a
+second derivation (the Lagrangian differentiated numerically; the strip water's terms against
+its kinetic energy differentiated numerically); the momentum channels against
+labriform.fin.momenta; the blade-element rule's exactness on a kinked chord table; the
+time-step refinement of the default settings; a stiff fin tends to the rigid plate under
 the full inertia at the rate 1/E_f; the stopper's impulse removes energy >= 0 and keeps the
 bending momenta; results are bitwise the same whatever the batch.
 """
@@ -504,7 +507,8 @@ def _piecewise_moment(a, b, ca, cb, k):
     """int_a^b c(s) s^k ds for c linear from ca to cb (closed form)."""
     m = (cb - ca) / (b - a)
     c0 = ca - m * a
-    return c0 * (b ** (k + 1) - a ** (k + 1)) / (k + 1) + m * (b ** (k + 2) - a ** (k + 2)) / (k + 2)
+    return (c0 * (b ** (k + 1) - a ** (k + 1)) / (k + 1)
+            + m * (b ** (k + 2) - a ** (k + 2)) / (k + 2))
 
 
 def test_supports_and_refusals():

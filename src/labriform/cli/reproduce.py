@@ -109,7 +109,14 @@ class _AnimationChild:
             from ..studies.fin import fin_animation
             return fin_animation()
         finally:
-            self._dir.cleanup()
+            self.close()
+
+    def close(self) -> None:
+        """Stop the child if it still runs (the studies failed) and remove its folder."""
+        if self._proc.poll() is None:
+            self._proc.kill()
+            self._proc.wait()
+        self._dir.cleanup()
 
 
 def _run_reproduce(args) -> int:
@@ -134,8 +141,11 @@ def _run_reproduce(args) -> int:
     if args.engine == "fast":
         _compile_announced(quiet=args.quiet)
     animation = _AnimationChild()
-    run = run_all(resolution, options=options, engine=args.engine, progress=progress,
-                  animation=animation.result)
+    try:
+        run = run_all(resolution, options=options, engine=args.engine, progress=progress,
+                      animation=animation.result)
+    finally:
+        animation.close()
     command = " ".join(["labriform reproduce --out", shlex.quote(str(args.out))]
                        + (["--quick"] if args.quick else [])
                        + ([f"--engine {args.engine}"] if args.engine != "fast" else [])

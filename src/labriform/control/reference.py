@@ -10,8 +10,8 @@ the stopper's resets and impacts (and their impulses) itself; what it does not k
 cut at each restart, and there the fin is reset (the reset stopper: a restart is a power
 stroke's start) and the body takes the impulse of DESIGN §3 item 7, minus the jump of the
 fin's momentum and of its z moment (:func:`labriform.fin.momenta`: ``-m_p Δv_c`` for the
-paper's fin; the fast kernel's momentum form does both by itself). A fish's first start after a reset is the
-experiments' t = 0 (body at rest with the fins moving): no impulse.
+paper's fin; the fast kernel's momentum form does both by itself). A fish's first start
+after a reset is the experiments' t = 0 (body at rest with the fins moving): no impulse.
 
 Each servo's work per fin is the trapezoid rule over the run's samples (``SAMPLES`` per
 second) of ``labriform.hydro.FinLoads.servo_power`` (the run's own accumulator holds only the
@@ -118,7 +118,8 @@ class ReferenceBackend:
     # ------------------------------------------------------------------------------------------
     def _restart(self, f: int, i: int, s: np.ndarray, fresh: bool) -> None:
         """Fin ``i`` of fish ``f`` starts beating (servo state ``s``): the reset stopper's reset
-        and, unless ``fresh``, the impulse ``-m_p Δv_c`` on the body (DESIGN §3 item 7)."""
+        and, unless ``fresh``, the impulse on the body (DESIGN §3 item 7): minus the jump of
+        the fin's momentum and of its z moment (``-m_p Δv_c`` for the paper's fin)."""
         y = self.y[f]
         body = self.fish.body
         j = _LAM[i]

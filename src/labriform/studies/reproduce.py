@@ -123,8 +123,8 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
         Called as designs finish.
     animation : callable() -> (gif bytes, caption), optional
         The fin study's animation (:func:`labriform.studies.fin.fin_animation`) where the
-        caller has it already (the CLI draws it while the kernels compile); else it is drawn
-        in the fin stage.
+        caller draws it elsewhere (the CLI, in a child process while the studies run); else
+        it is drawn in the fin stage.
     """
     options = options or ModelOptions()
     stages = tuple(STAGES) if stages is None else tuple(stages)
