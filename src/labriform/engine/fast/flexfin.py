@@ -84,6 +84,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numba import prange
 
+from ... import fin as fin_mod
 from ... import metrics as mt
 from ... import planform as pf
 from ...designspace import STATUS_CODES
@@ -253,25 +254,6 @@ def segment_rule(N: int, n_span: int) -> int:
     return max(2, -(-n_span // N))
 
 
-def _segment_nodes(fin, a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss nodes ``s`` and weights on the span interval ``[a, b]`` for smooth integrands of
-    the planform: ``s = S sin(theta)`` for the ellipse (its chord's square-root zero at the
-    tip), composite over the chord table's kinks, plain Gauss-Legendre otherwise."""
-    x, w = np.polynomial.legendre.leggauss(n)
-    if fin.planform == "ellipse":
-        t0, t1 = math.asin(min(1.0, a / fin.S)), math.asin(min(1.0, b / fin.S))
-        th = 0.5 * (t1 - t0) * (x + 1.0) + t0
-        return fin.S * np.sin(th), 0.5 * (t1 - t0) * w * fin.S * np.cos(th)
-    cuts = [a, b]
-    if fin.planform == "table":
-        cuts = sorted({a, b, *[p[0] for p in fin.chord_table if a < p[0] < b]})
-    ss, ws = [], []
-    for lo, hi in itertools.pairwise(cuts):
-        ss.append(0.5 * (hi - lo) * (x + 1.0) + lo)
-        ws.append(0.5 * (hi - lo) * w)
-    return np.concatenate(ss), np.concatenate(ws)
-
-
 def _segment_pieces(fin, a: float, b: float) -> list[tuple[float, float]]:
     """The span interval ``[a, b]`` of a segment cut at the chord table's points inside it
     (one piece but for a ``table`` planform; pieces shorter than 1e-15 S dropped, as
@@ -283,18 +265,10 @@ def _segment_pieces(fin, a: float, b: float) -> list[tuple[float, float]]:
 
 
 def _piece_nodes(fin, pieces, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` Gauss points on each piece (``theta``-substituted for the ellipse,
-    :func:`labriform.fin.span_nodes`): nodes ``s`` [m] and weights [m]."""
-    x, wx = np.polynomial.legendre.leggauss(n)
-    ss, ws = [], []
-    for lo, hi in pieces:
-        if fin.planform == "ellipse":
-            sq, wq = _segment_nodes(fin, lo, hi, n)
-        else:
-            sq, wq = 0.5 * (hi - lo) * (x + 1.0) + lo, 0.5 * (hi - lo) * wx
-        ss.append(sq)
-        ws.append(wq)
-    return np.concatenate(ss), np.concatenate(ws)
+    """``n`` Gauss points on each piece, the reference's rule (:func:`labriform.fin.
+    span_nodes`: ``theta``-substituted for the ellipse): nodes ``s`` [m] and weights [m]."""
+    nodes = [fin_mod.span_nodes(fin, lo, hi, n) for lo, hi in pieces]
+    return np.concatenate([a for a, _ in nodes]), np.concatenate([b for _, b in nodes])
 
 
 @functools.lru_cache(maxsize=256)
