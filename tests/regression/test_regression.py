@@ -51,9 +51,12 @@ def _floats(v):
 def _compare(got: dict, want: dict, rtol: float) -> float:
     """Worst relative deviation; asserts same keys, same NaN/inf pattern and deviation <= rtol.
 
-    A value is compared relative to itself, with a floor of ``1e-9`` of the largest value of
-    the same metric in the case (so a speed of 1e-12 m/s, zero up to round-off, is compared on
-    the scale of its batch).
+    A value is compared relative to itself, with a floor of ``1e-4`` of the largest value of
+    the same metric in the case: a value that is the small difference of large ones (a rigid
+    fin's mean speed at P/R = 1, -1.5e-8 m/s in a batch up to 3e-2) carries the round-off of
+    the batch's scale, and another CPU's vector width (the kernels' ``fastmath`` sums) moves
+    it by ~1e-19 m/s, 6e-12 of itself; on the floor the test still asks for 1e-16 of the
+    batch's scale.
     """
     assert set(got) == set(want)
     worst = 0.0
@@ -62,7 +65,7 @@ def _compare(got: dict, want: dict, rtol: float) -> float:
         assert np.array_equal(np.isnan(g), np.isnan(w)), (k, g, w)
         fin = np.isfinite(w)
         assert np.array_equal(g[~fin & ~np.isnan(w)], w[~fin & ~np.isnan(w)]), (k, g, w)
-        scale = np.maximum(np.abs(w[fin]), 1e-9 * np.abs(w[fin]).max(initial=0.0))
+        scale = np.maximum(np.abs(w[fin]), 1e-4 * np.abs(w[fin]).max(initial=0.0))
         d = np.abs(g[fin] - w[fin]) / np.where(scale > 0, scale, 1.0)
         worst = max(worst, float(d.max(initial=0.0)))
         assert worst <= rtol, (k, g, w, worst)

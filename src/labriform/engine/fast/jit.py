@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import types
 
 from pathlib import Path
 
 import numba
 from numba import njit
+from numba.core import types as nbtypes
 
 from ... import body as _body
 from ... import hydro as _hydro
@@ -94,6 +96,31 @@ def drop_stale_cache() -> bool:
 drop_stale_cache()
 
 
+def _plain_arguments(disp, keep=()):
+    """Compile ``disp`` for the types of its arguments, not for their constant values, except
+    the arguments named in ``keep``.
+
+    Numba types a constant argument of a call from one kernel to another as a literal
+    (``Literal[bool](True)``, ``Literal[int](0)``) and compiles the callee once per literal
+    value seen, besides the plain ``bool`` / ``int64`` version: the fin's stage, step and event
+    kernels were compiled three to six times each (106 specialisations for the serial entry
+    point, 43 s of compile). Every call here resolves to the plain types instead (the branches
+    on such an argument are taken at run time) -- except for the arguments in ``keep``, whose
+    constant value is worth a version of its own: a flag that removes a hot loop's work (the
+    fin step's ``coupled``, measured: the default map ~12 % slower without it).
+    """
+    resolve = disp.get_call_template
+    names = list(inspect.signature(disp.py_func).parameters)
+    kept = frozenset(names.index(k) for k in keep)
+
+    def get_call_template(args, kws):
+        return resolve(tuple(a if j in kept else nbtypes.unliteral(a) for j, a in enumerate(args)),
+                       {k: v if k in keep else nbtypes.unliteral(v) for k, v in kws.items()})
+
+    disp.get_call_template = get_call_template
+    return disp
+
+
 def jit(f, *calls):
     """Compile a plain-float physics function ``f`` for the kernels.
 
@@ -110,14 +137,16 @@ def jit(f, *calls):
         functools.update_wrapper(h, f)
         del h.__wrapped__
         f = h
-    return njit(cache=CACHE, _nrt=False)(f)
+    return _plain_arguments(njit(cache=CACHE, _nrt=False)(f))
 
 
-def kernel(f=None, **flags):
-    """``numba.njit(cache=True, **flags)`` for the engine's own kernels."""
-    if f is None:
-        return lambda g: njit(cache=CACHE, **flags)(g)
-    return njit(cache=CACHE, **flags)(f)
+def kernel(f=None, *, literals=(), **flags):
+    """``numba.njit(cache=True, **flags)`` for the engine's own kernels, compiled for its
+    arguments' types (:func:`_plain_arguments`), and for the constant values of the arguments
+    named in ``literals``."""
+    def wrap(g):
+        return _plain_arguments(njit(cache=CACHE, **flags)(g), literals)
+    return wrap if f is None else wrap(f)
 
 
 # kinematics (servo, eqs 8-10, eq 12)

@@ -432,7 +432,7 @@ def fin_servo(prm, stroke, i, tau, tmp):
     return stroke_servo(stroke, tau, prm[P_AMP], prm[P_TP], prm[P_TR])
 
 
-@kernel(_nrt=False)
+@kernel(_nrt=False, literals=("coupled",))
 def stage(ctx, opts, prm, Q, strokes, tau, lam, ld, Y, coupled, F, Nn, r, tmp):
     """Evaluate all fins at one stage: forcing channels ``F[r]``, hydro terms ``Nn[r] = M/I_p``.
 

@@ -96,8 +96,13 @@ def march(prm, opts, Q, coef_p, coef_r, out):
         H = dur / nst
         cf = coef_p if stroke == POWER else coef_r
         for j in range(nst):
-            advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
-                     Y, coupled, track, w, notab, ntab)
+            # a constant flag each (the step is compiled for coupled True and False, .jit)
+            if coupled:
+                advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+                         Y, True, track, w, notab, ntab)
+            else:
+                advance(ctx, opts, prm, Q, strokes, forced, tau0 + j * H, H, cf, fy, modes,
+                         Y, False, track, w, notab, ntab)
         seg += 1
         if seg == 3:
             seg = 0

@@ -126,7 +126,7 @@ def surge_table(tab, ns, prm):
     return out
 
 
-@kernel(_nrt=False)
+@kernel(_nrt=False, literals=("want_deriv",))
 def replay_1d(u, st, prm, want_deriv):
     """One cycle of the surge equation over a compact table: ``(u_end, int V dt, du_end/du)``.
 

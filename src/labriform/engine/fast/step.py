@@ -86,7 +86,7 @@ def body_rhs(Y, F, fr, prm, G, gr):
     G[gr, B_PSIINT] = psi
 
 
-@kernel(_nrt=False)
+@kernel(_nrt=False, literals=("coupled",))
 def step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
           fy_new, Y_new, Fst, Nst, tmp, Gst):
     """One ETDRK4 (fins) / RK4 (body) step of length h from ``tau``; no event handling.
@@ -175,7 +175,7 @@ def step(ctx, opts, prm, Q, strokes, tau, h, coef, fy, modes, Y, coupled,
                                               + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
 
 
-@kernel(_nrt=False)
+@kernel(_nrt=False, literals=("coupled",))
 def advance(ctx, opts, prm, Q, strokes, forced, tau0, H, coef_reg, fy, modes, Y,
              coupled, track, w, tab, ntab):
     """Advance one regular step [tau0, tau0 + H] of a stroke, handling every event inside.

@@ -66,7 +66,7 @@ def replay_3d(Y, tab, ns, prm, w):
             Y[k] = Y[k] + h / 6.0 * (Gst[0, k] + 2.0 * Gst[1, k] + 2.0 * Gst[2, k] + Gst[3, k])
 
 
-@kernel(_nrt=False)
+@kernel(_nrt=False, literals=("want_jac",))
 def replay_turn(x, tab, ns, prm, want_jac, Jc, Ds, A, Gc):
     """One cycle of the planar body over a forcing table, reduced to what the turning metrics
     read: the momenta ``x = (P_x, P_y, H)`` (in place), returning ``(int omega dt, int |V| dt)``.
