@@ -372,13 +372,13 @@ def test_kernels_are_kept_in_numba_s_on_disk_cache():
     process loads it instead of compiling again."""
     import numba
     fast.warmup()                                     # batches of one: run_serial
-    n = fast.SERIAL_MAX + 1                           # and a parallel batch: run_batch
+    n = fast.SERIAL_MAX + 1                           # and a batch on threads: run_serial too
     fast.evaluate_points({"freq": np.linspace(1, 2, n)}, n, fish=paper_fish(), gait=Gait(),
                          options=ANCH, experiment="forward")
     if numba.config.CACHE_DIR:
         pytest.skip("NUMBA_CACHE_DIR relocates the cache")
     here = Path(drivers.__file__).parent / "__pycache__"
-    for name in ("run_batch", "run_serial", "run_design"):
+    for name in ("run_serial", "run_design"):
         assert list(here.glob(f"drivers.{name}-*.nbi")), name
     # the sources are what the cache was made from: nothing is dropped
     assert not fast_jit.drop_stale_cache()

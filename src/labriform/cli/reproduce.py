@@ -73,7 +73,7 @@ def _compile_announced(quiet: bool) -> None:
         warm.compile_in_background("chain")
     stop = (lambda: None) if quiet else _announce_compile()
     try:
-        warm.ensure_compiled("parallel")
+        warm.ensure_compiled("serial")
     finally:
         stop()
 

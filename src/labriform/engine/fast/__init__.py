@@ -103,7 +103,8 @@ Modules (each one concern)
 :mod:`.march`
     fins and body marched together through the protocol.
 :mod:`.drivers`
-    ``run_design``, ``run_batch`` (parallel), ``run_serial``.
+    ``run_design``, ``run_serial`` (a batch; without the GIL, so a large one runs on several
+    threads, :func:`.table.run_table`).
 :mod:`.stepping`
     the closed-loop simulation of :mod:`labriform.control`: any number of fish advanced by a
     control period, each fin on its own commanded servo schedule (:mod:`labriform.servo`).

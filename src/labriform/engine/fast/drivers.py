@@ -1,14 +1,16 @@
-"""Entry points of the compiled engine: one design, a parallel batch, a serial batch.
+"""Entry points of the compiled engine: one design, a batch.
 
 One design is one row of a parameter table (:data:`.layout.PARAM_NAMES`); a batch is evaluated
-by :func:`run_batch`, a ``prange`` loop over designs with no work shared between designs, so
-a design's result is bitwise the same whatever batch or chunk it is part of.
+by :func:`run_serial`, a loop over designs with no work shared between designs, so a design's
+result is bitwise the same whatever batch or chunk it is part of. It releases the GIL
+(``nogil``): :func:`.table.run_table` runs blocks of a batch on several threads at once. (A
+``prange`` entry point did the same and cost a second compile of the whole engine, ~8 s per
+install, for no speed.)
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from .etd import EXPM_SCRATCH, N_COEF, etd_coefficients
 from .jit import kernel
@@ -25,7 +27,7 @@ from .orbit import contact_orbit
 from .periodic import anchored_periodic, forward_periodic
 from .turning import turn_periodic
 
-__all__ = ["run_design", "run_batch", "run_serial"]
+__all__ = ["run_design", "run_serial"]
 
 
 @kernel
@@ -79,19 +81,9 @@ def run_design(prm, opts, xs, ws, xc, wc, out):
         anchored_periodic(prm, opts, Q, coef_p, coef_r, out)
 
 
-@kernel(parallel=True)
-def run_batch(params, opts, xs, ws, xc, wc, out):
-    """Evaluate every design (row of ``params``) into the rows of ``out``, in parallel.
-
-    Each design's work is independent and deterministic: the result of a design does not
-    depend on the batch, the chunking or the number of threads.
-    """
-    for d in prange(params.shape[0]):
-        run_design(params[d], opts, xs, ws, xc, wc, out[d])
-
-
-@kernel
+@kernel(nogil=True)
 def run_serial(params, opts, xs, ws, xc, wc, out):
-    """:func:`run_batch` on the calling thread (small batches: no thread start-up cost)."""
+    """Evaluate every design (row of ``params``) into the rows of ``out``, on the calling
+    thread, without the GIL."""
     for d in range(params.shape[0]):
         run_design(params[d], opts, xs, ws, xc, wc, out[d])

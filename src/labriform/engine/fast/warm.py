@@ -35,17 +35,10 @@ __all__ = ["ensure_compiled", "is_compiled", "cache_writable", "compile_in_backg
 #: entry points compiled (or found compiled) in this process already
 _done: set[str] = set()
 
-#: what the child runs to compile each entry point: the serial one (batches up to SERIAL_MAX,
-#: e.g. one design of the CLI) and the parallel one (a batch above SERIAL_MAX)
+#: what the child runs to compile each entry point: the engine's batch entry (one design of
+#: the CLI or a map: a large batch runs it on several threads, :func:`.table.run_table`)
 _CHILD_CODE = {
     "serial": "from labriform.engine.fast import table\ntable.warmup()\n",
-    "parallel": (
-        "import numpy as np\n"
-        "from labriform.engine.fast import table\n"
-        "n = table.SERIAL_MAX + 1\n"
-        "table.evaluate_points({'freq': np.linspace(1.0, 2.0, n)}, n, fish=table.Fish(),\n"
-        "                      gait=table.Gait(), options=table.ModelOptions(),\n"
-        "                      experiment='forward')\n"),
     # the stepped simulation's kernels (labriform.control): serial and parallel batch
     "stepping": (
         "from labriform.engine.fast import stepping\n"
@@ -62,8 +55,7 @@ _CHILD_CODE = {
 
 def ensure_compiled(entry: str = "serial") -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
-    ``"parallel"``, ``"stepping"`` or ``"chain"``) for the current sources; True if it compiled
-    it.
+    ``"stepping"`` or ``"chain"``) for the current sources; True if it compiled it.
 
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
