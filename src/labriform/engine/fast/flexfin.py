@@ -82,7 +82,6 @@ import math
 from collections.abc import Callable, Mapping
 
 import numpy as np
-from numba import prange
 
 from ... import fin as fin_mod
 from ... import metrics as mt
@@ -123,6 +122,7 @@ from .chain import (
     mass_matrix,
     row_size,
 )
+from .threads import run_rows_threaded
 from .chainstep import (
     body_surge,
     chain_step,
@@ -887,11 +887,12 @@ def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc
     out[R_PATH] = PATH_MARCH
 
 
-@kernel(parallel=True)
+@kernel(nogil=True)
 def run_rows(P, G, opts, out):
-    """:func:`run_design` over every design, in parallel; each design's result is independent
-    of the batch and the threads."""
-    for d in prange(P.shape[0]):
+    """:func:`run_design` over every design, on the calling thread without the GIL (a large
+    batch runs in blocks on several threads, :mod:`.threads`); each design's result is
+    independent of the batch and the threads."""
+    for d in range(P.shape[0]):
         run_design(P[d], G[d], opts, out[d])
 
 
@@ -933,12 +934,8 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     raw = np.full((n, N_OUT), np.nan)
     # every process runs numba's cached code (.warm: fastmath sums bitwise across processes)
     ensure_compiled("chain")
-    chunk = max(1, int(chunk))
-    for a in range(0, n, chunk):
-        b = min(n, a + chunk)
-        run_rows(np.ascontiguousarray(P[a:b]), np.ascontiguousarray(G[a:b]), opts, raw[a:b])
-        if progress is not None:
-            progress(b, n)
+    run_rows_threaded(run_rows, (np.ascontiguousarray(P), np.ascontiguousarray(G)), (opts,),
+                      raw, chunk=chunk, min_block=1, progress=progress)
     if raw_out is not None:
         raw_out.extend([P, G, raw])
     length = cols.get("length")

@@ -15,9 +15,7 @@ import functools
 import math
 import time
 from collections.abc import Callable, Mapping
-from concurrent.futures import ThreadPoolExecutor
 
-import numba
 import numpy as np
 
 from ... import metrics as mt
@@ -26,6 +24,7 @@ from ...params import Body, FeatheringJoint, Fish, Gait, ModelOptions, Parameter
 from . import layout as K
 from .warm import ensure_compiled
 from .drivers import run_serial
+from .threads import run_rows_threaded
 from .finrow import fin_columns
 from .orbit import ORBIT_MAXCYC
 
@@ -40,7 +39,7 @@ STEP_SETTINGS = {"n_power": 24, "n_recovery": 48, "max_step": 0.01}
 #: designs per kernel call (progress is reported between calls; results do not depend on it)
 CHUNK = 1024
 #: batches up to this size run on the calling thread (no thread start-up; same results);
-#: larger ones in blocks on numba.get_num_threads() threads
+#: larger ones in blocks on numba.get_num_threads() threads (:mod:`.threads`)
 SERIAL_MAX = 4
 
 #: kernel code of each registered experiment (labriform.designspace.EXPERIMENTS)
@@ -269,36 +268,9 @@ def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
     chunk = max(1, int(chunk))
     if n:
         ensure_compiled("serial")
-    P = np.ascontiguousarray(P)
-    threads = numba.get_num_threads() if n > SERIAL_MAX else 1
-    pool = ThreadPoolExecutor(threads) if threads > 1 else None
-    try:
-        for a in range(0, n, chunk):
-            b = min(n, a + chunk)
-            _run_blocks(pool, threads, P, opts, (xs, ws, xc, wc), out, a, b)
-            if progress is not None:
-                progress(b, n)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+    run_rows_threaded(run_serial, (np.ascontiguousarray(P),), (opts, xs, ws, xc, wc), out,
+                      chunk=chunk, min_block=SERIAL_MAX, progress=progress)
     return out
-
-
-def _run_blocks(pool, threads: int, P: np.ndarray, opts: np.ndarray, quad: tuple,
-                out: np.ndarray, a: int, b: int) -> None:
-    """Rows ``a:b`` of ``P`` into ``out``: on this thread, or in blocks of at least
-    :data:`SERIAL_MAX` designs spread over ``threads`` threads (``run_serial`` releases the
-    GIL; four blocks per thread, so that a block of slow designs -- a transient replayed, a
-    marched protocol -- does not leave a thread idle). Each design's row is its own: the
-    results do not depend on the blocks."""
-    if pool is None or b - a <= SERIAL_MAX:
-        run_serial(P[a:b], opts, *quad, out[a:b])
-        return
-    size = max(SERIAL_MAX, math.ceil((b - a) / (4 * threads)))
-    jobs = [pool.submit(run_serial, P[i:min(b, i + size)], opts, *quad, out[i:min(b, i + size)])
-            for i in range(a, b, size)]
-    for job in jobs:
-        job.result()
 
 
 def metrics_from_raw(raw: np.ndarray, P: np.ndarray, experiment: str,
