@@ -11,7 +11,7 @@ project from here), then times, each in a new process:
   answers from the reference path's quick setting and starts their compile in the background),
 * the wait until that background compile is done,
 * ``labriform swim --freq 2`` again (warm: the fast engine, loaded from numba's cache),
-* ``labriform reproduce --out DIR`` (it compiles the parallel kernel the first time),
+* ``labriform reproduce --out DIR`` (the kernels already compiled by then),
 * the fast engine's designs/s on 2,000 designs: default options, ``stopper=contact``,
   turning, ``flow=relative`` (in the fresh venv, kernels cached).
 

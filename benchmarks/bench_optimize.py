@@ -4,7 +4,7 @@
     python benchmarks/bench_optimize.py --quick      # one repeat, smaller contact run
     python benchmarks/bench_optimize.py --json out.json
 
-After a warm-up (the kernels loaded from numba's cache, serial and parallel, and pymoo
+After a warm-up (the kernels loaded from numba's cache, and pymoo
 imported), each case is a two-objective run at a fixed seed, timed as the median of
 ``--repeat`` runs:
 
@@ -122,7 +122,7 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"{platform.machine()} {platform.system()}, {os.cpu_count()} CPUs, "
           f"load average {load:.2f}; pop {POP_SIZE}, seed {SEED}, median of {repeat}")
-    t = time.perf_counter()   # warm-up: kernels (serial and parallel entry points), pymoo
+    t = time.perf_counter()   # warm-up: kernels (the batch entry point), pymoo
     for variables, options, _, _ in CASES.values():
         optimize(list(variables), list(OBJECTIVES), options=options, budget=400,
                  pop_size=POP_SIZE, seed=SEED)

@@ -43,7 +43,7 @@ _CHILD_CODE = {
     "stepping": (
         "from labriform.engine.fast import stepping\n"
         "stepping.warmup()\n"),
-    # the segmented fin's kernels (.chain, .chainstep, .flexfin: one parallel entry for every experiment)
+    # the segmented fin's kernels (.chain, .chainstep, .flexfin: one batch entry for every experiment, run on threads)
     "chain": (
         "import numpy as np\n"
         "from labriform.engine.fast import flexfin\n"
