@@ -108,8 +108,12 @@ def test_relative_flow_is_galilean_invariant_on_the_reference_path(joint):
     velocity over ground), so they agree to the integration error: at rtol 1e-12 (the floor of
     DOP853 on this non-smooth rhs: the same run at rtol 1e-12 and 1e-13 differs by 4e-9 of the
     velocity scale) measured 2e-9 (JF1) and 5e-9 (rigid) of the velocity scale, 1e-11 of the
-    track's; held to 1e-8 and 1e-9. The fast engine, which integrates the relative momenta
-    themselves, meets 1e-12 (``tests/engine/test_current_engines.py``)."""
+    track's on the machine the test was written on; on another CPU (the same scipy and numpy)
+    the rigid joint's track differs by 1.1e-9 of its scale, the velocity's floor carried into
+    its integral (a step-size choice that flips on round-off). Held to 1e-8 of each scale:
+    the velocity's floor, for the velocity and for its integrals (track, heading). The fast
+    engine, which integrates the relative momenta themselves, meets 1e-12
+    (``tests/engine/test_current_engines.py``)."""
     U = np.array([0.013, -0.021])                  # m/s, world frame
     fish = paper_fish(joint)
     opt = ModelOptions(flow="relative", body_lift="crossflow")
@@ -123,10 +127,10 @@ def test_relative_flow_is_galilean_invariant_on_the_reference_path(joint):
     np.testing.assert_array_equal(a.t, b.t)
     t = a.t
     scale_x = np.abs(U).max() * t[-1] + np.abs(a.y[:, :2]).max()
-    np.testing.assert_allclose(b.y[:, 0], a.y[:, 0] + U[0] * t, rtol=0, atol=1e-9 * scale_x)
-    np.testing.assert_allclose(b.y[:, 1], a.y[:, 1] + U[1] * t, rtol=0, atol=1e-9 * scale_x)
+    np.testing.assert_allclose(b.y[:, 0], a.y[:, 0] + U[0] * t, rtol=0, atol=1e-8 * scale_x)
+    np.testing.assert_allclose(b.y[:, 1], a.y[:, 1] + U[1] * t, rtol=0, atol=1e-8 * scale_x)
     assert np.abs(a.y[:, 2]).max() > 0.01                        # it does turn
-    np.testing.assert_allclose(b.y[:, 2], a.y[:, 2], rtol=0, atol=1e-9 * np.abs(a.y[:, 2]).max())
+    np.testing.assert_allclose(b.y[:, 2], a.y[:, 2], rtol=0, atol=1e-8 * np.abs(a.y[:, 2]).max())
     c, s = np.cos(b.y[:, 2]), np.sin(b.y[:, 2])
     vr = np.stack([b.y[:, 3] - (U[0] * c + U[1] * s), b.y[:, 4] - (-U[0] * s + U[1] * c)], 1)
     scale_v = np.abs(a.y[:, 3:5]).max()
