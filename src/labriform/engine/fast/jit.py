@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import inspect
+import os
 import types
 
 from pathlib import Path
@@ -94,6 +95,45 @@ def drop_stale_cache() -> bool:
 
 
 drop_stale_cache()
+
+
+def _serialise_cache_saves() -> None:
+    """Make numba's on-disk cache safe for processes that compile at the same time.
+
+    numba adds an overload to its cache by reading the function's index, choosing a data file
+    name the index does not hold, writing the index, then the data
+    (``numba.core.caching.IndexDataCacheFile.save``). Two processes adding *different*
+    overloads of one function at once can choose the same name, and the index then points one
+    overload at the other's code (numba issues 4807 and 10128; measured here with eight threads
+    saving eight keys at once: 119 of 160 loads wrong). The engine's compile and the segmented
+    fin's run side by side (``labriform reproduce``) and share kernels with two overloads each
+    (``turning.replay_turn``, ``periodic.replay_1d``, ``etd.matmul``), so every save holds an
+    exclusive ``flock`` on one lock file per cache directory (saves are short; loads need no
+    lock: numba replaces its files atomically). Not POSIX: left as numba has it.
+    """
+    try:
+        import fcntl
+    except ImportError:          # pragma: no cover - not POSIX
+        return
+    from numba.core import caching
+    save = caching.IndexDataCacheFile.save
+    if getattr(save, "labriform_locked", False):
+        return
+
+    def locked_save(self, key, data):
+        try:
+            fh = open(os.path.join(self._cache_path, "labriform-save.lock"), "a")
+        except OSError:          # numba's own save will say what is wrong with the directory
+            return save(self, key, data)
+        with fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            return save(self, key, data)     # closing the file releases the lock
+
+    locked_save.labriform_locked = True
+    caching.IndexDataCacheFile.save = locked_save
+
+
+_serialise_cache_saves()
 
 
 def _plain_arguments(disp, keep=()):
