@@ -24,9 +24,23 @@ def test_the_kernels_are_compiled_once_for_the_current_sources():
                           options=table.ModelOptions(), experiment="forward")
     stamp = warm.stamp_path("serial")
     assert stamp.is_file() and stamp.read_text() == jit.source_digest()
-    # with the stamp current, nothing is compiled again
+    # with the stamp current, nothing is compiled again, and ``then`` runs once, at once
     warm._done.clear()
-    assert warm.ensure_compiled("serial") is False
+    calls = []
+    assert warm.ensure_compiled("serial", then=lambda: calls.append(1)) is False
+    assert calls == [1]
+
+
+def test_the_engine_compiles_in_parts_that_name_its_paths():
+    """The side-by-side parts (.table.COMPILE_PARTS) name kernels that exist, each once, and
+    the coupled and held versions of the fin step fall one in each part."""
+    names = [n for part in table.COMPILE_PARTS.values() for n in part]
+    assert len(names) == len(set(names))
+    import importlib
+    for name in names:
+        mod, fn = name.split(".")
+        assert hasattr(importlib.import_module(f"labriform.engine.fast.{mod}"), fn), name
+    assert set(warm._PARTS["serial"]) == set(table.COMPILE_PARTS)
 
 
 def test_two_processes_give_bitwise_the_same_numbers():

@@ -69,11 +69,14 @@ def _compile_announced(quiet: bool) -> None:
     cache already holds them), the segmented fin's compiling beside them on the other core."""
     from ..engine.fast import warm
     from .simulation import _announce_compile
-    if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
-        warm.compile_in_background("chain")
+
+    def chain_beside():                  # once the engine's compile leaves a core free
+        if not warm.is_compiled("chain") and not warm.compiling_elsewhere("chain"):
+            warm.compile_in_background("chain")
+
     stop = (lambda: None) if quiet else _announce_compile()
     try:
-        warm.ensure_compiled("serial")
+        warm.ensure_compiled("serial", then=chain_beside)
     finally:
         stop()
 

@@ -53,12 +53,57 @@ _CHILD_CODE = {
 }
 
 
-def ensure_compiled(entry: str = "serial") -> bool:
+#: entry points whose kernels are first compiled in parts, one child each, side by side
+#: (:data:`.table.COMPILE_PARTS`), where there are two cores: the engine's 32 s become ~27 s
+_PARTS = {"serial": ("coupled", "held")}
+_PART_CODE = "from labriform.engine.fast import table\ntable.compile_part({!r})\n"
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):      # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _compile_parts(entry: str, env: dict) -> None:
+    """The parts of ``entry`` (:data:`_PARTS`) in children side by side; a part that fails is
+    left to the whole entry's compile, which compiles what it needs and reports errors.
+    (numba's cache saves are serialised across processes, :mod:`.jit`.)"""
+    parts = _PARTS.get(entry, ())
+    if len(parts) < 2 or _cores() < 2:
+        return
+    procs = [subprocess.Popen([sys.executable, "-c", _PART_CODE.format(p)], env=env,
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL) for p in parts]
+    for proc in procs:
+        proc.wait()
+
+
+def ensure_compiled(entry: str = "serial", *, then=None) -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
     ``"stepping"`` or ``"chain"``) for the current sources; True if it compiled it.
 
+    ``then``: called once a core is free for other work -- after the side-by-side parts of
+    the compile, or at once where there is nothing (more) to compile (``labriform reproduce``
+    starts the segmented fin's compile there).
+
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
+    state = {"then": then}
+
+    def free_core():                      # ``then``, at most once
+        fn, state["then"] = state["then"], None
+        if fn is not None:
+            fn()
+
+    try:
+        return _ensure_compiled(entry, free_core)
+    finally:
+        free_core()
+
+
+def _ensure_compiled(entry: str, free_core) -> bool:
     if entry in _done:
         return False
     if os.environ.get(_CHILD) or numba.config.DISABLE_JIT or numba.config.CACHE_DIR:
@@ -82,6 +127,8 @@ def ensure_compiled(entry: str = "serial") -> bool:
             _done.add(entry)
             return False
         env = dict(os.environ, **{_CHILD: "1"})
+        _compile_parts(entry, env)
+        free_core()
         r = subprocess.run([sys.executable, "-c", _CHILD_CODE[entry]], env=env,
                            capture_output=True, text=True)
         if r.returncode != 0:
