@@ -13,7 +13,10 @@ project from here), then times, each in a new process:
 * ``labriform swim --freq 2`` again (warm: the fast engine, loaded from numba's cache),
 * ``labriform reproduce --out DIR`` (the kernels already compiled by then),
 * the fast engine's designs/s on 2,000 designs: default options, ``stopper=contact``,
-  turning, ``flow=relative`` (in the fresh venv, kernels cached).
+  turning, ``flow=relative`` (in the fresh venv, kernels cached),
+* ``labriform reproduce --out DIR`` straight after the install (the README's main command:
+  the same venv with numba's cache and the compile stamps removed), with the time at which
+  its paper part (figs 8-16, Table 2) ends: where the first other stage starts.
 
 Figures from one run are compared only with each other: these machines are shared and noisy.
 """
@@ -23,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -49,6 +53,11 @@ for label, opts, exp in (("default", ModelOptions(), "forward"),
     out[label] = n / (time.perf_counter() - t)
 print(json.dumps(out))
 """
+
+
+#: the stages of ``labriform reproduce`` that are the paper's (figs 8-16, Table 2); the
+#: paper's part ends where the first other stage starts
+PAPER_STAGES = ("fig08", "joints", "fig09", "turn", "fig16")
 
 
 def _timed(cmd, **kw) -> tuple[float, subprocess.CompletedProcess]:
@@ -86,6 +95,24 @@ def main() -> int:
                                        env=env, cwd=tmp)
         _, r = _timed([str(py), "-c", RATES], env=env, cwd=tmp)
         fig["designs_per_s"] = json.loads(r.stdout)
+        # the README's main command as a new user meets it: reproduce straight after the
+        # install, nothing compiled (the same venv with numba's cache and the stamps removed)
+        _, r = _timed([str(py), "-c", "import labriform, os; "
+                                      "print(os.path.dirname(labriform.__file__))"], env=env)
+        pkg = Path(r.stdout.strip())
+        for f in [*pkg.rglob("*.nbi"), *pkg.rglob("*.nbc"),
+                  *pkg.rglob("__pycache__/kernels-compiled-*")]:
+            f.unlink()
+        fig["reproduce_cold_s"], r = _timed(
+            [str(exe), "reproduce", "--out", str(Path(tmp) / "rep-cold")], env=env, cwd=tmp)
+        stages = [(m.group(2), float(m.group(1)))
+                  for m in re.finditer(r"^\[\s*([\d.]+) s\] (\w+): ", r.stderr, re.M)]
+        firsts = {}                              # each stage's first line, in order
+        for k, t in stages:
+            firsts.setdefault(k, t)
+        fig["reproduce_cold_stages_s"] = firsts
+        fig["reproduce_cold_paper_s"] = next(
+            (t for k, t in firsts.items() if k not in PAPER_STAGES), fig["reproduce_cold_s"])
     print(f"fresh venv on this machine (load average {fig['load_average']:.1f} at the start)")
     print(f"  pip install '.[optimize]'                {fig['install_s']:7.1f} s")
     print(f"  first swim --freq 2 (cold kernels)       {fig['first_swim_cold_s']:7.1f} s"
@@ -95,6 +122,10 @@ def main() -> int:
     print(f"  swim --freq 2 (warm: the fast engine)    {fig['swim_warm_s']:7.1f} s")
     print(f"  reproduce --out DIR (after the above)    {fig['reproduce_s']:7.1f} s"
           "   goal <= 30 s for the paper's part, 90 s whole")
+    print(f"  reproduce --out DIR straight after install {fig['reproduce_cold_s']:5.1f} s"
+          "   goal <= 90 s")
+    print(f"    its paper part (figs 8-16, Table 2) ends at {fig['reproduce_cold_paper_s']:.1f} s"
+          "   goal <= 30 s")
     print("  fast engine, 2,000 designs (designs/s):")
     for k, v in fig["designs_per_s"].items():
         goal = {"contact": 5000, "turning": 5000, "relative": 2000}.get(k)

@@ -514,7 +514,8 @@ def compile_part(part: str) -> None:
     for name in COMPILE_PARTS[part]:
         mod, fn = name.split(".")
         disp = getattr(importlib.import_module(f"{__package__}.{mod}"), fn)
-        disp.compile(sig + ((numba.typeof(1.0),) if fn == "contact_orbit" else ()))
+        disp.compile(sig + ((numba.typeof(opts[K.O_ORBIT_MAXCYC]),) if fn == "contact_orbit"
+                            else ()))
 
 
 def warmup() -> float:
