@@ -265,7 +265,6 @@ def run_table(P: np.ndarray, opts: np.ndarray, *, chunk: int = CHUNK,
     xc, wc = _leggauss(int(opts[K.O_NCHORD]))
     n = P.shape[0]
     out = np.full((n, K.N_OUT), np.nan)
-    chunk = max(1, int(chunk))
     if n:
         ensure_compiled("serial")
     run_rows_threaded(run_serial, (np.ascontiguousarray(P),), (opts, xs, ws, xc, wc), out,
