@@ -32,15 +32,15 @@ def test_the_kernels_are_compiled_once_for_the_current_sources():
 
 
 def test_the_engine_compiles_in_parts_that_name_its_paths():
-    """The side-by-side parts (.table.COMPILE_PARTS) name kernels that exist, each once, and
+    """The side-by-side parts (.warm.COMPILE_PARTS) name kernels that exist, each once, and
     the coupled and held versions of the fin step fall one in each part."""
-    names = [n for part in table.COMPILE_PARTS.values() for n in part]
+    names = [n for part in warm.COMPILE_PARTS.values() for n in part]
     assert len(names) == len(set(names))
     import importlib
     for name in names:
         mod, fn = name.split(".")
         assert hasattr(importlib.import_module(f"labriform.engine.fast.{mod}"), fn), name
-    assert set(warm._PARTS["serial"]) == set(table.COMPILE_PARTS)
+    assert set(warm._PARTS["serial"]) == set(warm.COMPILE_PARTS)
 
 
 def test_two_processes_give_bitwise_the_same_numbers():

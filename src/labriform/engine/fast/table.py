@@ -30,7 +30,7 @@ from .orbit import ORBIT_MAXCYC
 
 __all__ = ["supports", "evaluate_points", "design_table", "run_table", "metrics_from_raw",
            "design_status", "check_orbits", "check_transients", "check_sections",
-           "kernel_inputs", "warmup", "compile_part", "COMPILE_PARTS", "STEP_SETTINGS", "CHUNK"]
+           "kernel_inputs", "warmup", "STEP_SETTINGS", "CHUNK"]
 
 #: Fixed-step resolution: at least ``n_power`` steps per power stroke (even, split at its
 #: middle) and ``n_recovery`` per recovery, and no step longer than ``max_step`` [s]. Chosen by
@@ -486,35 +486,6 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
         v[status != STATUS_CODES["ok"]] = np.nan
     out["status"] = status
     return out
-
-
-#: the engine's paths in two groups that compile side by side (:func:`.warm.ensure_compiled`):
-#: the fin step's two versions (``coupled``) fall one in each, so the groups share little
-COMPILE_PARTS = {
-    "coupled": ("orbit.contact_orbit", "coupled.relative_forward"),
-    "held": ("periodic.forward_periodic", "periodic.anchored_periodic", "turning.turn_periodic"),
-}
-
-
-def compile_part(part: str) -> None:
-    """Compile the kernels of :data:`COMPILE_PARTS` ``[part]`` into numba's cache, for the
-    argument types :func:`.drivers.run_design` calls them with (those of one design's row, its
-    ``Q`` and coefficients), without running them; the whole entry point's compile then loads
-    them. A type that differs from run_design's only costs time: run_design compiles its own."""
-    import importlib
-
-    import numba
-    P, opts = design_table({"freq": np.array([1.5])}, 1, fish=Fish(), gait=Gait(),
-                           options=ModelOptions(), experiment="forward")
-    prm = np.ascontiguousarray(P[0])
-    Q, coef_p, coef_r = kernel_inputs(prm, opts)
-    out = np.full(K.N_OUT, np.nan)
-    sig = tuple(numba.typeof(a) for a in (prm, opts, Q, coef_p, coef_r, out))
-    for name in COMPILE_PARTS[part]:
-        mod, fn = name.split(".")
-        disp = getattr(importlib.import_module(f"{__package__}.{mod}"), fn)
-        disp.compile(sig + ((numba.typeof(opts[K.O_ORBIT_MAXCYC]),) if fn == "contact_orbit"
-                            else ()))
 
 
 def warmup() -> float:
