@@ -30,7 +30,7 @@ from ..kernel_cache import (STAMP_NAME, Lock, cache_writable, compile_in_backgro
 from ..kernel_cache import CHILD_ENV as _CHILD
 
 __all__ = ["ensure_compiled", "is_compiled", "cache_writable", "compile_in_background",
-           "compiling_elsewhere", "compile_part", "COMPILE_PARTS", "STAMP_NAME"]
+           "compiling_elsewhere", "COMPILE_PARTS", "STAMP_NAME"]
 
 #: entry points compiled (or found compiled) in this process already
 _done: set[str] = set()
@@ -53,40 +53,16 @@ _CHILD_CODE = {
 }
 
 
-#: the engine's paths in two groups that compile side by side (:func:`ensure_compiled`), where
-#: there are two cores: the fin step's two versions (``coupled``) fall one in each, so the
-#: groups share little (the engine's 32 s become ~25 s)
+#: the engine's paths in two groups that compile side by side where there are two cores
+#: (:func:`ensure_compiled`, each by :func:`.parts.compile_part` in a child): the fin step's
+#: two versions (``coupled``) fall one in each, so the groups share little (32 s -> ~25 s)
 COMPILE_PARTS = {
     "coupled": ("orbit.contact_orbit", "coupled.relative_forward"),
     "held": ("periodic.forward_periodic", "periodic.anchored_periodic", "turning.turn_periodic"),
 }
 #: entry points whose kernels are first compiled in parts, one child each
 _PARTS = {"serial": tuple(COMPILE_PARTS)}
-_PART_CODE = "from labriform.engine.fast import warm\nwarm.compile_part({!r})\n"
-
-
-def compile_part(part: str) -> None:
-    """Compile the kernels of :data:`COMPILE_PARTS` ``[part]`` into numba's cache, for the
-    argument types :func:`.drivers.run_design` calls them with (those of one design's row, its
-    ``Q`` and coefficients), without running them; the whole entry point's compile then loads
-    them. A type that differs from run_design's only costs time: run_design compiles its own."""
-    import importlib
-
-    import numpy as np
-
-    from . import layout as K
-    from .table import Fish, Gait, ModelOptions, design_table, kernel_inputs
-    P, opts = design_table({"freq": np.array([1.5])}, 1, fish=Fish(), gait=Gait(),
-                           options=ModelOptions(), experiment="forward")
-    prm = np.ascontiguousarray(P[0])
-    Q, coef_p, coef_r = kernel_inputs(prm, opts)
-    out = np.full(K.N_OUT, np.nan)
-    sig = tuple(numba.typeof(a) for a in (prm, opts, Q, coef_p, coef_r, out))
-    for name in COMPILE_PARTS[part]:
-        mod, fn = name.split(".")
-        disp = getattr(importlib.import_module(f"{__package__}.{mod}"), fn)
-        disp.compile(sig + ((numba.typeof(opts[K.O_ORBIT_MAXCYC]),) if fn == "contact_orbit"
-                            else ()))
+_PART_CODE = "from labriform.engine.fast import parts\nparts.compile_part({!r})\n"
 
 
 def _cores() -> int:
