@@ -113,7 +113,8 @@ def _cantilever_tip(N: int, qload: float) -> float:
     Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
     q = np.zeros(N + 1)
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
-    ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False, 0.0)
+    ch.chain_forces(G, prm, 0, 1.0, 0.0, 1.0, 0.0, 0.0, q, q, f, chn, wk, sums, False, 0.0,
+                    0.0, 0.0)
     k = np.array([G[ch.G_SEG + ch.SB * s + ch.B_K] for s in range(N)])
     theta = f[1:] / k
     ds = fish.fin.S / N
@@ -198,7 +199,7 @@ def test_equations_of_motion_satisfy_dalembert_with_numerical_accelerations(N):
     Mm, f, qdd, Lw, wk, eg, sums, chn = ws[:8]
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
     ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f, chn, wk,
-                    sums, False, 0.0)
+                    sums, False, 0.0, 0.0, 0.0)
     cs.solve_active(Mm, f, 0, N + 1, qdd, Lw)
     res, springs = _dalembert_residual(G, prm, q, qd, qdd.copy(), gam, gd, gdd)
     scale = max(springs, np.abs(Mm @ qdd).max())     # the largest term of the balance
@@ -298,7 +299,7 @@ def test_strip_water_loads_are_the_lagrange_terms_of_its_kinetic_energy(N):
             Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
             ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
             ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, gdd, q, qd, f,
-                            chn, wk, sums, False, 0.0)
+                            chn, wk, sums, False, 0.0, 0.0, 0.0)
             E.append(Mm @ qdd - f)
         kernel = E[0] - E[1]
         lag = _strip_lagrange(N, fish.fluid.rho, fin.C, fin.S, prm[K.P_L1], q, qd, qdd, gam,
@@ -330,10 +331,13 @@ def test_momentum_channels_equal_the_reference_momenta(N, added_mass):
     Mm, f, _qdd, _Lw, wk, eg, sums, chn = ws[:8]
     ch.mass_matrix(G, prm[K.P_L1], q, Mm, wk, eg)
     ch.chain_forces(G, prm, 0, 1.0, math.cos(gam), math.sin(gam), gd, 0.0, q, qd, f, chn, wk,
-                    sums, False, 0.0)
+                    sums, False, 0.0, 0.0, 0.0)
     assert chn[ch.C_WX] == pytest.approx(ref["P"][0], rel=1e-12)
     assert chn[ch.C_WY] == pytest.approx(ref["P"][1], rel=1e-12)
     assert chn[ch.C_HZ] == pytest.approx(ref["Lz"], rel=1e-12)
+    # the momentum-only recursion (the body velocity the relative flow's fins see)
+    mom = ch.chain_momenta(G, prm, math.cos(gam), math.sin(gam), gd, q, qd, wk)
+    assert mom == pytest.approx((ref["P"][0], ref["P"][1], ref["Lz"]), rel=1e-12)
 
 
 def test_stopper_impulse_keeps_bending_momenta_and_removes_energy():

@@ -136,6 +136,7 @@ from .layout import (
     AOA_3D,
     AOA_PAPER,
     P_CN,
+    P_CP,
     P_KD,
     P_KS,
     P_L1,
@@ -154,7 +155,7 @@ __all__ = [
     "N_MAX",
     "SB",
     "chain_forces",
-    "chain_momentum",
+    "chain_momenta",
     "fin_rotation",
     "mass_matrix",
     "row_size",
@@ -389,7 +390,8 @@ def fin_rotation(q, qd, gd):
 
 
 @kernel(_nrt=False)
-def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water, ub):
+def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water, ubx,
+                 uby, om):
     """The right-hand side of eq 1 at ``q_ddot = 0``: ``f = Q - b + f_s`` (water, d'Alembert
     loads of the motion at zero ``q_ddot``, springs and dampers), generalised, into
     ``f[0:N+1]``; the left fin's body-frame channels ``ch[C_*]``.
@@ -397,10 +399,15 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     :func:`mass_matrix` must have been called at the same ``q`` (it leaves the segment
     geometry in ``wk``). ``cg, sg``: cos, sin of the servo angle; ``gd, gdd``: its rate and
     acceleration [rad/s, rad/s^2]; ``water`` False leaves the water out (free vibration
-    tests). ``ub`` [m/s]: the body's surge velocity through the water, added to every blade
-    element's velocity for the water's loads and power (``flow = "relative"`` of the forward
-    run, DESIGN §3 item 12: the body point's velocity; 0 under the anchored flow). The
-    fin's own dynamics stay those of a base fixed in the body (the reference's reading).
+    tests). ``(ubx, uby)`` [m/s] and ``om`` [rad/s]: the body's velocity through the water
+    (its centre of mass, body frame) and yaw rate as the left fin sees them (the right fin
+    is computed as its mirror image, with ``uby`` and ``om`` negated), all 0 under the
+    anchored flow. Under ``flow = "relative"`` (DESIGN §3 item 12) every blade element at
+    ``r`` from the servo base (at ``c_p j``) moves through the water with the body point's
+    velocity ``U + om k x r`` added, ``U = (ubx - om c_p, uby)`` (the reference's
+    :func:`labriform.fin._hydro`, the rigid engine's :func:`.loads.fin_loads`): the water's
+    loads and power see it. The fin's own dynamics stay those of a base fixed in the body
+    (the reference's reading); so does the strip water's reactive load (the rigid engine's).
     """
     N = int(G[G_N])
     ds = G[G_DS]
@@ -414,10 +421,13 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     dw1 = 0.0
     dw2 = -gdd * sL - gd * Ld * cL
     dw3 = -gdd * cL + gd * Ld * sL
-    # the body's velocity (ub, 0, 0) in the fin frame (m, n, p) of eqs 8-10: (m_x, n_x, p_x) ub
-    Ubm = ub * cg
-    Ubn = ub * sg * cL
-    Ubp = -ub * sg * sL
+    # the body point's velocity U at the servo base in the fin frame (m, n, p) of eqs 8-10:
+    # m = (cg, sg, 0), n = (sg cL, -cg cL, -sL), p = (-sg sL, cg sL, -cL)
+    yaw = om != 0.0
+    Ux = ubx - om * prm[P_CP] if yaw else ubx
+    Ubm = Ux * cg + uby * sg
+    Ubn = (Ux * sg - uby * cg) * cL
+    Ubp = (uby * cg - Ux * sg) * sL
     # hinge 1 at r_1 = l1 m: V = omega x r_1, A = omega_dot x r_1 + omega x (omega x r_1)
     Vx, Vy, Vz = _cross(w1, w2, w3, l1, 0.0, 0.0)
     ax_, ay_, az_ = _cross(dw1, dw2, dw3, l1, 0.0, 0.0)
@@ -551,12 +561,23 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
             Cz += xz
         if water and rho > 0.0:
             # v = V + u A + c B with A = w_k x m_k, B = w_k x p (module notes); through the
-            # water V + U_b (the body's velocity: uniform, so A and B are the fin's own)
+            # water V + U (the body point's velocity at the servo base) and, with a yaw, om k x
+            # r: the velocity of the segment turning at w_k + om k (k is fixed in the fin
+            # frame, so the hinge adds om k x r_k)
             Wx = Vx + Ubm
             Wy = Vy + Ubn
             Wz = Vz + Ubp
-            Avx, Avy, Avz = _cross(ox, oy, oz, C, S, 0.0)
-            Bvx = oy
+            oyw = oy
+            ozw = oz
+            if yaw:
+                # om k in (m, n, p), k = (0, -sin Lambda, -cos Lambda); om k x r_k
+                oyw = oy - om * sL
+                ozw = oz - om * cL
+                Wx += om * cL * b_s
+                Wy -= om * cL * a_s
+                Wz += om * sL * a_s
+            Avx, Avy, Avz = _cross(ox, oyw, ozw, C, S, 0.0)
+            Bvx = oyw
             Bvy = -ox
             Vn = -S * Wx + C * Wy
             Vm = C * Wx + S * Wy
@@ -583,7 +604,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
             Suu = sums[3]
             Suc = sums[4]
             Scc = sums[5]
-            Bx_ = oy
+            Bx_ = oyw
             By_ = -ox
             fwx = K0 * (Wx * S1 + Avx * Su_ + Bx_ * Sc_)
             fwy = K0 * (Wy * S1 + Avy * Su_ + By_ * Sc_)
@@ -676,10 +697,12 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
 
 
 @kernel(_nrt=False)
-def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
+def chain_momenta(G, prm, cg, sg, gd, q, qd, wk):
     """The left fin's momentum ``sum_k m_k v_Gk`` (with its strip water's) along the body's x
-    [kg m/s] (the channel ``C_WX`` of :func:`chain_forces`, by the same recursion without the
-    loads); :func:`mass_matrix` must have left the segment geometry of ``q`` in ``wk``."""
+    and y [kg m/s] and its angular momentum about the servo base along the body's z [kg m^2/s]
+    (the channels ``C_WX``, ``C_WY``, ``C_HZ`` of :func:`chain_forces`, by the same
+    recursion without the loads); :func:`mass_matrix` must have left the segment geometry of
+    ``q`` in ``wk``. Relative to the body, as the fin's own dynamics."""
     N = int(G[G_N])
     ds = G[G_DS]
     strip = G[G_STRIP] != 0.0
@@ -689,26 +712,54 @@ def chain_momentum(G, prm, cg, sg, gd, q, qd, wk):
     Px = 0.0
     Py = 0.0
     Pz = 0.0
+    Hy = 0.0
+    Hz = 0.0
     for s in range(N):
         Thd += qd[s + 1]
         C = wk[s, W_C]
         S = wk[s, W_S]
+        a_s = wk[s, W_A]
+        b_s = wk[s, W_B]
         o = G_SEG + SB * s
         m = G[o + B_M]
         Su = G[o + B_SU]
-        u1x, u1y, u1z = _cross(w1, w2, w3 + Thd, Su * C, Su * S, G[o + B_SC])
-        Px += m * Vx + u1x
-        Py += m * Vy + u1y
-        Pz += m * Vz + u1z
+        Juu = G[o + B_JUU]
+        Juc = G[o + B_JUC]
+        Jcc = G[o + B_JCC]
+        oz = w3 + Thd
+        sx = Su * C
+        sy = Su * S
+        sz = G[o + B_SC]
+        u1x, u1y, u1z = _cross(w1, w2, oz, sx, sy, sz)
+        pmx = m * Vx + u1x
+        pmy = m * Vy + u1y
+        pmz = m * Vz + u1z
+        Px += pmx
+        Py += pmy
+        Pz += pmz
+        # about the servo base: r_k x m v_G + s x V + I omega_k (chain_forces)
+        _hx, hy, hz = _cross(a_s, b_s, 0.0, pmx, pmy, pmz)
+        _h2x, h2y, h2z = _cross(sx, sy, sz, Vx, Vy, Vz)
+        ioy = -Juu * C * S * w1 + (Juu + Jcc - Juu * S * S) * w2 - Juc * S * oz
+        ioz = -Juc * C * w1 - Juc * S * w2 + Juu * oz
+        Hy += hy + h2y + ioy
+        Hz += hz + h2z + ioz
         if strip:
-            # the strip water's sum P = Sw n_k (:func:`chain_forces`)
-            Sw = ((-Vx * S + Vy * C) * G[o + B_A0] + (w3 + Thd) * G[o + B_AU]
-                  - (w1 * C + w2 * S) * G[o + B_AC])
+            # the strip water's sum P = Sw n_k and its angular momentum (:func:`chain_forces`)
+            A0, Au, Ac, Auu, Auc, Acc, J4 = _strip_moments(G, o)
+            vw = w1 * C + w2 * S
+            Vn_ = -Vx * S + Vy * C
+            Sw = Vn_ * A0 + oz * Au - vw * Ac
+            Swu = Vn_ * Au + oz * Auu - vw * Auc
+            Swc = Vn_ * Ac + oz * Auc - vw * Acc
             Px += -S * Sw
             Py += C * Sw
-        vx_, vy_, vz_ = _cross(w1, w2, w3 + Thd, ds * C, ds * S, 0.0)
+            Hy += -S * Swc + J4 * vw * S
+            Hz += (a_s * C + b_s * S) * Sw + Swu
+        vx_, vy_, vz_ = _cross(w1, w2, oz, ds * C, ds * S, 0.0)
         Vx += vx_
         Vy += vy_
         Vz += vz_
-    mx_, _my, nx_, _ny, _nz, px_, _py, _pz = fin_frame(cg, sg, cL, sL)
-    return Px * mx_ + Py * nx_ + Pz * px_
+    mx_, my_, nx_, ny_, _nz, px_, py_, _pz = fin_frame(cg, sg, cL, sL)
+    return (Px * mx_ + Py * nx_ + Pz * px_, Px * my_ + Py * ny_ + Pz * py_,
+            -sL * Hy - cL * Hz)

@@ -40,7 +40,7 @@ from .chain import (
     N_WK,
     SB,
     chain_forces,
-    chain_momentum,
+    chain_momenta,
     mass_matrix,
 )
 from .etd import (
@@ -81,11 +81,18 @@ from .layout import (
 from .step import body_rhs
 
 __all__ = [
+    "add_channels",
+    "body_end",
+    "body_stage",
     "body_surge",
     "chain_step",
     "energy",
     "eval_stage",
     "modal_coefficients",
+    "modal_end",
+    "modal_in",
+    "modal_rates",
+    "modal_stage",
     "modal_system",
     "new_chain",
     "solve_active",
@@ -211,7 +218,32 @@ def body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb):
     times the left one's) where ``coupled`` (``flow = "relative"``), else 0."""
     if not coupled:
         return 0.0
-    return (pxb - mult * chain_momentum(G, prm, cg, sg, gd, q, qd, wk)) / prm[P_MX]
+    return (pxb - mult * chain_momenta(G, prm, cg, sg, gd, q, qd, wk)[0]) / prm[P_MX]
+
+
+@kernel(_nrt=False, inline="always")
+def add_channels(G, opts, cp, ch, sgn, mult, F, r):
+    """Add one fin's body forcing channels to ``F[r, :]`` (:mod:`.layout`) from its
+    :func:`.chain.chain_forces` channels ``ch``: ``mult = 2`` is the mirrored pair (one fin
+    counted twice; the lateral and yaw channels cancel and are left alone), else ``sgn`` is
+    +1 for the left fin and -1 for the right one (its mirror image: lateral components and z
+    moments change sign)."""
+    Fx = ch[C_FX]
+    F[r, F_FX] += mult * Fx
+    F[r, F_WX] += mult * ch[C_WX]
+    F[r, F_PW] += mult * max(0.0, ch[C_PW])
+    F[r, F_TH] += mult * Fx
+    if mult != 2.0:
+        F[r, F_FY] += sgn * ch[C_FY]
+        F[r, F_WY] += sgn * ch[C_WY]
+        if opts[O_MOMENT] == MOMENT_FULL:
+            F[r, F_M] += sgn * (ch[C_TZ] - cp * Fx)
+            if G[G_STRIP] != 0.0:
+                F[r, F_M] += sgn * ch[C_MST]
+            F[r, F_WH] += sgn * (ch[C_HZ] - cp * ch[C_WX])
+        else:
+            F[r, F_M] += -sgn * cp * Fx
+            F[r, F_WH] += -sgn * cp * ch[C_WX]
 
 
 @kernel(_nrt=False)
@@ -229,28 +261,12 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, 
     ssign = -1.0 if stroke == 0 else 1.0
     ub = body_surge(G, prm, cg, sg, gd, qs, qds, wk, mult, coupled, pxb)
     chain_forces(G, prm, opts[O_AOA], ssign, cg, sg, gd, gdd, qs, qds, f, ch, wk, sums, True,
-                 ub)
+                 ub, 0.0, 0.0)
     off = 0 if free else 1
     solve_active(Mm, f, off, N + 1 - off, qdd, Lw)
-    cp = prm[P_CP]
     for j in range(N_CH):
         F[r, j] = 0.0
-    Fx = ch[C_FX]
-    F[r, F_FX] = mult * Fx
-    F[r, F_WX] = mult * ch[C_WX]
-    F[r, F_PW] = mult * max(0.0, ch[C_PW])
-    F[r, F_TH] = mult * Fx
-    if mult != 2.0:
-        F[r, F_FY] = ch[C_FY]
-        F[r, F_WY] = ch[C_WY]
-        if opts[O_MOMENT] == MOMENT_FULL:
-            F[r, F_M] = ch[C_TZ] - cp * Fx
-            if G[G_STRIP] != 0.0:
-                F[r, F_M] += ch[C_MST]
-            F[r, F_WH] = ch[C_HZ] - cp * ch[C_WX]
-        else:
-            F[r, F_M] = -cp * Fx
-            F[r, F_WH] = -cp * ch[C_WX]
+    add_channels(G, opts, prm[P_CP], ch, 1.0, mult, F, r)
 
 
 @kernel(_nrt=False)
@@ -267,6 +283,101 @@ def _from_modal(Phi, xs, vs, off, n, lam_held, q, qd):
             s1 += Phi[j, i] * vs[i]
         q[off + j] = s0
         qd[off + j] = s1
+
+
+@kernel(_nrt=False, inline="always")
+def modal_in(Psi, q, qd, off, n, X):
+    """The step's start in modal coordinates, ``X[0] = Psi q``, ``X[1] = Psi qd`` (the active
+    block from ``off``)."""
+    x0 = X[0]
+    v0 = X[1]
+    for i in range(n):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(n):
+            s0 += Psi[i, j] * q[off + j]
+            s1 += Psi[i, j] * qd[off + j]
+        x0[i] = s0
+        v0[i] = s1
+
+
+@kernel(_nrt=False, inline="always")
+def modal_stage(st, h, coef, X, Nst, n):
+    """ETDRK4's stage ``st`` (0..3) state ``X[4], X[5]`` from the step's start ``X[0:2]``,
+    the first stage's ``X[2:4]`` and the nonlinear terms ``Nst`` of the stages before."""
+    x0 = X[0]
+    v0 = X[1]
+    xa = X[2]
+    va = X[3]
+    xs = X[4]
+    vs = X[5]
+    if st == 0:
+        for i in range(n):
+            xs[i] = x0[i]
+            vs[i] = v0[i]
+        return
+    for i in range(n):
+        c = coef[i]
+        if st < 3:
+            nn = Nst[st - 1, i]
+            b0 = c[C_EH + 0] * x0[i] + c[C_EH + 1] * v0[i]
+            b1 = c[C_EH + 2] * x0[i] + c[C_EH + 3] * v0[i]
+        else:
+            nn = 2.0 * Nst[2, i] - Nst[0, i]
+            b0 = c[C_EH + 0] * xa[i] + c[C_EH + 1] * va[i]
+            b1 = c[C_EH + 2] * xa[i] + c[C_EH + 3] * va[i]
+        xs[i] = b0 + 0.5 * h * c[C_PHI1H + 0] * nn
+        vs[i] = b1 + 0.5 * h * c[C_PHI1H + 1] * nn
+        if st == 1:
+            xa[i] = xs[i]
+            va[i] = vs[i]
+
+
+@kernel(_nrt=False, inline="always")
+def modal_rates(Psi, qdd, mu, cd, off, n, X, Nst, st):
+    """Stage ``st``'s nonlinear term ``Nst[st] = Psi qdd + mu x + c v`` (the full
+    accelerations less the modes' linear part) at the stage state ``X[4], X[5]``."""
+    xs = X[4]
+    vs = X[5]
+    for i in range(n):
+        s0 = 0.0
+        for j in range(n):
+            s0 += Psi[i, j] * qdd[off + j]
+        Nst[st, i] = s0 + mu[i] * xs[i] + cd[i] * vs[i]
+
+
+@kernel(_nrt=False, inline="always")
+def modal_end(h, coef, X, Nst, n):
+    """ETDRK4's end of step into ``X[4], X[5]``."""
+    x0 = X[0]
+    v0 = X[1]
+    xs = X[4]
+    vs = X[5]
+    for i in range(n):
+        c = coef[i]
+        n1_ = Nst[0, i]
+        n23 = Nst[1, i] + Nst[2, i]
+        n4 = Nst[3, i]
+        xs[i] = (c[C_E + 0] * x0[i] + c[C_E + 1] * v0[i]
+                 + h * (c[C_B1 + 0] * n1_ + 2.0 * c[C_B23 + 0] * n23 + c[C_B4 + 0] * n4))
+        vs[i] = (c[C_E + 2] * x0[i] + c[C_E + 3] * v0[i]
+                 + h * (c[C_B1 + 1] * n1_ + 2.0 * c[C_B23 + 1] * n23 + c[C_B4 + 1] * n4))
+
+
+@kernel(_nrt=False, inline="always")
+def body_stage(bd, st, h):
+    """The body's RK4 stage state ``bd[6]`` from ``bd[0]`` and the stage derivatives
+    ``bd[2:6]`` (:func:`chain_step`)."""
+    fb = 0.0 if st == 0 else (h if st == 3 else 0.5 * h)
+    for k in range(N_BODY):
+        bd[6, k] = bd[0, k] + (fb * bd[1 + st, k] if st > 0 else 0.0)
+
+
+@kernel(_nrt=False, inline="always")
+def body_end(bd, h):
+    """The body's RK4 step into ``bd[1]``."""
+    for k in range(N_BODY):
+        bd[1, k] = bd[0, k] + h / 6.0 * (bd[2, k] + 2.0 * bd[3, k] + 2.0 * bd[4, k] + bd[5, k])
 
 
 @kernel(_nrt=False)
@@ -287,72 +398,24 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
     N = int(G[G_N])
     off = 0 if free else 1
     n = N + 1 - off
-    x0 = X[0]
-    v0 = X[1]
-    xa = X[2]
-    va = X[3]
-    xs = X[4]
-    vs = X[5]
-    for i in range(n):
-        s0 = 0.0
-        s1 = 0.0
-        for j in range(n):
-            s0 += Psi[i, j] * q[off + j]
-            s1 += Psi[i, j] * qd[off + j]
-        x0[i] = s0
-        v0[i] = s1
+    modal_in(Psi, q, qd, off, n, X)
     for st in range(4):
-        if st == 0:
-            for i in range(n):
-                xs[i] = x0[i]
-                vs[i] = v0[i]
-        else:
-            for i in range(n):
-                c = coef[i]
-                if st < 3:
-                    nn = Nst[st - 1, i]
-                    b0 = c[C_EH + 0] * x0[i] + c[C_EH + 1] * v0[i]
-                    b1 = c[C_EH + 2] * x0[i] + c[C_EH + 3] * v0[i]
-                else:
-                    nn = 2.0 * Nst[2, i] - Nst[0, i]
-                    b0 = c[C_EH + 0] * xa[i] + c[C_EH + 1] * va[i]
-                    b1 = c[C_EH + 2] * xa[i] + c[C_EH + 3] * va[i]
-                xs[i] = b0 + 0.5 * h * c[C_PHI1H + 0] * nn
-                vs[i] = b1 + 0.5 * h * c[C_PHI1H + 1] * nn
-                if st == 1:
-                    xa[i] = xs[i]
-                    va[i] = vs[i]
+        modal_stage(st, h, coef, X, Nst, n)
         # held: Lambda at the stop's angle (0 or max_feathering); free: from the modes
-        _from_modal(Phi, xs, vs, off, n, q[0], qs, qds)
+        _from_modal(Phi, X[4], X[5], off, n, q[0], qs, qds)
         ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
         pxb = 0.0
         if coupled:
-            fb = 0.0 if st == 0 else (h if st == 3 else 0.5 * h)
-            for k in range(N_BODY):
-                bd[6, k] = bd[0, k] + (fb * bd[1 + st, k] if st > 0 else 0.0)
+            body_stage(bd, st, h)
             pxb = bd[6, B_PX]
         eval_stage(G, prm, opts, stroke, ts, free, qs, qds, ws, Fst, st, mult, coupled, pxb)
         if coupled:
             body_rhs(bd[6], Fst, st, prm, bd[2:6], st)
-        for i in range(n):
-            s0 = 0.0
-            for j in range(n):
-                s0 += Psi[i, j] * qdd[off + j]
-            Nst[st, i] = s0 + mu[i] * xs[i] + cd[i] * vs[i]
-    for i in range(n):
-        c = coef[i]
-        n1_ = Nst[0, i]
-        n23 = Nst[1, i] + Nst[2, i]
-        n4 = Nst[3, i]
-        xs[i] = (c[C_E + 0] * x0[i] + c[C_E + 1] * v0[i]
-                 + h * (c[C_B1 + 0] * n1_ + 2.0 * c[C_B23 + 0] * n23 + c[C_B4 + 0] * n4))
-        vs[i] = (c[C_E + 2] * x0[i] + c[C_E + 3] * v0[i]
-                 + h * (c[C_B1 + 1] * n1_ + 2.0 * c[C_B23 + 1] * n23 + c[C_B4 + 1] * n4))
+        modal_rates(Psi, qdd, mu, cd, off, n, X, Nst, st)
+    modal_end(h, coef, X, Nst, n)
     if coupled:
-        for k in range(N_BODY):
-            bd[1, k] = bd[0, k] + h / 6.0 * (bd[2, k] + 2.0 * bd[3, k] + 2.0 * bd[4, k]
-                                             + bd[5, k])
-    _from_modal(Phi, xs, vs, off, n, q[0], q1, qd1)
+        body_end(bd, h)
+    _from_modal(Phi, X[4], X[5], off, n, q[0], q1, qd1)
 
 
 @kernel(_nrt=False)

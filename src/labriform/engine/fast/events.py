@@ -15,7 +15,7 @@ from .jit import held, kernel
 from .layout import N_BODY, T_YI
 from .loads import stop_moment, store_fin_kin
 
-__all__ = ["hermite", "hermite_cross", "hermite_max", "liftoff_time"]
+__all__ = ["hermite", "hermite_cross", "hermite_max", "hermite_state", "liftoff_time"]
 
 
 @kernel(_nrt=False)
@@ -24,6 +24,16 @@ def hermite(y0, d0, y1, d1, h, th):
     t3 = t2 * th
     return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + th) * h * d0 + (-2 * t3 + 3 * t2) * y1
             + (t3 - t2) * h * d1)
+
+
+@kernel(_nrt=False)
+def hermite_state(y0, d0, y1, d1, h, th):
+    """The cubic Hermite interpolant at ``th`` (a fraction of the step ``h``) and its rate."""
+    t2 = th * th
+    y = hermite(y0, d0, y1, d1, h, th)
+    dy = ((6 * t2 - 6 * th) * (y0 - y1) / h + (3 * t2 - 4 * th + 1) * d0
+          + (3 * t2 - 2 * th) * d1)
+    return y, dy
 
 
 @kernel(_nrt=False)

@@ -87,7 +87,7 @@ from ... import fin as fin_mod
 from ... import metrics as mt
 from ... import planform as pf
 from ...designspace import STATUS_CODES
-from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
+from ...joint import AT_STOP
 from ...params import Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .chain import (
@@ -117,29 +117,15 @@ from .chain import (
     G_STRIP,
     N_MAX,
     SB,
-    chain_forces,
-    chain_momentum,
-    mass_matrix,
     row_size,
 )
+from .chainmarch import MAX_EVENTS, N_OUT, R_TIP, chain_segment, chain_setup, window_start
+from .chainpair import pair_march, relative_march
 from .threads import run_rows_threaded
-from .chainstep import (
-    body_surge,
-    chain_step,
-    modal_coefficients,
-    modal_system,
-    new_chain,
-    solve_active,
-    stop_impulse,
-    stop_reaction,
-)
-from .events import hermite_cross, hermite_max
-from .jit import held, kernel, stroke_servo
+from .jit import kernel
 from .layout import (
     EXP_ANCHORED,
     EXP_TURN,
-    F_PW,
-    F_TH,
     F_WH,
     F_WX,
     F_WY,
@@ -148,33 +134,23 @@ from .layout import (
     METHOD_INTEGRATE,
     N_CH,
     N_TAB,
-    N_TAB_CH,
     O_EXPERIMENT,
     O_FLOW,
     O_METHOD,
     O_NCYCLES,
     O_STOPPER,
-    P_AMP,
-    P_FLEX,
     P_K,
-    P_KD,
-    P_KS,
-    P_L1,
     P_LIFT,
-    P_LMAX,
     P_MX,
     P_MY,
     P_NP,
     P_NR,
     P_OK,
     P_T0,
-    P_TP,
-    P_TR,
     P_UX,
     P_UY,
     PATH_INVALID,
     PATH_MARCH,
-    POWER,
     R_ARC,
     R_DPSI,
     R_DUR,
@@ -188,7 +164,7 @@ from .layout import (
 )
 from .march import body_window
 from .periodic import forward_body, replay_1d, surge_table
-from .step import new_work, segment
+from .step import new_work
 from .turning import replay_3d, replay_turn, turn_body
 
 __all__ = [
@@ -220,8 +196,6 @@ __all__ = [
 #: (6e-6 at 1e-6), so it keeps 1e-8.
 ORBIT_TOL = 1e-8
 ORBIT_TOL_RESET = 1e-6
-#: events per regular step before the step is finished without them (chattering guard)
-MAX_EVENTS = 40
 #: fixed-step resolution of the chain (see the module notes): steps per power stroke (even),
 #: per recovery, and the longest step [s], for the forward and turning runs with the reset
 #: stopper; :func:`step_settings` refines it where the refinement study of
@@ -233,16 +207,22 @@ STEP_REFINE = {("forward", "reset"): 1, ("turn", "reset"): 1, ("forward", "conta
                ("turn", "contact"): 4, ("anchored", "reset"): 2, ("anchored", "contact"): 4}
 
 
-def step_settings(experiment: str, stopper: str) -> dict[str, float]:
-    """The step settings of a run (:data:`STEP_SETTINGS` refined by :data:`STEP_REFINE`)."""
+#: the least refinement of a turn under ``flow = "relative"`` (both chains and the body
+#: marched together, :mod:`.chainpair`): in still water the turn is slow and the resting fin
+#: is pushed on and off its stopper by the body's motion, and the radius on a short protocol
+#: converges erratically, 2.9e-4 (N = 1) and 1.7e-4 (N = 4) off a run with 8x the steps at
+#: the forward run's settings, 4e-5 at 4x (measured, 2 Hz; a turn in a current, 3e-7 at 1x)
+RELATIVE_TURN_REFINE = 4
+
+
+def step_settings(experiment: str, stopper: str, flow: str = "anchored") -> dict[str, float]:
+    """The step settings of a run (:data:`STEP_SETTINGS` refined by :data:`STEP_REFINE`, and
+    at least :data:`RELATIVE_TURN_REFINE` for a turn under the relative flow)."""
     m = STEP_REFINE.get((experiment, stopper), 1)
+    if flow == "relative" and experiment == "turn":
+        m = max(m, RELATIVE_TURN_REFINE)
     return {"n_power": STEP_SETTINGS["n_power"] * m, "n_recovery": STEP_SETTINGS["n_recovery"] * m,
             "max_step": STEP_SETTINGS["max_step"] / m}
-#: output ``max_tip_deflection`` [m], appended to the rigid engine's raw row
-R_TIP = K.N_OUT
-N_OUT = K.N_OUT + 1
-# kinds of event inside a step
-_IMPACT, _LIFT = 1, 2
 
 
 # ----------------------------------------------------------------------------------------------
@@ -361,11 +341,6 @@ def _unsupported(fish: Fish, options: ModelOptions, experiment: str) -> str | No
         return "fin_segments = 0 (the rigid fin: the rigid engine's)"
     if options.fin_segments > N_MAX:
         return f"fin_segments = {options.fin_segments} (at most {N_MAX})"
-    if options.flow != "anchored" and (
-            experiment == "turn"
-            or (fish.fluid.current_x != 0.0 or fish.fluid.current_y != 0.0)):
-        return ("flow = 'relative' with a segmented fin in a turn or a current (the fins' "
-                "flows differ: the chain marched for each fin is not written yet)")
     if experiment not in ("forward", "turn", "anchored"):
         return f"experiment {experiment!r}"
     return None
@@ -386,12 +361,6 @@ def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: 
                 valid: np.ndarray) -> np.ndarray:
     """Chain rows ``(n, row_size)`` of the designs (invalid designs get the base fin's)."""
     named = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)) for k, v in cols.items()}
-    if options.flow != "anchored":
-        for k in ("current_x", "current_y"):
-            if k in named and np.any(named[k][valid] != 0.0):
-                raise ParameterError(f"design parameter {k!r} with flow = 'relative' is not "
-                                     "supported by the fast engine with fin_segments >= 1: "
-                                     "use engine='reference'")
     geo = [k for k in _GEOMETRY if k in named]
     base = chain_row(fish.fin, fish.fluid.rho, options)
     rows = np.tile(base, (n, 1))
@@ -431,244 +400,7 @@ def design_rows(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, options: 
 
 
 # ----------------------------------------------------------------------------------------------
-# the kernels
-
-@kernel(_nrt=False)
-def tip_of(G, q, qd):
-    """Tip deflection along n [m] and its rate [m/s]: ``sum ds sin Theta_k``, its derivative."""
-    N = int(G[G_N])
-    ds = G[G_DS]
-    Th = 0.0
-    Thd = 0.0
-    d = 0.0
-    dd = 0.0
-    for s in range(N):
-        Th += q[s + 1]
-        Thd += qd[s + 1]
-        d += ds * math.sin(Th)
-        dd += ds * math.cos(Th) * Thd
-    return d, dd
-
-
-@kernel(_nrt=False)
-def window_start(G, q, qd, mode, acc, track):
-    """Start tracking a metric window at the present state: the largest Lambda and tip
-    deflection from here (``track``), and ``(work, thrust impulse)`` so far, returned."""
-    track[2] = 1.0
-    track[0] = q[0]             # (a held fin's q[0] is its stop's angle: 0 or max_feathering)
-    d, _ = tip_of(G, q, qd)
-    track[1] = abs(d)
-    return acc[0], acc[1]
-
-
-@kernel(_nrt=False)
-def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, bd, row):
-    """Net moment on Lambda of the chain held on a stop (``q[0]`` its angle, ``qd[0] = 0``)
-    [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
-    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop). Where a body
-    is marched with the chain (``bd`` has rows, :func:`chain_advance`) the fins see its surge,
-    from the body state ``bd[row]`` (:func:`.chainstep.body_surge`)."""
-    Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
-    coupled = bd.shape[0] > 0
-    pxb = bd[row, K.B_PX] if coupled else 0.0
-    N = int(G[G_N])
-    g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
-    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
-    cg = math.cos(g)
-    sg = math.sin(g)
-    ub = body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb)
-    chain_forces(G, prm, opts[K.O_AOA], -1.0 if stroke == POWER else 1.0, cg, sg, gd, gdd, q,
-                 qd, f, ch, wk, sums, True, ub)
-    solve_active(Mm, f, 1, N, qdd, Lw)
-    return stop_reaction(Mm, f, qdd, N + 1)
-
-
-@kernel
-def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, qd, mode, acc,
-                  track, tab, ntab, mult, ws, q1, qd1, Fst, bd):
-    """Advance one regular step ``[tau0, tau0 + H]`` of a stroke with every event inside
-    (impact on the stopper, lift-off), as :func:`.step.advance` does for the rigid fin.
-
-    ``mode[0]``: FREE, AT_STOP or AT_LIMIT (on the upper stop, ``q[0] = max_feathering``,
-    ``prm[P_LMAX]``, inf without one); ``forced``: held whatever the moment (reset stopper in the
-    power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
-    impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
-    are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
-    ``bd``: the body marched with the chain (:func:`.chainstep.chain_step`; no rows: not coupled),
-    its state ``bd[0]`` advanced with the chain's.
-    """
-    coupled = bd.shape[0] > 0
-    PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF = sysd
-    Mm = ws[0]
-    rhs = ws[12]
-    dx = ws[13]
-    Lw = ws[3]
-    N = int(G[G_N])
-    flex = prm[P_FLEX] != 0.0
-    done = 0.0
-    it = 0
-    while True:
-        it += 1
-        h = H - done
-        if h <= 1e-14 * H:
-            break
-        tau = tau0 + done
-        last = it > MAX_EVENTS
-        if (flex and mode[0] != FREE and not forced
-                and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult,
-                                                  bd, 0))):
-            mode[0] = FREE
-        free = mode[0] == FREE
-        if free:
-            Phi, Psi, mu, cd, n = PhiF, PsiF, muF, cdF, N + 1
-        else:
-            Phi, Psi, mu, cd, n = PhiH, PsiH, muH, cdH, N
-        if done == 0.0:
-            cf = coefF if free else coefH
-        else:
-            cf = modal_coefficients(mu, cd, h, n)
-        chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1, qd1,
-                   Fst, mult, ws, bd)
-        kind = 0
-        th = 2.0
-        stop = AT_STOP           # the stop of an impact
-        if flex and not last:
-            if free:
-                if q1[0] < 0.0:
-                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, 0.0, 1.0)
-                    kind = _IMPACT
-                elif q1[0] > prm[P_LMAX]:
-                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, prm[P_LMAX], -1.0)
-                    kind = _IMPACT
-                    stop = AT_LIMIT
-            elif not forced:
-                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, bd, 1)
-                if not held(mode[0], m1):
-                    # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
-                    # on the upper stop) in the step: linear between the step's ends
-                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, bd, 0)
-                    thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
-                    towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
-                    th = (thr - m0) / (m1 - m0) if towards else 1.0
-                    th = min(1.0, max(0.0, th))
-                    kind = _LIFT
-        if kind != 0 and th * h < 1e-13 * H:
-            th = 0.0
-        if kind != 0 and th > 0.0:
-            h = th * h
-            cf = modal_coefficients(mu, cd, h, n)
-            chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1,
-                       qd1, Fst, mult, ws, bd)
-            if free and q1[0] < 0.0:
-                q1[0] = 0.0          # the located crossing, to round-off
-            elif free and q1[0] > prm[P_LMAX]:
-                q1[0] = prm[P_LMAX]
-        if kind == 0 or th > 0.0:
-            if track[2] != 0.0:
-                if free:
-                    lm = hermite_max(q[0], qd[0], q1[0], qd1[0], h)
-                    track[0] = max(track[0], lm)
-                elif mode[0] == AT_LIMIT:
-                    track[0] = max(track[0], q[0])
-                d0, dd0 = tip_of(G, q, qd)
-                d1, dd1 = tip_of(G, q1, qd1)
-                tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
-                track[1] = max(track[1], tm)
-            h6 = h / 6.0
-            acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
-            acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
-            if tab.shape[0] > 0:
-                r = ntab[0]
-                if r < tab.shape[0]:
-                    tab[r, 0] = h
-                    for s_ in range(4):
-                        for c_ in range(N_TAB_CH):
-                            tab[r, 1 + N_TAB_CH * s_ + c_] = Fst[s_, c_]
-                ntab[0] = r + 1
-            for j in range(N + 1):
-                q[j] = q1[j]
-                qd[j] = qd1[j]
-            if coupled:
-                for k in range(K.N_BODY):
-                    bd[0, k] = bd[1, k]
-            done += h
-        if kind == _IMPACT:
-            # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes:
-            # Lambda does not change at the impact, so neither does the servo's coupling)
-            q[0] = 0.0 if stop == AT_STOP else prm[P_LMAX]
-            mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
-            acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
-            if ((forced and stop == AT_STOP)
-                    or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws, mult,
-                                              bd, 0))):
-                mode[0] = stop
-            else:
-                mode[0] = FREE
-        elif kind == _LIFT:
-            mode[0] = FREE
-        if kind == 0:
-            break
-
-
-@kernel
-def reset_chain(G, prm, q, qd, mode, acc, ws):
-    """The reset stopper at a power stroke's start (DESIGN §3 item 6, §7 item 4): Lambda := 0,
-    Lambda_dot := 0, the bending momenta conserved."""
-    N = int(G[G_N])
-    if mode[0] == AT_STOP and q[0] == 0.0 and qd[0] == 0.0:
-        return
-    q[0] = 0.0
-    mass_matrix(G, prm[P_L1], q, ws[0], ws[4], ws[5])
-    acc[2] += stop_impulse(ws[0], qd, N + 1, ws[12], ws[13], ws[3])
-    mode[0] = AT_STOP
-
-
-@kernel
-def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab, mult,
-                  ws, q1, qd1, Fst, bd):
-    """Segment ``seg`` (:func:`.step.segment`) of a cycle, the reset at a power stroke's start
-    included. ``coefs = (held power, held recovery, free power, free recovery)``."""
-    flex = prm[P_FLEX] != 0.0
-    reset = opts[O_STOPPER] == STOPPER_RESET
-    stroke, tau0, dur, nst, _ = segment(prm, seg)
-    forced = (reset and stroke == POWER) or not flex
-    if seg == 2 and reset and flex:
-        reset_chain(G, prm, q, qd, mode, acc, ws)
-    H = dur / nst
-    cH = coefs[0] if stroke == POWER else coefs[1]
-    cF = coefs[2] if stroke == POWER else coefs[3]
-    for j in range(nst):
-        chain_advance(G, prm, opts, stroke, forced, tau0 + j * H, H, sysd, cH, cF, q, qd,
-                      mode, acc, track, tab, ntab, mult, ws, q1, qd1, Fst, bd)
-
-
-@kernel
-def chain_setup(G, prm):
-    """Per design: the modal systems (held, free) and their coefficients for the regular
-    power and recovery steps."""
-    N = int(G[G_N])
-    ws = new_chain(N)
-    q0 = np.zeros(N + 1)
-    mass_matrix(G, prm[P_L1], q0, ws[0], ws[4], ws[5])
-    M0 = ws[0].copy()
-    Kd = np.zeros(N + 1)
-    Dd = np.zeros(N + 1)
-    Kd[0] = prm[P_KS]
-    Dd[0] = prm[P_KD]
-    for s in range(N):
-        Kd[s + 1] = G[G_SEG + SB * s + B_K]
-        Dd[s + 1] = G[G_SEG + SB * s + B_D]
-    PhiH, PsiH, muH, cdH = modal_system(M0, Kd, Dd, 1, N)
-    if prm[P_FLEX] != 0.0:
-        PhiF, PsiF, muF, cdF = modal_system(M0, Kd, Dd, 0, N + 1)
-    else:
-        PhiF, PsiF, muF, cdF = PhiH, PsiH, muH, cdH
-    hp = 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2)
-    hr = prm[P_TR] / int(prm[P_NR])
-    coefs = (modal_coefficients(muH, cdH, hp, N), modal_coefficients(muH, cdH, hr, N),
-             modal_coefficients(muF, cdF, hp, N + 1), modal_coefficients(muF, cdF, hr, N + 1))
-    return ws, (PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF), coefs
-
+# the kernels (one chain's cycle: :mod:`.chainmarch`; both fins' chains with the body: :mod:`.chainpair`)
 
 @kernel
 def run_design(prm, G, opts, out):
@@ -695,6 +427,13 @@ def run_design(prm, G, opts, out):
     notab = np.zeros((0, N_TAB))
     ntab = np.zeros(1, dtype=np.int64)
     nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
+    current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
+    relative = opts[O_FLOW] == FLOW_RELATIVE
+    if relative and (exp == EXP_TURN or current):
+        # the relative flow where the fins' flows differ (a turn, a current; a held body in a
+        # current for the anchored experiment): both chains marched with the body
+        pair_march(G, prm, opts, ws, sysd, coefs, out)
+        return
     if exp == EXP_ANCHORED:
         # the reference protocol: Nw cycles from rest, the last one from its recovery start
         for c in range(Nw + 1):
@@ -713,14 +452,10 @@ def run_design(prm, G, opts, out):
         return
     turn = exp == EXP_TURN
     mult = 1.0 if turn else 2.0
-    if opts[O_FLOW] == FLOW_RELATIVE:
-        # the relative flow (forward, still water: the mirrored pair; .supports): the fins see
-        # the body's surge, so the body is marched with the chain, stage by stage, through the
-        # whole protocol (no orbit of the fin alone exists). A turn or a current (the fins'
-        # flows differ) is refused before the kernel; never answered as if mirrored here
-        if turn or prm[P_UX] != 0.0 or prm[P_UY] != 0.0:
-            out[R_PATH] = PATH_INVALID
-            return
+    if relative:
+        # the relative flow, forward in still water (the mirrored pair): the fins see the
+        # body's surge, so the body is marched with the chain, stage by stage, through the
+        # whole protocol (no orbit of the fin alone exists)
         relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track,
                        out)
         return
@@ -729,7 +464,7 @@ def run_design(prm, G, opts, out):
     # the body's shortcuts assume still water and the paper's lift, so the planar body is
     # marched over every cycle's table (.turning.replay_3d, the rigid march's RK4 and
     # eqs 23-31 with the current), its window metrics as the march's (.march.body_window)
-    whole = prm[P_UX] != 0.0 or prm[P_UY] != 0.0 or (turn and prm[P_LIFT] != 0.0)
+    whole = current or (turn and prm[P_LIFT] != 0.0)
     Yb = np.zeros(K.N_BODY)
     Yw0 = np.zeros(K.N_BODY)
     bw = new_work(1)
@@ -851,42 +586,6 @@ def run_design(prm, G, opts, out):
     out[R_PATH] = PATH_MARCH
 
 
-@kernel
-def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out):
-    """The forward run under ``flow = "relative"``: chain and body (momentum form, eqs 23-31)
-    marched together from rest (:func:`.chainstep.chain_step`'s ``bd``) over the protocol's
-    ``K + N`` cycles, the metrics over the last ``N`` as the rigid engine's march
-    (:func:`.march.march`, :func:`.march.body_window`)."""
-    T0 = prm[P_T0]
-    Nw = opts[O_NCYCLES]
-    Kc = int(prm[P_K])
-    notab = np.zeros((0, N_TAB))
-    ntab = np.zeros(1, dtype=np.int64)
-    bd = np.zeros((7, K.N_BODY))
-    # at rest (V = 0) with the fins moving at mid power stroke: P = the fins' momenta
-    # (.step.start_momenta), at t = 0, i.e. tau = T_p / 2 of the power stroke
-    Mm, _f, _qdd, _Lw, wk, eg = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
-    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
-    g, gd, _gdd = stroke_servo(POWER, 0.5 * prm[P_TP], prm[P_AMP], prm[P_TP], prm[P_TR])
-    bd[0, K.B_PX] = 2.0 * chain_momentum(G, prm, math.cos(g), math.sin(g), gd, q, qd, wk)
-    Yw0 = np.zeros(K.N_BODY)
-    a0 = 0.0
-    a1 = 0.0
-    for c in range(Kc + Nw):
-        if c == Kc:
-            Yw0[:] = bd[0]
-            a0, a1 = window_start(G, q, qd, mode, acc, track)
-        for seg in range(3):
-            chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab, ntab,
-                          2.0, ws, q1, qd1, Fst, bd)
-    out[R_LMAX] = track[0]
-    out[R_TIP] = track[1]
-    out[R_WORK] = (acc[0] - a0) / Nw
-    out[R_THRUST] = (acc[1] - a1) / (Nw * T0)
-    body_window(bd[0], Yw0, Nw * T0, out)
-    out[R_PATH] = PATH_MARCH
-
-
 @kernel(nogil=True)
 def run_rows(P, G, opts, out):
     """:func:`run_design` over every design, on the calling thread without the GIL (a large
@@ -925,7 +624,8 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     rigid = dataclasses.replace(options, fin_segments=0, fin_inertia="auto")
     P, opts = design_table(cols, n, fish=fish, gait=gait, options=rigid,
                            experiment=experiment, settle=settle, n_cycles=n_cycles,
-                           steps=dict(step_settings(experiment, options.stopper), **(steps or {})))
+                           steps=dict(step_settings(experiment, options.stopper, options.flow),
+                                      **(steps or {})))
     valid = P[:, K.P_OK] == 1.0
     G = design_rows(cols, n, fish=fish, options=options, valid=valid)
     P[~valid, K.P_OK] = 0.0

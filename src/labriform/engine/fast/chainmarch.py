@@ -1,0 +1,323 @@
+"""One segmented fin's chain marched through a fin-beat cycle (DESIGN §7 item 4, issue 10).
+
+The regular steps of each stroke with every event inside them (an impact on the stopper or
+the upper stop, a lift-off), the reset stopper's reset, the per-design modal systems, and the
+window's tracking (the largest feathering and tip deflection, the fin work and thrust
+impulse). The equations are :mod:`.chain`'s, one ETDRK4 step :mod:`.chainstep`'s; the drivers
+are :mod:`.flexfin` (one chain, or the mirrored pair) and :mod:`.chainpair` (both fins' chains
+with the body where their flows differ).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
+from . import layout as K
+from .chain import B_D, B_K, G_DS, G_N, G_SEG, SB, chain_forces, mass_matrix
+from .chainstep import (
+    body_surge,
+    chain_step,
+    modal_coefficients,
+    modal_system,
+    new_chain,
+    solve_active,
+    stop_impulse,
+    stop_reaction,
+)
+from .events import hermite_cross, hermite_max
+from .jit import held, kernel, stroke_servo
+from .layout import (
+    F_PW,
+    F_TH,
+    N_TAB_CH,
+    O_STOPPER,
+    P_AMP,
+    P_FLEX,
+    P_KD,
+    P_KS,
+    P_L1,
+    P_LMAX,
+    P_NP,
+    P_NR,
+    P_TP,
+    P_TR,
+    POWER,
+    STOPPER_RESET,
+)
+from .step import segment
+
+__all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "R_TIP", "accumulate", "chain_advance", "chain_segment",
+           "chain_setup", "held_moment", "reset_chain", "tip_of", "track_step", "window_start"]
+
+#: events per regular step before the step is finished without them (chattering guard)
+MAX_EVENTS = 40
+#: kinds of event inside a step
+IMPACT, LIFT = 1, 2
+#: output ``max_tip_deflection`` [m], appended to the rigid engine's raw row
+R_TIP = K.N_OUT
+N_OUT = K.N_OUT + 1
+
+@kernel(_nrt=False)
+def tip_of(G, q, qd):
+    """Tip deflection along n [m] and its rate [m/s]: ``sum ds sin Theta_k``, its derivative."""
+    N = int(G[G_N])
+    ds = G[G_DS]
+    Th = 0.0
+    Thd = 0.0
+    d = 0.0
+    dd = 0.0
+    for s in range(N):
+        Th += q[s + 1]
+        Thd += qd[s + 1]
+        d += ds * math.sin(Th)
+        dd += ds * math.cos(Th) * Thd
+    return d, dd
+
+
+@kernel(_nrt=False)
+def window_start(G, q, qd, mode, acc, track):
+    """Start tracking a metric window at the present state: the largest Lambda and tip
+    deflection from here (``track``), and ``(work, thrust impulse)`` so far, returned."""
+    track[2] = 1.0
+    track[0] = q[0]             # (a held fin's q[0] is its stop's angle: 0 or max_feathering)
+    d, _ = tip_of(G, q, qd)
+    track[1] = abs(d)
+    return acc[0], acc[1]
+
+
+@kernel(_nrt=False)
+def track_step(G, track, mode, q, qd, q1, qd1, h):
+    """The window's largest Lambda and ``|tip|`` (``track``, while ``track[2]`` is on) over a
+    step from ``(q, qd)`` to ``(q1, qd1)`` of length ``h``: the Hermite cubic's maxima (the
+    free fin's Lambda; a fin held on the upper stop is at ``q[0]``)."""
+    if track[2] == 0.0:
+        return
+    if mode == FREE:
+        track[0] = max(track[0], hermite_max(q[0], qd[0], q1[0], qd1[0], h))
+    elif mode == AT_LIMIT:
+        track[0] = max(track[0], q[0])
+    d0, dd0 = tip_of(G, q, qd)
+    d1, dd1 = tip_of(G, q1, qd1)
+    tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
+    track[1] = max(track[1], tm)
+
+
+@kernel(_nrt=False)
+def accumulate(acc, Fst, h):
+    """The step's fin work (positive water power) and thrust impulse into ``acc[0:2]``
+    (Simpson's weights over the four stages, as the body's RK4)."""
+    h6 = h / 6.0
+    acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
+    acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
+
+
+@kernel(_nrt=False)
+def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, bd, row):
+    """Net moment on Lambda of the chain held on a stop (``q[0]`` its angle, ``qd[0] = 0``)
+    [N m], positive towards larger Lambda: the fin stays while :func:`labriform.joint.held`
+    says so (``<= HOLD_TOL`` on the stopper, ``>= -HOLD_TOL`` on the upper stop). Where a body
+    is marched with the chain (``bd`` has rows, :func:`chain_advance`) the fins see its surge,
+    from the body state ``bd[row]`` (:func:`.chainstep.body_surge`)."""
+    Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
+    coupled = bd.shape[0] > 0
+    pxb = bd[row, K.B_PX] if coupled else 0.0
+    N = int(G[G_N])
+    g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
+    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
+    cg = math.cos(g)
+    sg = math.sin(g)
+    ub = body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb)
+    chain_forces(G, prm, opts[K.O_AOA], -1.0 if stroke == POWER else 1.0, cg, sg, gd, gdd, q,
+                 qd, f, ch, wk, sums, True, ub, 0.0, 0.0)
+    solve_active(Mm, f, 1, N, qdd, Lw)
+    return stop_reaction(Mm, f, qdd, N + 1)
+
+
+@kernel
+def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, qd, mode, acc,
+                  track, tab, ntab, mult, ws, q1, qd1, Fst, bd):
+    """Advance one regular step ``[tau0, tau0 + H]`` of a stroke with every event inside
+    (impact on the stopper, lift-off), as :func:`.step.advance` does for the rigid fin.
+
+    ``mode[0]``: FREE, AT_STOP or AT_LIMIT (on the upper stop, ``q[0] = max_feathering``,
+    ``prm[P_LMAX]``, inf without one); ``forced``: held whatever the moment (reset stopper in the
+    power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
+    impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
+    are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
+    ``bd``: the body marched with the chain (:func:`.chainstep.chain_step`; no rows: not coupled),
+    its state ``bd[0]`` advanced with the chain's.
+    """
+    coupled = bd.shape[0] > 0
+    PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF = sysd
+    Mm = ws[0]
+    rhs = ws[12]
+    dx = ws[13]
+    Lw = ws[3]
+    N = int(G[G_N])
+    flex = prm[P_FLEX] != 0.0
+    done = 0.0
+    it = 0
+    while True:
+        it += 1
+        h = H - done
+        if h <= 1e-14 * H:
+            break
+        tau = tau0 + done
+        last = it > MAX_EVENTS
+        if (flex and mode[0] != FREE and not forced
+                and not held(mode[0], held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult,
+                                                  bd, 0))):
+            mode[0] = FREE
+        free = mode[0] == FREE
+        if free:
+            Phi, Psi, mu, cd, n = PhiF, PsiF, muF, cdF, N + 1
+        else:
+            Phi, Psi, mu, cd, n = PhiH, PsiH, muH, cdH, N
+        if done == 0.0:
+            cf = coefF if free else coefH
+        else:
+            cf = modal_coefficients(mu, cd, h, n)
+        chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1, qd1,
+                   Fst, mult, ws, bd)
+        kind = 0
+        th = 2.0
+        stop = AT_STOP           # the stop of an impact
+        if flex and not last:
+            if free:
+                if q1[0] < 0.0:
+                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, 0.0, 1.0)
+                    kind = IMPACT
+                elif q1[0] > prm[P_LMAX]:
+                    th = hermite_cross(q[0], qd[0], q1[0], qd1[0], h, prm[P_LMAX], -1.0)
+                    kind = IMPACT
+                    stop = AT_LIMIT
+            elif not forced:
+                m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, bd, 1)
+                if not held(mode[0], m1):
+                    # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
+                    # on the upper stop) in the step: linear between the step's ends
+                    m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, bd, 0)
+                    thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
+                    towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
+                    th = (thr - m0) / (m1 - m0) if towards else 1.0
+                    th = min(1.0, max(0.0, th))
+                    kind = LIFT
+        if kind != 0 and th * h < 1e-13 * H:
+            th = 0.0
+        if kind != 0 and th > 0.0:
+            h = th * h
+            cf = modal_coefficients(mu, cd, h, n)
+            chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, cf, q, qd, q1,
+                       qd1, Fst, mult, ws, bd)
+            if free and q1[0] < 0.0:
+                q1[0] = 0.0          # the located crossing, to round-off
+            elif free and q1[0] > prm[P_LMAX]:
+                q1[0] = prm[P_LMAX]
+        if kind == 0 or th > 0.0:
+            # (track_step and accumulate written out: as calls the map was 8 % slower)
+            if track[2] != 0.0:
+                if free:
+                    track[0] = max(track[0], hermite_max(q[0], qd[0], q1[0], qd1[0], h))
+                elif mode[0] == AT_LIMIT:
+                    track[0] = max(track[0], q[0])
+                d0, dd0 = tip_of(G, q, qd)
+                d1, dd1 = tip_of(G, q1, qd1)
+                tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
+                track[1] = max(track[1], tm)
+            h6 = h / 6.0
+            acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
+            acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
+            if tab.shape[0] > 0:
+                r = ntab[0]
+                if r < tab.shape[0]:
+                    tab[r, 0] = h
+                    for s_ in range(4):
+                        for c_ in range(N_TAB_CH):
+                            tab[r, 1 + N_TAB_CH * s_ + c_] = Fst[s_, c_]
+                ntab[0] = r + 1
+            for j in range(N + 1):
+                q[j] = q1[j]
+                qd[j] = qd1[j]
+            if coupled:
+                for k in range(K.N_BODY):
+                    bd[0, k] = bd[1, k]
+            done += h
+        if kind == IMPACT:
+            # perfectly inelastic along Lambda; the bending momenta conserved (.chain notes:
+            # Lambda does not change at the impact, so neither does the servo's coupling)
+            q[0] = 0.0 if stop == AT_STOP else prm[P_LMAX]
+            mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
+            acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
+            if ((forced and stop == AT_STOP)
+                    or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws, mult,
+                                              bd, 0))):
+                mode[0] = stop
+            else:
+                mode[0] = FREE
+        elif kind == LIFT:
+            mode[0] = FREE
+        if kind == 0:
+            break
+
+
+@kernel
+def reset_chain(G, prm, q, qd, mode, acc, ws):
+    """The reset stopper at a power stroke's start (DESIGN §3 item 6, §7 item 4): Lambda := 0,
+    Lambda_dot := 0, the bending momenta conserved."""
+    N = int(G[G_N])
+    if mode[0] == AT_STOP and q[0] == 0.0 and qd[0] == 0.0:
+        return
+    q[0] = 0.0
+    mass_matrix(G, prm[P_L1], q, ws[0], ws[4], ws[5])
+    acc[2] += stop_impulse(ws[0], qd, N + 1, ws[12], ws[13], ws[3])
+    mode[0] = AT_STOP
+
+
+@kernel
+def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, ntab, mult,
+                  ws, q1, qd1, Fst, bd):
+    """Segment ``seg`` (:func:`.step.segment`) of a cycle, the reset at a power stroke's start
+    included. ``coefs = (held power, held recovery, free power, free recovery)``."""
+    flex = prm[P_FLEX] != 0.0
+    reset = opts[O_STOPPER] == STOPPER_RESET
+    stroke, tau0, dur, nst, _ = segment(prm, seg)
+    forced = (reset and stroke == POWER) or not flex
+    if seg == 2 and reset and flex:
+        reset_chain(G, prm, q, qd, mode, acc, ws)
+    H = dur / nst
+    cH = coefs[0] if stroke == POWER else coefs[1]
+    cF = coefs[2] if stroke == POWER else coefs[3]
+    for j in range(nst):
+        chain_advance(G, prm, opts, stroke, forced, tau0 + j * H, H, sysd, cH, cF, q, qd,
+                      mode, acc, track, tab, ntab, mult, ws, q1, qd1, Fst, bd)
+
+
+@kernel
+def chain_setup(G, prm):
+    """Per design: the modal systems (held, free) and their coefficients for the regular
+    power and recovery steps."""
+    N = int(G[G_N])
+    ws = new_chain(N)
+    q0 = np.zeros(N + 1)
+    mass_matrix(G, prm[P_L1], q0, ws[0], ws[4], ws[5])
+    M0 = ws[0].copy()
+    Kd = np.zeros(N + 1)
+    Dd = np.zeros(N + 1)
+    Kd[0] = prm[P_KS]
+    Dd[0] = prm[P_KD]
+    for s in range(N):
+        Kd[s + 1] = G[G_SEG + SB * s + B_K]
+        Dd[s + 1] = G[G_SEG + SB * s + B_D]
+    PhiH, PsiH, muH, cdH = modal_system(M0, Kd, Dd, 1, N)
+    if prm[P_FLEX] != 0.0:
+        PhiF, PsiF, muF, cdF = modal_system(M0, Kd, Dd, 0, N + 1)
+    else:
+        PhiF, PsiF, muF, cdF = PhiH, PsiH, muH, cdH
+    hp = 0.5 * prm[P_TP] / (int(prm[P_NP]) // 2)
+    hr = prm[P_TR] / int(prm[P_NR])
+    coefs = (modal_coefficients(muH, cdH, hp, N), modal_coefficients(muH, cdH, hr, N),
+             modal_coefficients(muF, cdF, hp, N + 1), modal_coefficients(muF, cdF, hr, N + 1))
+    return ws, (PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF), coefs
