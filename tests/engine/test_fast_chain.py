@@ -34,7 +34,6 @@ from labriform.params import (
     Fish,
     Gait,
     ModelOptions,
-    ParameterError,
     RigidJoint,
 )
 
@@ -520,17 +519,9 @@ def test_supports_and_refusals():
     assert ff.supports(fish, ModelOptions(fin_segments=4), "forward")
     assert not ff.supports(fish, ModelOptions(fin_segments=0), "forward")
     assert ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "forward")
-    assert not ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "turn")
+    assert ff.supports(fish, ModelOptions(fin_segments=4, flow="relative"), "turn")
     for exp in ("forward", "turn", "anchored"):
         assert ff.supports(fish, ModelOptions(fin_segments=4, fin_added_mass="strip"), exp)
-    with pytest.raises(ParameterError, match="relative"):
-        ff.evaluate_points({"freq": np.array([1.0])}, 1, fish=fish, gait=Gait(),
-                           options=ModelOptions(fin_segments=4, flow="relative"),
-                           experiment="turn")
-    with pytest.raises(ParameterError, match="current_y"):
-        ff.evaluate_points({"current_y": np.array([0.01])}, 1, fish=fish, gait=Gait(),
-                           options=ModelOptions(fin_segments=4, flow="relative"),
-                           experiment="forward")
     limited = replace(fish, joint=replace(fish.joint, max_feathering=0.4))
     assert ff.supports(limited, ModelOptions(fin_segments=4), "forward")
     current = replace(fish, fluid=replace(fish.fluid, current_y=0.01))

@@ -194,3 +194,40 @@ def test_rigid_joint_agrees_with_the_reference(N):
                                                 ("turn", 4, "contact", 1.0)])
 def test_forward_and_turn_agree_with_the_reference(exp, N, stopper, freq):
     _compare(exp, N, stopper, freq)
+
+
+def _in_current(fish: Fish | None = None) -> Fish:
+    base = fish or Fish()
+    return replace(base, fluid=replace(base.fluid, current_x=0.002, current_y=-0.004))
+
+
+def test_the_relative_turn_agrees_with_the_reference_on_a_short_run():
+    # flow = "relative" in a turn: both fins' chains and the planar body marched together
+    # (chainpair.pair_march): the body's sway and yaw in every blade element's velocity, the
+    # resting fin pushed on and off its stopper by them (measured, N = 1, 2 Hz: radius 4.0e-5,
+    # period 1.6e-5, max feathering 1.1e-6; the reference ~5 s)
+    _compare("turn", 1, "reset", 2.0, flow="relative", settle=3.0, n_cycles=2)
+
+
+def test_the_relative_flow_in_a_current_agrees_with_the_reference_on_a_short_run():
+    # a current across the heading: the fins' flows differ, both chains marched (measured,
+    # N = 1, 2 Hz: forward speed 8.3e-7, efficiency 2.8e-7; the anchored experiment's held
+    # body in the current, mean thrust 3.2e-7; the reference ~4 and ~2 s)
+    _compare("forward", 1, "reset", 2.0, _in_current(), flow="relative", settle=3.0,
+             n_cycles=2)
+    _compare("anchored", 1, "reset", 2.0, _in_current(), flow="relative")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("exp,N,stopper,freq,current,opts", [
+    ("turn", 2, "contact", 1.5, False, {}),
+    ("turn", 4, "reset", 2.0, False, {}),
+    ("turn", 2, "reset", 2.0, True, {}),
+    ("turn", 1, "reset", 2.0, False, {"fin_added_mass": "strip", "body_moment": "full"}),
+    ("forward", 2, "contact", 1.5, True, {}),
+])
+def test_both_chains_agree_with_the_reference(exp, N, stopper, freq, current, opts):
+    # (measured, short runs: see the closing notes of issue 10 for each case)
+    fish = _in_current() if current else None
+    _compare(exp, N, stopper, freq, fish, flow="relative", options=opts, settle=3.0,
+             n_cycles=2)

@@ -52,9 +52,9 @@ the fin columns come from :mod:`labriform.planform` (:mod:`.finrow`); under ``bo
 The paper's fin takes
 exactly the paper's branches (bitwise). The segmented fin (``fin_segments >= 1``, item 4) has its
 own driver, :mod:`.flexfin` (:mod:`.dispatch` routes): the anchored flow with both stoppers, an
-upper feathering stop, an ambient current and the strip water, and the relative flow in the
-forward run; under the relative flow in a turn or a current :func:`supports` says no and the
-sweep takes the reference path. Agreement with the
+upper feathering stop, an ambient current and the strip water, and the relative flow in every
+experiment (in a turn or a current both fins' chains marched with the planar body,
+:mod:`.chainpair`). Agreement with the
 reference path on these options (``tests/engine/test_fast_fin_reference.py``): ~1e-7 .. 1e-5 on
 forward and anchored runs, up to ~2e-4 on turning and contact-stopper runs, within the
 tolerances above.

@@ -27,7 +27,7 @@ from .chainstep import (
     stop_impulse,
     stop_reaction,
 )
-from .events import hermite_cross, hermite_max
+from .events import hermite_cross, hermite_max, hermite_state
 from .jit import held, kernel, stroke_servo
 from .layout import (
     F_PW,
@@ -49,8 +49,9 @@ from .layout import (
 )
 from .step import segment
 
-__all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "R_TIP", "accumulate", "chain_advance", "chain_segment",
-           "chain_setup", "held_moment", "reset_chain", "tip_of", "track_step", "window_start"]
+__all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "R_TIP", "accumulate", "chain_advance",
+           "chain_segment", "chain_setup", "falsi_point", "falsi_update", "held_moment",
+           "liftoff_fraction", "reset_chain", "tip_of", "track_step", "window_start"]
 
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
@@ -136,6 +137,64 @@ def held_moment(G, prm, opts, stroke, t, q, qd, ws, mult, bd, row):
     return stop_reaction(Mm, f, qdd, N + 1)
 
 
+@kernel(_nrt=False)
+def falsi_point(a, b, ga, gb):
+    """Regula falsi's next point in the bracket ``[a, b]`` (its midpoint where round-off puts
+    the chord's root outside)."""
+    c = (a * gb - b * ga) / (gb - ga)
+    return c if a < c < b else 0.5 * (a + b)
+
+
+@kernel(_nrt=False)
+def falsi_update(a, b, ga, gb, side, c, gc):
+    """The Illinois update of the bracket ``[a, b]`` (``g(a) <= 0 < g(b)``) with ``g(c) = gc``:
+    the end kept twice in a row has its value halved (superlinear, never stalls)."""
+    if gc > 0.0:
+        if side == -1:
+            ga *= 0.5
+        return a, c, ga, gc, -1
+    if side == 1:
+        gb *= 0.5
+    return c, b, gc, gb, 1
+
+
+@kernel
+def liftoff_fraction(G, prm, opts, stroke, tau, h, mode, m0, m1, q, qd, q1, qd1, ws, mult, bd):
+    """Fraction of the step ``[tau, tau + h]`` at which the held chain's net moment at its stop
+    crosses the hold threshold (``HOLD_TOL`` on the stopper, ``-HOLD_TOL`` on the upper stop),
+    from ``m0`` (held) at the start to ``m1`` (not held) at the end: regula falsi (Illinois)
+    on the moment of the state on the step's cubic Hermite interpolant (the body's, where one
+    is marched, interpolated linearly into ``bd[6]``), to 1e-12 of the step. (The chord
+    between the step's ends, first order in the step, put a contact stopper's metrics 1.4e-6
+    off the located lift-off.)"""
+    N = int(G[G_N])
+    sg = 1.0 if mode == AT_STOP else -1.0
+    thr = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
+    ga = sg * (m0 - thr)
+    gb = sg * (m1 - thr)
+    if ga > 0.0:
+        return 0.0
+    coupled = bd.shape[0] > 0
+    qi = np.zeros(N + 1)
+    qdi = np.zeros(N + 1)
+    a = 0.0
+    b = 1.0
+    side = 0
+    for _ in range(60):
+        c = falsi_point(a, b, ga, gb)
+        for j in range(N + 1):
+            qi[j], qdi[j] = hermite_state(q[j], qd[j], q1[j], qd1[j], h, c)
+        if coupled:
+            for k in range(K.N_BODY):
+                bd[6, k] = (1.0 - c) * bd[0, k] + c * bd[1, k]
+        gc = sg * (held_moment(G, prm, opts, stroke, tau + c * h, qi, qdi, ws, mult, bd, 6)
+                   - thr)
+        a, b, ga, gb, side = falsi_update(a, b, ga, gb, side, c, gc)
+        if b - a < 1e-12:
+            break
+    return b
+
+
 @kernel
 def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, qd, mode, acc,
                   track, tab, ntab, mult, ws, q1, qd1, Fst, bd):
@@ -197,13 +256,9 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             elif not forced:
                 m1 = held_moment(G, prm, opts, stroke, tau + h, q1, qd1, ws, mult, bd, 1)
                 if not held(mode[0], m1):
-                    # the moment reaches the hold threshold (HOLD_TOL on the stopper, -HOLD_TOL
-                    # on the upper stop) in the step: linear between the step's ends
                     m0 = held_moment(G, prm, opts, stroke, tau, q, qd, ws, mult, bd, 0)
-                    thr = HOLD_TOL if mode[0] == AT_STOP else -HOLD_TOL
-                    towards = m1 > m0 if mode[0] == AT_STOP else m1 < m0
-                    th = (thr - m0) / (m1 - m0) if towards else 1.0
-                    th = min(1.0, max(0.0, th))
+                    th = liftoff_fraction(G, prm, opts, stroke, tau, h, mode[0], m0, m1, q, qd,
+                                          q1, qd1, ws, mult, bd)
                     kind = LIFT
         if kind != 0 and th * h < 1e-13 * H:
             th = 0.0

@@ -40,6 +40,8 @@ from .chainmarch import (
     R_TIP,
     accumulate,
     chain_segment,
+    falsi_point,
+    falsi_update,
     reset_chain,
     tip_of,
     track_step,
@@ -286,7 +288,7 @@ def _liftoff_fraction(G, prm, opts, strokes, tau, h, i, mode, m0, m1, q2, qd2, q
     hold threshold (``HOLD_TOL``; ``-HOLD_TOL`` on the upper stop), from ``m0`` (held) at the
     step's start to ``m1`` (not held) at its end: regula falsi (Illinois) on the moment of
     both chains' states on their steps' cubic Hermite interpolants and the body's state
-    interpolated linearly (as the rigid engine's :func:`.events.liftoff_time` bisects it)."""
+    interpolated linearly (:func:`.chainmarch.liftoff_fraction` for both chains)."""
     N = int(G[G_N])
     sg = 1.0 if mode == AT_STOP else -1.0
     thr = HOLD_TOL if mode == AT_STOP else -HOLD_TOL
@@ -301,9 +303,7 @@ def _liftoff_fraction(G, prm, opts, strokes, tau, h, i, mode, m0, m1, q2, qd2, q
     b = 1.0
     side = 0
     for _ in range(60):
-        c = (a * gb - b * ga) / (gb - ga)
-        if not (a < c < b):
-            c = 0.5 * (a + b)
+        c = falsi_point(a, b, ga, gb)
         for r in range(2):
             for j in range(N + 1):
                 qi[r, j], qdi[r, j] = hermite_state(q2[r, j], qd2[r, j], q12[r, j], qd12[r, j],
@@ -312,18 +312,7 @@ def _liftoff_fraction(G, prm, opts, strokes, tau, h, i, mode, m0, m1, q2, qd2, q
             Yi[k] = (1.0 - c) * bd[0, k] + c * bd[1, k]
         gc = sg * (_held_moment(G, prm, opts, strokes, tau + c * h, i, qi, qdi, wsa, wsb, Yi,
                                 coupled) - thr)
-        if gc > 0.0:
-            b = c
-            gb = gc
-            if side == -1:
-                ga *= 0.5
-            side = -1
-        else:
-            a = c
-            ga = gc
-            if side == 1:
-                gb *= 0.5
-            side = 1
+        a, b, ga, gb, side = falsi_update(a, b, ga, gb, side, c, gc)
         if b - a < 1e-12:
             break
     return b
@@ -348,6 +337,9 @@ def pair_advance(G, prm, opts, strokes, forced2, tau0, H, sysd, cH, cF, q2, qd2,
     moment."""
     N = int(G[G_N])
     flex = prm[P_FLEX] != 0.0
+    ev = np.zeros(2, dtype=np.int64)
+    tv = np.zeros(2)
+    sv = np.zeros(2, dtype=np.int64)
     done = 0.0
     it = 0
     while True:
@@ -372,50 +364,50 @@ def pair_advance(G, prm, opts, strokes, forced2, tau0, H, sysd, cH, cF, q2, qd2,
             cfb = _coefficients(sysd, fb, h, N)
         pair_step(G, prm, opts, strokes, tau, h, mode2, sysd, cfa, cfb, q2, qd2, q12, qd12, Fst,
                   wsa, wsb, bd, coupled)
-        kind = 0
-        th = 2.0
-        e = 0
-        stop = AT_STOP
-        if flex and not last:
-            for i in range(2):
-                ki = 0
-                ti = 2.0
-                si = AT_STOP
-                if mode2[i] == FREE:
-                    if q12[i, 0] < 0.0:
-                        ti = hermite_cross(q2[i, 0], qd2[i, 0], q12[i, 0], qd12[i, 0], h, 0.0,
-                                           1.0)
-                        ki = IMPACT
-                    elif q12[i, 0] > prm[P_LMAX]:
-                        ti = hermite_cross(q2[i, 0], qd2[i, 0], q12[i, 0], qd12[i, 0], h,
-                                           prm[P_LMAX], -1.0)
-                        ki = IMPACT
-                        si = AT_LIMIT
-                elif not forced2[i]:
-                    m1 = _held_moment(G, prm, opts, strokes, tau + h, i, q12, qd12, wsa, wsb,
-                                      bd[1], coupled)
-                    if not held(mode2[i], m1):
-                        m0 = _held_moment(G, prm, opts, strokes, tau, i, q2, qd2, wsa, wsb,
-                                          bd[0], coupled)
-                        ti = _liftoff_fraction(G, prm, opts, strokes, tau, h, i, mode2[i], m0,
-                                               m1, q2, qd2, q12, qd12, wsa, wsb, bd, coupled)
-                        ki = LIFT
-                if ki != 0 and ti < th:
-                    kind = ki
-                    th = ti
-                    e = i
-                    stop = si
-        if kind != 0 and th * h < 1e-13 * H:
+        # each chain's first event in the step (0: none), at the fraction tv of it
+        for i in range(2):
+            ev[i] = 0
+            tv[i] = 2.0
+            sv[i] = AT_STOP
+            if not flex or last:
+                continue
+            if mode2[i] == FREE:
+                if q12[i, 0] < 0.0:
+                    tv[i] = hermite_cross(q2[i, 0], qd2[i, 0], q12[i, 0], qd12[i, 0], h, 0.0, 1.0)
+                    ev[i] = IMPACT
+                elif q12[i, 0] > prm[P_LMAX]:
+                    tv[i] = hermite_cross(q2[i, 0], qd2[i, 0], q12[i, 0], qd12[i, 0], h,
+                                          prm[P_LMAX], -1.0)
+                    ev[i] = IMPACT
+                    sv[i] = AT_LIMIT
+            elif not forced2[i]:
+                m1 = _held_moment(G, prm, opts, strokes, tau + h, i, q12, qd12, wsa, wsb, bd[1],
+                                  coupled)
+                if not held(mode2[i], m1):
+                    m0 = _held_moment(G, prm, opts, strokes, tau, i, q2, qd2, wsa, wsb, bd[0],
+                                      coupled)
+                    tv[i] = _liftoff_fraction(G, prm, opts, strokes, tau, h, i, mode2[i], m0, m1,
+                                              q2, qd2, q12, qd12, wsa, wsb, bd, coupled)
+                    ev[i] = LIFT
+        th = min(tv[0], tv[1])
+        any_event = th <= 1.0
+        # the events at the first one's time (the mirrored fins' fall together: both are
+        # applied, so the two chains stay each other's mirror image to round-off)
+        for i in range(2):
+            if ev[i] != 0 and tv[i] > th + 1e-12:
+                ev[i] = 0
+        if any_event and th * h < 1e-13 * H:
             th = 0.0
-        if kind != 0 and th > 0.0:
+        if any_event and th > 0.0:
             h = th * h
             cfa = _coefficients(sysd, fa, h, N)
             cfb = _coefficients(sysd, fb, h, N)
             pair_step(G, prm, opts, strokes, tau, h, mode2, sysd, cfa, cfb, q2, qd2, q12, qd12,
                       Fst, wsa, wsb, bd, coupled)
-            if kind == IMPACT:
-                q12[e, 0] = 0.0 if stop == AT_STOP else prm[P_LMAX]   # the located crossing
-        if kind == 0 or th > 0.0:
+            for i in range(2):
+                if ev[i] == IMPACT:
+                    q12[i, 0] = 0.0 if sv[i] == AT_STOP else prm[P_LMAX]  # the located crossing
+        if not any_event or th > 0.0:
             for i in range(2):
                 track_step(G, track, mode2[i], q2[i], qd2[i], q12[i], qd12[i], h)
             accumulate(acc, Fst, h)
@@ -427,21 +419,25 @@ def pair_advance(G, prm, opts, strokes, forced2, tau0, H, sysd, cH, cF, q2, qd2,
                 for k in range(N_BODY):
                     bd[0, k] = bd[1, k]
             done += h
-        if kind == IMPACT:
-            # perfectly inelastic along Lambda, the bending momenta conserved (.chainmarch)
-            ws = wsa if e == 0 else wsb
-            q2[e, 0] = 0.0 if stop == AT_STOP else prm[P_LMAX]
-            mass_matrix(G, prm[P_L1], q2[e], ws[0], ws[4], ws[5])
-            acc[2] += stop_impulse(ws[0], qd2[e], N + 1, ws[12], ws[13], ws[3])
-            if ((forced2[e] and stop == AT_STOP)
-                    or held(stop, _held_moment(G, prm, opts, strokes, tau0 + done, e, q2, qd2,
-                                               wsa, wsb, bd[0], coupled))):
-                mode2[e] = stop
-            else:
-                mode2[e] = FREE
-        elif kind == LIFT:
-            mode2[e] = FREE
-        if kind == 0:
+        # perfectly inelastic impacts along Lambda, the bending momenta conserved
+        # (.chainmarch), then whether each fin stays on its stop (with both impulses applied)
+        for i in range(2):
+            if ev[i] == IMPACT:
+                ws = wsa if i == 0 else wsb
+                q2[i, 0] = 0.0 if sv[i] == AT_STOP else prm[P_LMAX]
+                mass_matrix(G, prm[P_L1], q2[i], ws[0], ws[4], ws[5])
+                acc[2] += stop_impulse(ws[0], qd2[i], N + 1, ws[12], ws[13], ws[3])
+        for i in range(2):
+            if ev[i] == IMPACT:
+                if ((forced2[i] and sv[i] == AT_STOP)
+                        or held(sv[i], _held_moment(G, prm, opts, strokes, tau0 + done, i, q2,
+                                                    qd2, wsa, wsb, bd[0], coupled))):
+                    mode2[i] = sv[i]
+                else:
+                    mode2[i] = FREE
+            elif ev[i] == LIFT:
+                mode2[i] = FREE
+        if not any_event:
             break
 
 

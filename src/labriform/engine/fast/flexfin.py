@@ -30,12 +30,15 @@ Outputs: the rigid engine's raw row (:data:`.layout.OUT_NAMES`) plus ``max_tip_d
 fin's tip along the fin normal n, ``|sum_k ds sin Theta_k|``, over the window (the Hermite
 cubic of each step, as the feathering angle's maximum).
 
-Under ``flow = "relative"`` (the forward run in still water: the mirrored pair) the fins see
-the body's surge, so no orbit of the fin alone exists: chain and body are marched together,
-stage by stage (:func:`relative_march`; the body's RK4 at the chain's ETDRK4 stage times, the
-body's velocity through the water added to every blade element, :func:`.chainstep.body_surge`),
-through the whole protocol. The anchored experiment under the relative flow is the anchored
-flow's (a held body in still water: the fins see nothing more).
+Under ``flow = "relative"`` the fins see the body's motion, so no orbit of the fin alone
+exists: chains and body are marched together, stage by stage, through the whole protocol
+(:mod:`.chainpair`; the body's RK4 at the chains' ETDRK4 stage times, the body's velocity
+through the water added to every blade element). In a forward run in still water the fins
+mirror each other and one chain is marched with the body's surge
+(:func:`.chainpair.relative_march`); in a turn or a current both chains are, with the planar
+body (:func:`.chainpair.pair_march`). The anchored experiment under the relative flow is the
+anchored flow's in still water (a held body: the fins see nothing more); in a current both
+fins see it.
 
 Coverage (:func:`supports`): fin_segments >= 1 under the anchored flow, rigid and feathering
 joints with or without an upper feathering limit (``max_feathering``: impacts on it and rests
@@ -43,13 +46,13 @@ at it, as on the stopper), both stoppers, every planform, forward / turn / ancho
 ``fin_added_mass`` none or strip (the strip water's Kirchhoff loads, :mod:`.chain` notes),
 still water or an ambient current (the anchored flow's fins do not
 see it; the body is then marched over every cycle's table, as it is for the crossflow lift in a
-turn: the body's shortcuts assume still water and the paper's lift); the relative flow in the
-forward and anchored experiments in still water. Not covered: the relative flow in a turn or a
-current (the two fins' flows differ: a chain per fin).
+turn: the body's shortcuts assume still water and the paper's lift); the relative flow in every
+experiment, in still water or a current.
 
 Time step: ETDRK4 in the chain's modal coordinates (:mod:`.chain`), a fixed step of
 :func:`step_settings` per stroke (events split it), chosen by the refinement study of
-``tests/engine/test_fast_chain.py`` (every metric within 1e-4 of a run with 8x the steps).
+``tests/engine/test_fast_chain.py`` (every metric within 1e-4 of a run with 8x the steps);
+a turn under the relative flow takes :data:`RELATIVE_TURN_REFINE` times the steps.
 
 Agreement with the reference path (:mod:`labriform.fin`, an independent derivation;
 ``tests/engine/test_fast_chain_reference.py``), measured at 2 Hz, anchored experiment, reset
@@ -59,7 +62,12 @@ turning (N = 2, reset, 2 Hz, the body driven over the fin's orbit): radius 3e-7,
 4e-6; the strip water (N = 1, anchored, 2 Hz): max feathering 9e-9, mean thrust 7e-7. The
 contact stopper with N = 1 at 2 Hz is an ill-conditioned impact oscillator (the reference's
 own cycle maxima move by 0.13 deg between rtol 1e-8 and 1e-10; at 1e-10 its last cycle's
-maximum is this engine's to 2e-9).
+maximum is this engine's to 2e-9). The relative flow with both chains (short runs, 2 Hz):
+N = 1 turn, radius 4e-5 and period 1.6e-5; in a current, forward speed 8e-7, the anchored
+experiment's mean thrust 3e-7, a turn's radius 5e-7; N = 2, contact stopper, 1.5 Hz turn:
+radius 1.5e-6. Marched whole (two chains, the whole protocol; a turn at 4x the steps), the
+relative flow costs most: N = 4, 1-2 Hz, 20 designs in one run: 8 designs/s turning, 34/s
+forward in a current, 180/s anchored in a current (N = 1: 13, 53, 290).
 
 Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, the rigid map
 at 9,700 designs/s in the same run, load ~0.7): forward with the reset stopper 1,920 (N = 1),
@@ -429,9 +437,10 @@ def run_design(prm, G, opts, out):
     nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
     current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
     relative = opts[O_FLOW] == FLOW_RELATIVE
-    if relative and (exp == EXP_TURN or current):
+    if relative and (exp == EXP_TURN or current or opts[O_METHOD] == METHOD_INTEGRATE):
         # the relative flow where the fins' flows differ (a turn, a current; a held body in a
-        # current for the anchored experiment): both chains marched with the body
+        # current for the anchored experiment): both chains marched with the body (and, with
+        # METHOD_INTEGRATE, a mirrored run too: the twin the tests compare)
         pair_march(G, prm, opts, ws, sysd, coefs, out)
         return
     if exp == EXP_ANCHORED:
