@@ -10,7 +10,8 @@ the paper's fish, anchored flow) for N = 1, 2, 4, 8 segments with the reset stop
 forward experiment (the goal of issue 10: at least 2,000 designs/s on 2 cores for N = 4), the
 contact stopper, the anchored and the turning experiments, the upper feathering stop and an
 ambient current (the body marched over every cycle's table), ``flow = "relative"`` (fin and
-body marched together through the protocol), the strip water (``fin_added_mass = "strip"``,
+body marched together through the protocol; in a turn or a current both fins' chains, timed
+on the map's first 40 designs), the strip water (``fin_added_mass = "strip"``,
 forward and turn), and the default rigid map
 (``engine.fast``) on the same designs in the same run; the mean number of fin cycles marched
 to the orbit, and the share of designs whose body ran the periodic shortcut.
@@ -58,26 +59,33 @@ def run(quick: bool = False) -> dict:
     print(f"rigid fin (engine.fast, default), forward: {n / t:10.0f} designs/s")
     # the fish of a case: the paper's, with the upper feathering stop at 0.3 rad (17 deg, below
     # the free fin's 18-34 deg on this map), or in a current across the heading
+    current = replace(fish, fluid=replace(fish.fluid, current_x=0.002, current_y=-0.004))
     fishes = {"": fish, "relative": fish, "strip": fish,
               "stop 0.3 rad": replace(fish, joint=replace(fish.joint, max_feathering=0.3)),
-              "current": replace(fish, fluid=replace(fish.fluid, current_x=0.002,
-                                                     current_y=-0.004))}
+              "current": current, "relative current": current}
+    # the relative flow in a turn or a current marches both chains and the body through the
+    # whole protocol (~10-50 designs/s): timed on the map's first designs
+    few = 40
     cases = [(4, "reset", "forward", "")] if quick else (
         [(N, "reset", "forward", "") for N in (1, 2, 4, 8)]
         + [(4, "contact", "forward", ""), (4, "reset", "anchored", ""),
            (4, "reset", "turn", ""), (4, "reset", "forward", "stop 0.3 rad"),
            (4, "reset", "forward", "current"), (4, "reset", "turn", "current"),
            (4, "reset", "forward", "relative"), (4, "reset", "forward", "strip"),
-           (4, "reset", "turn", "strip")])
+           (4, "reset", "turn", "strip"), (4, "reset", "turn", "relative"),
+           (4, "reset", "forward", "relative current"), (4, "reset", "turn", "relative current")])
     for N, stopper, exp, variant in cases:
         opt = ModelOptions(fin_segments=N, stopper=stopper,
-                           flow="relative" if variant == "relative" else "anchored",
+                           flow="relative" if variant.startswith("relative") else "anchored",
                            fin_added_mass="strip" if variant == "strip" else "none")
         raw: list = []
+        whole = variant == "relative current" or (variant == "relative" and exp == "turn")
+        m = min(few, n) if whole else n
+        cm = {k: v[:m] for k, v in cols.items()}
 
-        def go(raw=raw, opt=opt, exp=exp, f=fishes[variant]):
+        def go(raw=raw, opt=opt, exp=exp, f=fishes[variant], cm=cm, m=m):
             raw.clear()
-            flexfin.evaluate_points(cols, n, fish=f, gait=gait, options=opt, experiment=exp,
+            flexfin.evaluate_points(cm, m, fish=f, gait=gait, options=opt, experiment=exp,
                                     raw_out=raw)
 
         go()                                     # compile / load the kernels
@@ -87,10 +95,10 @@ def run(quick: bool = False) -> dict:
         cyc = float(np.nanmean(fc)) if np.isfinite(fc).any() else float("nan")
         short = float(np.mean(r[:, K.R_PATH] != K.PATH_MARCH))
         row = {"N": N, "stopper": stopper, "experiment": exp, "variant": variant,
-               "designs_per_s": n / t, "seconds": t, "mean_fin_cycles_to_orbit": cyc,
-               "share_shortcut": short}
+               "designs": m, "designs_per_s": m / t, "seconds": t,
+               "mean_fin_cycles_to_orbit": cyc, "share_shortcut": short}
         out["runs"].append(row)
-        print(f"N = {N}, {stopper:7s} {exp:8s} {variant:12s}: {n / t:10.0f} designs/s "
+        print(f"N = {N}, {stopper:7s} {exp:8s} {variant:16s}: {m / t:10.0f} designs/s "
               f"(fin orbit after {cyc:.1f} cycles, {100 * short:.0f} % with the body's "
               "shortcut)")
     return out

@@ -12,7 +12,7 @@ __all__ = ["evaluate_points", "supports"]
 def supports(fish, options, experiment: str) -> bool:
     """Whether the fast engine covers this case: the rigid fin's every planform, added mass and
     inertia (:func:`.table.supports`), and the segmented fin where :func:`.flexfin.supports`
-    says so (not the relative flow in a turn or a current)."""
+    says so (every experiment, stopper and flow)."""
     if options.fin_segments > 0:
         return flexfin.supports(fish, options, experiment)
     return table.supports(fish, options, experiment)
