@@ -342,9 +342,9 @@ def test_the_papers_fin_keeps_the_papers_columns():
 @pytest.mark.parametrize("experiment", ["forward", "turn", "anchored"])
 def test_supports_every_rigid_fin_option(experiment):
     """The rigid fin's options are all on the fast engine, in every combination; a segmented
-    fin is on it only where its own driver (:mod:`.flexfin`) covers the case -- with the strip
-    water too, not under the relative flow in a turn -- and the rigid fin's design table
-    refuses it."""
+    fin is on it too, through its own driver (:mod:`.flexfin`) -- with the strip water, and
+    under the relative flow in every experiment -- and the rigid fin's design table refuses
+    it."""
     for opt in (ModelOptions(fin_added_mass="strip"), ModelOptions(fin_inertia="full"),
                 ModelOptions(fin_added_mass="strip", fin_inertia="full", stopper="contact",
                              flow="relative")):
@@ -352,7 +352,7 @@ def test_supports_every_rigid_fin_option(experiment):
     assert fast.supports(FISH, ModelOptions(fin_segments=4, fin_added_mass="strip"),
                          experiment)
     relative = ModelOptions(fin_segments=2, flow="relative")
-    assert fast.supports(FISH, relative, experiment) == (experiment != "turn")
+    assert fast.supports(FISH, relative, experiment)
     with pytest.raises(ParameterError, match="fin_segments"):
         fast.design_table({}, 1, fish=FISH, gait=Gait(), options=ModelOptions(fin_segments=4),
                           experiment=experiment)

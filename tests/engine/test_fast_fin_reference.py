@@ -178,18 +178,20 @@ def test_engines_agree_on_the_full_protocol(options):
                   _reference(fish, {"freq": 2.0}, options, "forward", {}), "full-protocol")
 
 
-def test_a_sweep_with_an_uncovered_segmented_fin_takes_the_reference_path():
-    """A segmented fin that no fast kernel covers (the chain's driver, :mod:`.flexfin`, has
-    no chain per fin for the relative flow in a current) takes the reference path: the
-    default engine says so in the dataset and the numbers are the reference path's."""
+def test_a_sweep_of_a_segmented_fin_in_a_current_takes_the_fast_path():
+    """A segmented fin under the relative flow in a current (both fins' chains, the held body
+    in the water: once refused by the fast engine, so the sweep took the reference path) now
+    takes the fast path: the default engine says so in the dataset and the numbers are the
+    reference path's within the engine's tolerance (measured 6.9e-8, 3.2e-7)."""
     import labriform as lf
     opt = ModelOptions(fin_segments=1, flow="relative")
     f = paper_fish("JF1")
     fish = dataclasses.replace(f, fluid=dataclasses.replace(f.fluid, current_x=0.002))
     ds = lf.evaluate_points({"freq": [2.0]}, fish=fish, options=opt, experiment="anchored")
-    assert ds.attrs["engine"] == "reference"
+    assert ds.attrs["engine"] == "fast"
     ref = _reference(fish, {"freq": 2.0}, opt, "anchored", {})
-    assert float(ds["max_feathering_deg"][0]) == ref["max_feathering_deg"]
+    for k in ("max_feathering_deg", "mean_thrust_n"):
+        assert float(ds[k][0]) == pytest.approx(ref[k], rel=1e-4), k
 
 
 def test_a_sweep_marks_a_fin_too_light_for_its_strip_water_invalid():
