@@ -1,8 +1,9 @@
 """The segmented flexible fin, compiled: the chain's equations of motion and one step of them.
 
 DESIGN §7 item 4 (with items 1-3): a pseudo-rigid-body chain of N equal segments on the
-feathering joint, the servo angle prescribed, under the anchored flow. The driver that marches
-it to its periodic orbit and drives the body is :mod:`.flexfin`.
+feathering joint, the servo angle prescribed, its base fixed in the body. The drivers that
+march it to its periodic orbit and drive the body are :mod:`.flexfin` and, where the relative
+flow couples the fins to the body's motion, :mod:`.chainpair`.
 
 Derivation (Lagrange, written with the partial velocities of Kane's form)
 -------------------------------------------------------------------------
@@ -76,7 +77,12 @@ for ``signed``). The velocity is affine in ``(u, c)``, ``v = V_k + u (omega_k x 
 (omega_k x p)``, so the segment's force and its moment about the hinge are fixed combinations
 of seven quadrature sums (:func:`seg_sums2`). On the stopper (``Lambda = Lambda_dot = 0``)
 ``omega_k x p = 0``: the velocity does not depend on the depth, and the chord integrals are
-done exactly (:func:`seg_sums1`, the same numbers as the 2-D rule to round-off).
+done exactly (:func:`seg_sums1`, the same numbers as the 2-D rule to round-off). Under
+``flow = "relative"`` the water sees the body's motion too: the body point's velocity
+``U + omega_b k x r`` (``U`` at the servo base, ``omega_b`` the yaw rate) is added to every
+element's, still affine in ``(u, c)``: ``V`` gains ``U + omega_b k x r_k`` and ``omega_k``
+gains ``omega_b k`` in ``A`` and ``B`` (:func:`chain_forces`); on the stopper ``k x p = 0``
+keeps ``B = 0``.
 
 *Water of the strips* (``fin_added_mass = "strip"``, DESIGN §7 item 2; the reference's
 Lagrange terms of ``T_strip``, :mod:`labriform.fin`, in Kirchhoff's form). A span strip of

@@ -285,6 +285,8 @@ def _from_modal(Phi, xs, vs, off, n, lam_held, q, qd):
         qd[off + j] = s1
 
 
+# the ETDRK4 step's pieces, shared by one chain's step and the two chains' (.chainpair); inlined
+# into their callers by numba (as calls the default map was ~15 % slower, measured)
 @kernel(_nrt=False, inline="always")
 def modal_in(Psi, q, qd, off, n, X):
     """The step's start in modal coordinates, ``X[0] = Psi q``, ``X[1] = Psi qd`` (the active
