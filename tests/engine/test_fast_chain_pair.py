@@ -40,7 +40,7 @@ def _raw(cols, exp, opt, fish=None, method=K.METHOD_AUTO, steps=None, **proto):
                            steps=st, **proto)
     opts[K.O_METHOD] = method
     again = np.full_like(out, np.nan)
-    ff.run_rows(P, G, opts, again)
+    ff.run_pair_rows(P, G, opts, again)
     return again
 
 

@@ -158,7 +158,9 @@ __all__ = [
     "chain_row",
     "design_rows",
     "evaluate_points",
+    "pair_needed",
     "run_design",
+    "run_pair_rows",
     "run_rows",
     "segment_rule",
     "step_settings",
@@ -251,11 +253,9 @@ def run_design(prm, G, opts, out):
     nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
     current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
     relative = opts[O_FLOW] == FLOW_RELATIVE
-    if relative and (exp == EXP_TURN or current or opts[O_METHOD] == METHOD_INTEGRATE):
-        # the relative flow where the fins' flows differ (a turn, a current; a held body in a
-        # current for the anchored experiment): both chains marched with the body (and, with
-        # METHOD_INTEGRATE, a mirrored run too: the twin the tests compare)
-        pair_march(G, prm, opts, ws, sysd, coefs, out)
+    if pair_needed(prm, opts):
+        # both fins' chains with the body: the pair's own entry point (run_pair_rows)
+        out[R_PATH] = PATH_INVALID
         return
     if exp == EXP_ANCHORED:
         # the reference protocol: Nw cycles from rest, the last one from its recovery start
@@ -418,6 +418,36 @@ def run_rows(P, G, opts, out):
         run_design(P[d], G[d], opts, out[d])
 
 
+@kernel(_nrt=False)
+def pair_needed(prm, opts):
+    """Whether a design needs both fins' chains with the body (:mod:`.chainpair`): the
+    relative flow in a turn or a current, where the two fins' flows differ."""
+    return opts[O_FLOW] == FLOW_RELATIVE and (opts[O_EXPERIMENT] == EXP_TURN
+                                              or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
+
+
+@kernel(nogil=True)
+def run_pair_rows(P, G, opts, out):
+    """:func:`run_rows` for a batch with designs that need both chains
+    (:func:`pair_needed`): those by :func:`.chainpair.pair_march`, the others by
+    :func:`run_design`, so each design's result is still independent of the batch. (Its own
+    entry point, compiled on first use: the report's fin study never needs it. With
+    ``METHOD_INTEGRATE`` a mirrored relative-flow run is marched as a pair too: the twin the
+    tests compare with the mirrored march.)"""
+    for d in range(P.shape[0]):
+        prm = P[d]
+        o = out[d]
+        pair = pair_needed(prm, opts) or (opts[O_FLOW] == FLOW_RELATIVE
+                                          and opts[O_METHOD] == METHOD_INTEGRATE)
+        if prm[P_OK] != 1.0 or not pair:
+            run_design(prm, G[d], opts, o)
+            continue
+        for k in range(o.shape[0]):
+            o[k] = np.nan
+        ws, sysd, coefs = chain_setup(G[d], prm)
+        pair_march(G[d], prm, opts, ws, sysd, coefs, o)
+
+
 # ----------------------------------------------------------------------------------------------
 # the Python API (the contract of labriform.engine.fast.evaluate_points)
 
@@ -455,10 +485,14 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     st = P[:, K.P_STATUS]
     st[(~valid) & (st == STATUS_CODES["ok"])] = STATUS_CODES["invalid_parameter"]
     raw = np.full((n, N_OUT), np.nan)
-    # every process runs numba's cached code (.warm: fastmath sums bitwise across processes)
-    ensure_compiled("chain")
-    run_rows_threaded(run_rows, (np.ascontiguousarray(P), np.ascontiguousarray(G)), (opts,),
-                      raw, chunk=chunk, min_block=1, progress=progress)
+    # every process runs numba's cached code (.warm: fastmath sums bitwise across processes);
+    # both fins' chains (the relative flow in a turn or a current) have their own entry point
+    pair = options.flow == "relative" and (experiment == "turn" or bool(
+        np.any(P[:, K.P_UX] != 0.0) or np.any(P[:, K.P_UY] != 0.0)))
+    ensure_compiled("chainpair" if pair else "chain")
+    run_rows_threaded(run_pair_rows if pair else run_rows,
+                      (np.ascontiguousarray(P), np.ascontiguousarray(G)), (opts,), raw,
+                      chunk=chunk, min_block=1, progress=progress)
     if raw_out is not None:
         raw_out.extend([P, G, raw])
     length = cols.get("length")

@@ -50,6 +50,15 @@ _CHILD_CODE = {
         "from labriform.params import Fish, Gait, ModelOptions\n"
         "flexfin.evaluate_points({'freq': np.array([1.0])}, 1, fish=Fish(), gait=Gait(),\n"
         "                        options=ModelOptions(fin_segments=1), experiment='forward')\n"),
+    # both fins' chains with the body (.chainpair: the relative flow in a turn or a current),
+    # compiled on first use
+    "chainpair": (
+        "import numpy as np\n"
+        "from labriform.engine.fast import flexfin\n"
+        "from labriform.params import Fish, Gait, ModelOptions\n"
+        "flexfin.evaluate_points({'freq': np.array([1.0])}, 1, fish=Fish(), gait=Gait(),\n"
+        "                        options=ModelOptions(fin_segments=1, flow='relative'),\n"
+        "                        experiment='turn', settle=0.5, n_cycles=1)\n"),
 }
 
 
@@ -88,7 +97,7 @@ def _compile_parts(entry: str, env: dict) -> None:
 
 def ensure_compiled(entry: str = "serial", *, then=None) -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
-    ``"stepping"`` or ``"chain"``) for the current sources; True if it compiled it.
+    ``"stepping"``, ``"chain"`` or ``"chainpair"``) for the current sources; True if it compiled it.
 
     ``then``: called once a core is free for other work -- after the side-by-side parts of
     the compile, or at once where there is nothing (more) to compile (``labriform reproduce``
