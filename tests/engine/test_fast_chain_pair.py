@@ -4,7 +4,7 @@ Under ``flow = "relative"`` in a turn or a current the two fins see different fl
 chains are marched with the planar body (the right fin as the mirror image of a left fin that
 sees the body's sway and yaw negated). Checked here by invariants and by a second code path:
 where the fins do mirror each other (a straight run in still water) the two chains marched
-equal the one chain counted twice (:func:`chainpair.relative_march`), and a current along
+equal the one chain counted twice (:func:`chainmarch.relative_march`), and a current along
 the heading keeps the run exactly straight; the time step's refinement; swept currents. The
 reference path's agreement is in ``test_fast_chain_reference.py``.
 """

@@ -68,7 +68,7 @@ def test_the_upper_stop_agrees_with_the_reference(stopper):
 
 def test_the_relative_flow_agrees_with_the_reference_on_a_short_run():
     # flow = "relative", forward: the fins see the body's surge, chain and body marched
-    # together (flexfin.relative_march); the speed falls from 2.3 to 0.99 cm/s against the
+    # together (chainmarch.relative_march); the speed falls from 2.3 to 0.99 cm/s against the
     # anchored flow here (measured: speed 1.4e-6, efficiencies <= 4.4e-6, max feathering
     # 1.4e-7; the reference ~5 s)
     _compare("forward", 1, "reset", 2.0, flow="relative", settle=3.0, n_cycles=2)

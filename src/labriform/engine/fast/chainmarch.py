@@ -3,8 +3,10 @@
 The regular steps of each stroke with every event inside them (an impact on the stopper or
 the upper stop, a lift-off), the reset stopper's reset, the per-design modal systems, and the
 window's tracking (the largest feathering and tip deflection, the fin work and thrust
-impulse). The equations are :mod:`.chain`'s, one ETDRK4 step :mod:`.chainstep`'s; the drivers
-are :mod:`.flexfin` (one chain, or the mirrored pair) and :mod:`.chainpair` (both fins' chains
+impulse); and the relative flow's forward run in still water, one chain (the mirrored pair)
+marched with the body's surge through the whole protocol (:func:`relative_march`). The
+equations are :mod:`.chain`'s, one ETDRK4 step :mod:`.chainstep`'s; the drivers are
+:mod:`.flexfin` (one chain, or the mirrored pair) and :mod:`.chainpair` (both fins' chains
 with the body where their flows differ).
 """
 
@@ -16,7 +18,7 @@ import numpy as np
 
 from ...joint import AT_LIMIT, AT_STOP, FREE, HOLD_TOL
 from . import layout as K
-from .chain import B_D, B_K, G_DS, G_N, G_SEG, SB, chain_forces, mass_matrix
+from .chain import B_D, B_K, G_DS, G_N, G_SEG, SB, chain_forces, chain_momenta, mass_matrix
 from .chainstep import (
     body_surge,
     chain_step,
@@ -30,28 +32,40 @@ from .chainstep import (
 from .events import hermite_cross, hermite_max, hermite_state
 from .jit import held, kernel, stroke_servo
 from .layout import (
+    B_PX,
     F_PW,
     F_TH,
+    N_BODY,
+    N_TAB,
     N_TAB_CH,
+    O_NCYCLES,
     O_STOPPER,
     P_AMP,
     P_FLEX,
+    P_K,
     P_KD,
     P_KS,
     P_L1,
     P_LMAX,
     P_NP,
     P_NR,
+    P_T0,
     P_TP,
     P_TR,
+    PATH_MARCH,
     POWER,
+    R_LMAX,
+    R_THRUST,
+    R_WORK,
     STOPPER_RESET,
 )
+from .march import body_window
 from .step import segment
 
 __all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "R_TIP", "accumulate", "chain_advance",
            "chain_segment", "chain_setup", "falsi_point", "falsi_update", "held_moment",
-           "liftoff_fraction", "reset_chain", "tip_of", "track_step", "window_start"]
+           "liftoff_fraction", "relative_march", "reset_chain", "tip_of", "track_step",
+           "window_start"]
 
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
@@ -376,3 +390,40 @@ def chain_setup(G, prm):
     coefs = (modal_coefficients(muH, cdH, hp, N), modal_coefficients(muH, cdH, hr, N),
              modal_coefficients(muF, cdF, hp, N + 1), modal_coefficients(muF, cdF, hr, N + 1))
     return ws, (PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF), coefs
+
+
+@kernel
+def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out):
+    """The forward run under ``flow = "relative"`` in still water (the mirrored pair): chain
+    and body (momentum form, eqs 23-31) marched together from rest
+    (:func:`.chainstep.chain_step`'s ``bd``) over the protocol's ``K + N`` cycles, the metrics
+    over the last ``N`` as the rigid engine's march (:func:`.march.march`,
+    :func:`.march.body_window`)."""
+    T0 = prm[P_T0]
+    Nw = opts[O_NCYCLES]
+    Kc = int(prm[P_K])
+    notab = np.zeros((0, N_TAB))
+    ntab = np.zeros(1, dtype=np.int64)
+    bd = np.zeros((7, N_BODY))
+    # at rest (V = 0) with the fins moving at mid power stroke: P = the fins' momenta
+    # (.step.start_momenta), at t = 0, i.e. tau = T_p / 2 of the power stroke
+    Mm, wk, eg = ws[0], ws[4], ws[5]
+    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
+    g, gd, _gdd = stroke_servo(POWER, 0.5 * prm[P_TP], prm[P_AMP], prm[P_TP], prm[P_TR])
+    bd[0, B_PX] = 2.0 * chain_momenta(G, prm, math.cos(g), math.sin(g), gd, q, qd, wk)[0]
+    Yw0 = np.zeros(N_BODY)
+    a0 = 0.0
+    a1 = 0.0
+    for c in range(Kc + Nw):
+        if c == Kc:
+            Yw0[:] = bd[0]
+            a0, a1 = window_start(G, q, qd, mode, acc, track)
+        for seg in range(3):
+            chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab, ntab,
+                          2.0, ws, q1, qd1, Fst, bd)
+    out[R_LMAX] = track[0]
+    out[R_TIP] = track[1]
+    out[R_WORK] = (acc[0] - a0) / Nw
+    out[R_THRUST] = (acc[1] - a1) / (Nw * T0)
+    body_window(bd[0], Yw0, Nw * T0, out)
+    out[K.R_PATH] = PATH_MARCH

@@ -8,7 +8,7 @@ body's classical RK4 at the chains' ETDRK4 stage times (:func:`.chainstep.body_s
 fins' (the momentum form, :func:`.step.body_rhs`: ``V = (P - w) / m``) added to every blade
 element (:func:`.chain.chain_forces`).
 
-- :func:`relative_march`: the forward run in still water. The two fins mirror each other, so
+- :func:`.chainmarch.relative_march`: the forward run in still water. The two fins mirror each other, so
   one chain is marched and counted twice, and the body's state is its surge alone.
 - :func:`pair_march`: a turn (the left fin beats, the right one rests at 90 deg and feels the
   water) or an ambient current (it breaks the mirror symmetry). The two fins' flows differ:
@@ -39,7 +39,6 @@ from .chainmarch import (
     MAX_EVENTS,
     R_TIP,
     accumulate,
-    chain_segment,
     falsi_point,
     falsi_update,
     reset_chain,
@@ -74,7 +73,6 @@ from .layout import (
     MOMENT_FULL,
     N_BODY,
     N_CH,
-    N_TAB,
     O_AOA,
     O_EXPERIMENT,
     O_MOMENT,
@@ -105,44 +103,7 @@ from .march import body_window
 from .step import body_rhs, segment
 
 __all__ = ["pair_advance", "pair_march", "pair_momenta", "pair_stage", "pair_step",
-           "pair_velocity", "relative_march"]
-
-
-@kernel
-def relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out):
-    """The forward run under ``flow = "relative"`` in still water (the mirrored pair): chain
-    and body (momentum form, eqs 23-31) marched together from rest
-    (:func:`.chainstep.chain_step`'s ``bd``) over the protocol's ``K + N`` cycles, the metrics
-    over the last ``N`` as the rigid engine's march (:func:`.march.march`,
-    :func:`.march.body_window`)."""
-    T0 = prm[P_T0]
-    Nw = opts[O_NCYCLES]
-    Kc = int(prm[P_K])
-    notab = np.zeros((0, N_TAB))
-    ntab = np.zeros(1, dtype=np.int64)
-    bd = np.zeros((7, N_BODY))
-    # at rest (V = 0) with the fins moving at mid power stroke: P = the fins' momenta
-    # (.step.start_momenta), at t = 0, i.e. tau = T_p / 2 of the power stroke
-    Mm, wk, eg = ws[0], ws[4], ws[5]
-    mass_matrix(G, prm[P_L1], q, Mm, wk, eg)
-    g, gd, _gdd = stroke_servo(POWER, 0.5 * prm[P_TP], prm[P_AMP], prm[P_TP], prm[P_TR])
-    bd[0, B_PX] = 2.0 * chain_momenta(G, prm, math.cos(g), math.sin(g), gd, q, qd, wk)[0]
-    Yw0 = np.zeros(N_BODY)
-    a0 = 0.0
-    a1 = 0.0
-    for c in range(Kc + Nw):
-        if c == Kc:
-            Yw0[:] = bd[0]
-            a0, a1 = window_start(G, q, qd, mode, acc, track)
-        for seg in range(3):
-            chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, notab, ntab,
-                          2.0, ws, q1, qd1, Fst, bd)
-    out[R_LMAX] = track[0]
-    out[R_TIP] = track[1]
-    out[R_WORK] = (acc[0] - a0) / Nw
-    out[R_THRUST] = (acc[1] - a1) / (Nw * T0)
-    body_window(bd[0], Yw0, Nw * T0, out)
-    out[K.R_PATH] = PATH_MARCH
+           "pair_velocity"]
 
 
 # ----------------------------------------------------------------------------------------------

@@ -35,7 +35,7 @@ exists: chains and body are marched together, stage by stage, through the whole 
 (:mod:`.chainpair`; the body's RK4 at the chains' ETDRK4 stage times, the body's velocity
 through the water added to every blade element). In a forward run in still water the fins
 mirror each other and one chain is marched with the body's surge
-(:func:`.chainpair.relative_march`); in a turn or a current both chains are, with the planar
+(:func:`.chainmarch.relative_march`); in a turn or a current both chains are, with the planar
 body (:func:`.chainpair.pair_march`). The anchored experiment under the relative flow is the
 anchored flow's in still water (a held body: the fins see nothing more); in a current both
 fins see it.
@@ -100,8 +100,9 @@ from .chain import (
     N_MAX,
 )
 from .chainrow import chain_row, design_rows, segment_rule
-from .chainmarch import MAX_EVENTS, N_OUT, R_TIP, chain_segment, chain_setup, window_start
-from .chainpair import pair_march, relative_march
+from .chainmarch import (MAX_EVENTS, N_OUT, R_TIP, chain_segment, chain_setup, relative_march,
+                         window_start)
+from .chainpair import pair_march
 from .threads import run_rows_threaded
 from .jit import kernel
 from .layout import (
@@ -224,7 +225,7 @@ def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
 
 
 # ----------------------------------------------------------------------------------------------
-# the kernels (one chain's cycle: :mod:`.chainmarch`; both fins' chains with the body: :mod:`.chainpair`)
+# the kernels (one chain's cycle: .chainmarch; both fins' chains with the body: .chainpair)
 
 @kernel
 def run_design(prm, G, opts, out):
