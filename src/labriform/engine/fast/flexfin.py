@@ -69,16 +69,16 @@ radius 1.5e-6. Marched whole (two chains, the whole protocol; a turn at 4x the s
 relative flow costs most: N = 4, 1-2 Hz, 20 designs in one run: 8 designs/s turning, 34/s
 forward in a current, 180/s anchored in a current (N = 1: 13, 53, 290).
 
-Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, the rigid map
-at 9,700 designs/s in the same run, load ~0.7): forward with the reset stopper 1,920 (N = 1),
-1,550 (2), 1,240 (4), 615 (8) designs/s; N = 4 turning 890/s, contact stopper 44/s, anchored
-390/s, the upper stop 830/s, a current 820/s (forward) and 730/s (turn); the strip water
-costs ~9 % (1,100/s against 1,200/s forward in one run). With the reset stopper
-the fin reaches its orbit after 3 cycles (:data:`ORBIT_TOL_RESET`), with the contact stopper
-after ~8. One cycle of N = 4 at 1.5 Hz is ~144 ETDRK4 steps of ~3.6 us (4 stages of mass
-matrix 0.11 us, d'Alembert loads and blade elements 0.42 us, a Cholesky solve 0.09 us, the
-modal transforms): the step is bound by the first bending mode's ringing (~14 Hz; ``max_step``
-5 ms holds the metrics to 1e-4), so the goal of 2,000 designs/s for N = 4 is not met.
+Cost (``benchmarks/bench_chain.py``, 2 cores, a 900-design JF1 map at 1-2 Hz, one run of
+2026-12-24, the rigid map at 16,900 designs/s in it): forward with the reset stopper 1,864
+(N = 1), 1,693 (2), 1,311 (4), 753 (8) designs/s; N = 4 turning 988/s, contact stopper 68/s,
+anchored 400/s, the upper stop 1,006/s, a current 891/s (forward) and 821/s (turn), the strip
+water 1,213/s. The fin reaches its orbit after 3 cycles with the reset stopper
+(:data:`ORBIT_TOL_RESET`), ~8 with the contact stopper; 91 % of a design's time is those
+cycles, ~150 ETDRK4 steps each of ~3.1 us (per stage: mass matrix 0.08 us, loads and blade
+elements 0.34 us, Cholesky 0.10 us, the modal transforms), the step bound by the first bending
+mode's ringing (~14 Hz; ``max_step`` 5 ms holds the metrics to 1e-4): the goal of 2,000
+designs/s for N = 4 is not met.
 """
 
 from __future__ import annotations
@@ -233,7 +233,8 @@ def run_design(prm, G, opts, out):
     into ``out`` (:data:`.layout.OUT_NAMES` + ``max_tip_deflection``)."""
     for k in range(out.shape[0]):
         out[k] = np.nan
-    if prm[P_OK] != 1.0:
+    if prm[P_OK] != 1.0 or pair_needed(prm, opts):
+        # (both fins' chains with the body: the pair's own entry point, run_pair_rows)
         out[R_PATH] = PATH_INVALID
         return
     N = int(G[G_N])
@@ -254,10 +255,6 @@ def run_design(prm, G, opts, out):
     nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
     current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
     relative = opts[O_FLOW] == FLOW_RELATIVE
-    if pair_needed(prm, opts):
-        # both fins' chains with the body: the pair's own entry point (run_pair_rows)
-        out[R_PATH] = PATH_INVALID
-        return
     if exp == EXP_ANCHORED:
         # the reference protocol: Nw cycles from rest, the last one from its recovery start
         for c in range(Nw + 1):
