@@ -493,7 +493,7 @@ def test_the_blade_elements_integrate_a_kinked_chord_table_exactly(N):
     nq2, nq1 = int(G[ch.G_NQ2]), int(G[ch.G_NQ1])
     o2 = ch.G_SEG + ch.SB * N
     o1 = o2 + 3 * nq2 * N
-    pts = G[o2:o1].reshape(N, nq2, 3)
+    pts = G[o2:o1].reshape(N, 3, nq2).transpose(0, 2, 1)     # (columns u, c, w per segment)
     span = G[o1:o1 + 4 * nq1 * N].reshape(N, nq1, 4)
     s2 = pts[:, :, 0] + ds * np.arange(N)[:, None]
     s1 = span[:, :, 0] + ds * np.arange(N)[:, None]

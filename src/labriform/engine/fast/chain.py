@@ -297,9 +297,11 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
 
 @kernel(fastmath=FASTMATH, _nrt=False)
 def seg_sums2(G, o, nq, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2, VB2, AB2, aoa, ssign, out):
-    """Blade-element sums of one segment on its 2-D rule (points ``(u, c, w)`` at ``G[o:]``)
-    for the velocity ``v = V + u A + c B``: ``out[0:7] = sum kk (1, u, c, u^2, u c, c^2,
-    |v|^2)``, ``kk = w sin(alpha) |v|`` (eq 11's weight without ``-rho C_n_max / 2``)."""
+    """Blade-element sums of one segment on its 2-D rule (the columns ``u, c, w`` of its
+    ``nq`` points one after another at ``G[o:]``: contiguous loads for the vectorised loop;
+    with the points interleaved one call of 16 points took 59 ns against 25, measured) for the velocity ``v = V + u A + c B``:
+    ``out[0:7] = sum kk (1, u, c, u^2, u c, c^2, |v|^2)``, ``kk = w sin(alpha) |v|`` (eq 11's
+    weight without ``-rho C_n_max / 2``)."""
     S1 = 0.0
     Su = 0.0
     Sc = 0.0
@@ -308,9 +310,9 @@ def seg_sums2(G, o, nq, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2, VB2, AB2, aoa, 
     Scc = 0.0
     Sv2 = 0.0
     for k in range(nq):
-        u = G[o + 3 * k]
-        c = G[o + 3 * k + 1]
-        w = G[o + 3 * k + 2]
+        u = G[o + k]
+        c = G[o + nq + k]
+        w = G[o + 2 * nq + k]
         vn = Vn + u * An + c * Bn
         vm = Vm + u * Am + c * Bm
         v2 = max(0.0, VV + u * u * AA + c * c * BB + u * VA2 + c * VB2 + u * c * AB2)

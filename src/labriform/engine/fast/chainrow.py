@@ -130,10 +130,12 @@ def _geometry(fin, rho: float, fin_added_mass: str, N: int, n_span: int, n_chord
         # blade elements: the span points x n_chord on [0, c(s)]
         for i in range(s.size):
             for j in range(n_chord):
-                r = o2 + 3 * (nq2 * k + i * n_chord + j)
+                # (columns u, c, w of the segment's points one after another: the sums
+                # vectorise on contiguous loads, .chain.seg_sums2)
+                r = o2 + 3 * nq2 * k + i * n_chord + j
                 row[r] = u[i]
-                row[r + 1] = 0.5 * c[i] * (xc[j] + 1.0)
-                row[r + 2] = w[i] * 0.5 * c[i] * wc[j]
+                row[r + nq2] = 0.5 * c[i] * (xc[j] + 1.0)
+                row[r + 2 * nq2] = w[i] * 0.5 * c[i] * wc[j]
             r = o1 + 4 * (ns * k + i)
             row[r] = u[i]
             row[r + 1] = w[i] * c[i]
