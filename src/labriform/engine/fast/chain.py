@@ -205,7 +205,7 @@ C_FX, C_FY, C_PW, C_WX, C_WY, C_TZ, C_HZ, C_TIP, C_TIPD, C_MST = range(10)
 N_CC = 10
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
@@ -218,7 +218,7 @@ def _strip_moments(G, o):
             G[o + B_J4])
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def mass_matrix(G, l1, q, Mm, wk, eg):
     """Mass matrix ``Mm[(N+1), (N+1)]`` of the chain at ``q`` (module notes, eq 1); writes the
     segments' ``cos, sin`` of ``Theta_k`` and hinge positions into ``wk``. ``eg`` is an
@@ -382,7 +382,7 @@ def seg_sums1(G, o, nq, Vn, An, Vm, Am, VV, AA, VA2, aoa, ssign, out):
     out[6] = Sv2
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def fin_rotation(q, qd, gd):
     """``(cos Lambda, sin Lambda)`` (exactly ``(1, 0)`` on the stopper) and the fin frame's
     angular velocity ``omega = gamma_dot k + Lambda_dot m`` in (m, n, p) [rad/s] (module
@@ -397,7 +397,7 @@ def fin_rotation(q, qd, gd):
     return cL, sL, qd[0], -gd * sL, -gd * cL
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, water, ubx,
                  uby, om):
     """The right-hand side of eq 1 at ``q_ddot = 0``: ``f = Q - b + f_s`` (water, d'Alembert
@@ -704,7 +704,7 @@ def chain_forces(G, prm, aoa, ssign, cg, sg, gd, gdd, q, qd, f, ch, wk, sums, wa
     ch[C_MST] = -sL * Cy - cL * Cz
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def chain_momenta(G, prm, cg, sg, gd, q, qd, wk):
     """The left fin's momentum ``sum_k m_k v_Gk`` (with its strip water's) along the body's x
     and y [kg m/s] and its angular momentum about the servo base along the body's z [kg m^2/s]

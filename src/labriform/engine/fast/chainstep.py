@@ -15,6 +15,12 @@ c x_dot`` (``c`` the diagonal of ``Phi^T D Phi``, exact for the bending dampers,
 and the rest -- the mass matrix's change with the bending, the water, the servo-driven
 inertia, the off-diagonal damping -- is the nonlinear term, evaluated from the full equations
 at each stage. With the stopper holding Lambda the same is done for the bending block alone.
+
+The stage's kernels here and in :mod:`.chain` are compiled with :data:`.jit.FASTMATH`
+(reassociation and fused multiply-adds, no NaN or infinity assumptions): deterministic for a
+given build, as the blade-element sums that first used it, and ~3.5 % off an N = 4 map's time
+(measured A/B in one process; results moved by <= 4e-14 relative). The rigid fin's kernels,
+whose results the regression corpus fixes bitwise, keep strict arithmetic.
 """
 
 from __future__ import annotations
@@ -54,7 +60,7 @@ from .etd import (
     N_COEF,
     etd_coefficients,
 )
-from .jit import kernel, stroke_servo
+from .jit import FASTMATH, kernel, stroke_servo
 from .layout import (
     B_PX,
     F_FX,
@@ -104,7 +110,7 @@ __all__ = [
 # ----------------------------------------------------------------------------------------------
 # linear algebra on the active block (no allocation)
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def solve_active(Mm, f, off, n, x, Lw):
     """Solve ``Mm[off:, off:] x[off:] = f[off:]`` (``n`` unknowns, Cholesky in ``Lw``); ``x[:off]
     = 0``. ``off = 1`` is the chain held on its stopper (Lambda fixed), ``0`` the free one.
@@ -225,7 +231,7 @@ def body_surge(G, prm, cg, sg, gd, q, qd, wk, mult, coupled, pxb):
     return (pxb - mult * chain_momenta(G, prm, cg, sg, gd, q, qd, wk)[0]) / prm[P_MX]
 
 
-@kernel(_nrt=False, inline="always")
+@kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def add_channels(G, opts, cp, ch, sgn, mult, F, r):
     """Add one fin's body forcing channels to ``F[r, :]`` (:mod:`.layout`) from its
     :func:`.chain.chain_forces` channels ``ch``: ``mult = 2`` is the mirrored pair (one fin
@@ -250,7 +256,7 @@ def add_channels(G, opts, cp, ch, sgn, mult, F, r):
             F[r, F_WH] += -sgn * cp * ch[C_WX]
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, pxb):
     """Everything at one stage: the accelerations ``qdd`` (in ``ws``) and the body forcing
     channels ``F[r, :]`` (:mod:`.layout`; ``mult = 2``: the mirrored pair, one fin counted
@@ -273,7 +279,7 @@ def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, 
     add_channels(G, opts, prm[P_CP], ch, 1.0, mult, F, r)
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def _from_modal(Phi, xs, vs, off, n, lam_held, q, qd):
     """``q = Phi x``, ``qd = Phi v`` on the active block; ``q[0] = lam_held``, ``qd[0] = 0``
     first (overwritten where Lambda is active, ``off = 0``)."""
@@ -291,7 +297,7 @@ def _from_modal(Phi, xs, vs, off, n, lam_held, q, qd):
 
 # the ETDRK4 step's pieces, shared by one chain's step and the two chains' (.chainpair); inlined
 # into their callers by numba (as calls the default map was ~15 % slower, measured)
-@kernel(_nrt=False, inline="always")
+@kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def modal_in(Psi, q, qd, off, n, X):
     """The step's start in modal coordinates, ``X[0] = Psi q``, ``X[1] = Psi qd`` (the active
     block from ``off``)."""
@@ -307,7 +313,7 @@ def modal_in(Psi, q, qd, off, n, X):
         v0[i] = s1
 
 
-@kernel(_nrt=False, inline="always")
+@kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def modal_stage(st, h, coef, X, Nst, n):
     """ETDRK4's stage ``st`` (0..3) state ``X[4], X[5]`` from the step's start ``X[0:2]``,
     the first stage's ``X[2:4]`` and the nonlinear terms ``Nst`` of the stages before."""
@@ -339,7 +345,7 @@ def modal_stage(st, h, coef, X, Nst, n):
             va[i] = vs[i]
 
 
-@kernel(_nrt=False, inline="always")
+@kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def modal_rates(Psi, qdd, mu, cd, off, n, X, Nst, st):
     """Stage ``st``'s nonlinear term ``Nst[st] = Psi qdd + mu x + c v`` (the full
     accelerations less the modes' linear part) at the stage state ``X[4], X[5]``."""
@@ -352,7 +358,7 @@ def modal_rates(Psi, qdd, mu, cd, off, n, X, Nst, st):
         Nst[st, i] = s0 + mu[i] * xs[i] + cd[i] * vs[i]
 
 
-@kernel(_nrt=False, inline="always")
+@kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def modal_end(h, coef, X, Nst, n):
     """ETDRK4's end of step into ``X[4], X[5]``."""
     x0 = X[0]
@@ -386,7 +392,7 @@ def body_end(bd, h):
         bd[1, k] = bd[0, k] + h / 6.0 * (bd[2, k] + 2.0 * bd[3, k] + 2.0 * bd[4, k] + bd[5, k])
 
 
-@kernel(_nrt=False)
+@kernel(fastmath=FASTMATH, _nrt=False)
 def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd, q1, qd1,
                Fst, mult, ws, bd):
     """One ETDRK4 step of length ``h`` from ``tau`` into stroke ``stroke`` in the modal
