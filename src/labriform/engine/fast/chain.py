@@ -297,16 +297,18 @@ def mass_matrix(G, l1, q, Mm, wk, eg):
 
 @kernel(fastmath=FASTMATH, _nrt=False, inline="always")
 def seg_sums2(G, o, nq, Vn, An, Bn, Vm, Am, Bm, VV, AA, BB, VA2, VB2, AB2, aoa, ssign, out):
-    """Blade-element sums of one segment on its 2-D rule (the columns ``u, c, w`` of its
-    ``nq`` points one after another at ``G[o:]``: contiguous loads for the vectorised loop;
-    with the points interleaved one call of 16 points took 59 ns against 25, measured).
-    Inlined into :func:`chain_forces` (numba's IR): as a call, passing the row and ``out`` as
-    array structs, the N = 4 map took 7 % longer (measured A/B in one process); it has that
-    one caller, so the compile holds one copy. (Inlining the mass matrix, the loads and the
-    solve into the stage as well made a free step 1.3x faster but the segmented fin's compile
-    ~20 s longer on a 2-core machine, where the report already waits for it: not done.) for the velocity ``v = V + u A + c B``:
-    ``out[0:7] = sum kk (1, u, c, u^2, u c, c^2, |v|^2)``, ``kk = w sin(alpha) |v|`` (eq 11's
-    weight without ``-rho C_n_max / 2``)."""
+    """Blade-element sums of one segment on its 2-D rule for the velocity ``v = V + u A + c
+    B``: ``out[0:7] = sum kk (1, u, c, u^2, u c, c^2, |v|^2)``, ``kk = w sin(alpha) |v|``
+    (eq 11's weight without ``-rho C_n_max / 2``).
+
+    The rule's columns ``u, c, w`` of the segment's ``nq`` points lie one after another at
+    ``G[o:]``: contiguous loads for the vectorised loop (with the points interleaved, one call
+    of 16 points took 59 ns against 25, measured). Inlined into :func:`chain_forces` by numba:
+    as a call, passing the row and ``out`` as array structs, the N = 4 map took 7 % longer
+    (measured A/B in one process); it has that one caller, so the compile holds one copy.
+    (Inlining the mass matrix, the loads and the solve into the stage as well made a free step
+    1.3x faster but the segmented fin's compile ~20 s longer on a 2-core machine, where the
+    report already waits for it: not done.)"""
     S1 = 0.0
     Su = 0.0
     Sc = 0.0

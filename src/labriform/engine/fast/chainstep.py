@@ -17,7 +17,7 @@ inertia, the off-diagonal damping -- is the nonlinear term, evaluated from the f
 at each stage. With the stopper holding Lambda the same is done for the bending block alone.
 
 The stage's kernels here and in :mod:`.chain` are compiled with :data:`.jit.FASTMATH`
-(reassociation and fused multiply-adds, no NaN or infinity assumptions): deterministic for a
+(reassociation, fused multiply-adds, no signed zeros; NaNs and infinities kept): deterministic for a
 given build, as the blade-element sums that first used it, and ~3.5 % off an N = 4 map's time
 (measured A/B in one process; results moved by <= 4e-14 relative). The rigid fin's kernels,
 whose results the regression corpus fixes bitwise, keep strict arithmetic.

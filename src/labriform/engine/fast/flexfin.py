@@ -77,7 +77,7 @@ water 1,213/s. The fin reaches its orbit after 3 cycles with the reset stopper
 (:data:`ORBIT_TOL_RESET`), ~8 with the contact stopper; 91 % of a design's time is those
 cycles, ~150 ETDRK4 steps each of ~3.1 us (per stage: mass matrix 0.08 us, loads and blade
 elements 0.34 us, Cholesky 0.10 us, the modal transforms). The stage's arithmetic of
-2026-12-25 took 1.18x off that: the rule stored column-wise, the solve's reciprocal diagonal,
+2026-12-25 made that 1.18x faster: the rule stored column-wise, the solve's reciprocal diagonal,
 FASTMATH and the sums inlined (A/B in one process on a slower machine; ``benchmarks/README``).
 The step is bound by the fixed steps' erratic error: the free fin's blade elements each have
 a kink in ``|v_n|`` at their own time, the model's and the reference's alike, and
