@@ -244,6 +244,44 @@ def test_run_all_and_outputs(fake_engine, tmp_path):
     assert "K_S = " in (tmp_path / "design_knee_reset.toml").read_text()
 
 
+def test_results_written_as_their_stages_end(fake_engine, tmp_path):
+    """``run_all(on_result=ResultWriter)`` writes each study's files when its stage ends (before
+    the next stage starts), and ``write_outputs`` then writes no study twice: the same files,
+    the same PNG bytes, as writing everything at the end."""
+    seen_at_stage = {}
+    writer = lf.studies.ResultWriter(tmp_path / "streamed")
+
+    def progress(stage, i, n):
+        if n < 0:       # a stage starts: what is on disk by now
+            seen_at_stage[stage] = set(p.name for p in writer.out.iterdir())
+
+    calls = []
+
+    def on_result(key, r):
+        calls.append(key)
+        writer(key, r)
+
+    run = lf.studies.run_all(TINY, progress=progress, on_result=on_result)
+    assert sorted(calls) == sorted(run.results)         # each result once
+    # the paper's figures are on disk before the fin stage starts, the fin's are not
+    assert {"fig08.png", "fig16.svg", "design.nc", "table2.csv"} <= seen_at_stage["fin"]
+    assert "fin_flex.png" not in seen_at_stage["fin"]
+    assert "fig08.png" not in seen_at_stage["fig08"]
+    n_before = len(calls)
+    streamed = lf.studies.write_outputs(run, tmp_path / "streamed", writer=writer)
+    assert len(calls) == n_before
+    whole = lf.studies.write_outputs(run, tmp_path / "whole")
+    assert streamed.files == whole.files
+    assert set(streamed.pngs) == set(whole.pngs)
+    for key, files in whole.files.items():
+        for name in files:
+            assert (tmp_path / "streamed" / name).is_file(), name
+    assert sorted(p.name for p in (tmp_path / "streamed").iterdir()) == sorted(
+        p.name for p in (tmp_path / "whole").iterdir())
+    with pytest.raises(ValueError, match="writes into"):
+        lf.studies.write_outputs(run, tmp_path / "elsewhere", writer=writer)
+
+
 def test_design_stage_without_the_optimiser_is_skipped_not_fatal(fake_engine, monkeypatch):
     """pymoo is an optional extra: without it reproduce still runs, and says why the design
     section is missing."""

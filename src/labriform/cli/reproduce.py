@@ -126,7 +126,7 @@ def _run_reproduce(args) -> int:
     from ..io import apply_option
     from ..params import ModelOptions
     from ..report import write_report
-    from ..studies import FULL, QUICK, run_all, write_outputs
+    from ..studies import FULL, QUICK, ResultWriter, run_all, write_outputs
     from .common import check_output_path
 
     # a bad --out is refused before the studies run, never after
@@ -144,16 +144,20 @@ def _run_reproduce(args) -> int:
     if args.engine == "fast":
         _compile_announced(quiet=args.quiet)
     animation = _AnimationChild()
+    # each study's figures and data are written as its stage ends: the paper's are drawn
+    # while the fin stage waits for the segmented fin's first compile (~10 s of the report's
+    # time on a 2-core machine, measured), not after it
+    writer = ResultWriter(args.out)
     try:
         run = run_all(resolution, options=options, engine=args.engine, progress=progress,
-                      animation=animation.result)
+                      animation=animation.result, on_result=writer)
     finally:
         animation.close()
     command = " ".join(["labriform reproduce --out", shlex.quote(str(args.out))]
                        + (["--quick"] if args.quick else [])
                        + ([f"--engine {args.engine}"] if args.engine != "fast" else [])
                        + [f"--option {shlex.quote(o)}" for o in args.option])
-    written = write_outputs(run, args.out)
+    written = write_outputs(run, args.out, writer=writer)
     write_report(run, written.folder / "index.html", files=written.files, pngs=written.pngs,
                  command=command)
     el = time.perf_counter() - t0

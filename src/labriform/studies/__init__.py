@@ -27,11 +27,12 @@ from .checks import Claim
 from .findings import CLAIMS, Finding, evaluate_findings
 from .joints import fig13, fig14
 from .options import options_study
-from .reproduce import Outputs, ReproduceRun, run_all, write_outputs
+from .reproduce import Outputs, ReproduceRun, ResultWriter, run_all, write_outputs
 from .rigid import fig08
 from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
 __all__ = ["FULL", "QUICK", "RESOLUTIONS", "Resolution", "StudyResult", "forward_by_joint",
            "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16",
            "table2", "options_study", "design_study", "turn_sweep", "Finding", "Claim", "CLAIMS",
-           "evaluate_findings", "ReproduceRun", "Outputs", "run_all", "write_outputs"]
+           "evaluate_findings", "ReproduceRun", "Outputs", "ResultWriter", "run_all",
+           "write_outputs"]

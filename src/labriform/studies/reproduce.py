@@ -7,6 +7,11 @@ fronts), check the paper's findings, and write figures and data to a folder.
 (:func:`labriform.report.write_report`, the shell's) embeds and links. Shared sweeps are
 computed once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table 2, the turning
 sweep figs 11 and 12.
+
+A :class:`ResultWriter` passed as ``run_all(on_result=...)`` writes each study's files as soon
+as its stage ends (the CLI's: the figures of the paper's stages are drawn while the fin stage
+waits for the segmented fin's first compile, not after it), and :func:`write_outputs` then
+writes only what is left.
 """
 
 from __future__ import annotations
@@ -36,8 +41,8 @@ from .options import options_study
 from .rigid import fig08
 from .validation import fig09, fig10, fig11, fig12, turn_sweep
 
-__all__ = ["ReproduceRun", "Outputs", "run_all", "write_outputs", "write_table2", "STAGES",
-           "FIGURE_ORDER", "design_verdict"]
+__all__ = ["ReproduceRun", "Outputs", "ResultWriter", "run_all", "write_outputs", "write_table2",
+           "STAGES", "FIGURE_ORDER", "design_verdict"]
 
 #: report order of the studies
 FIGURE_ORDER = ("fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15",
@@ -107,7 +112,8 @@ class ReproduceRun:
 def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = None,
             engine: str = "fast", progress: RunProgress | None = None,
             stages: tuple[str, ...] | None = None,
-            animation: Callable[[], tuple[bytes, str]] | None = None) -> ReproduceRun:
+            animation: Callable[[], tuple[bytes, str]] | None = None,
+            on_result: Callable[[str, StudyResult], None] | None = None) -> ReproduceRun:
     """Run every study (or only ``stages``, names of :data:`STAGES`) and check the findings.
 
     Parameters
@@ -125,6 +131,9 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
         The fin study's animation (:func:`labriform.studies.fin.fin_animation`) where the
         caller draws it elsewhere (the CLI, in a child process while the studies run); else
         it is drawn in the fin stage.
+    on_result : callable(key, StudyResult), optional
+        Called with each study's result once its stage has ended (the result is final: the
+        findings only read it), e.g. a :class:`ResultWriter`.
     """
     options = options or ModelOptions()
     stages = tuple(STAGES) if stages is None else tuple(stages)
@@ -154,8 +163,12 @@ def run_all(resolution: Resolution = FULL, *, options: ModelOptions | None = Non
         if progress is not None:
             progress(stage, 0, -1)
         t0 = time.perf_counter()
+        before = set(res)
         fn()
         timings[stage] = time.perf_counter() - t0
+        if on_result is not None:
+            for key in [k for k in res if k not in before]:
+                on_result(key, res[key])
 
     def s_fig08():
         res["fig08"] = fig08(resolution, progress=prog("fig08"), **kw)
@@ -260,19 +273,24 @@ class Outputs:
     pngs: dict[str, bytes]
 
 
-def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
-    """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv`` and ``findings.json`` to
-    ``out`` (created if needed). The HTML report is the shell's:
-    :func:`labriform.report.write_report` takes the returned :class:`Outputs`."""
-    t0 = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    files: dict[str, list[str]] = {}
-    pngs: dict[str, bytes] = {}
-    for key, r in run.results.items():
+class ResultWriter:
+    """Writes studies' files into ``out`` (created if needed) one result at a time, as
+    ``run_all(on_result=...)`` hands them over; :func:`write_outputs` with ``writer=`` then
+    writes the rest. ``seconds``: the time spent writing so far."""
+
+    def __init__(self, out: str | Path):
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.files: dict[str, list[str]] = {}
+        self.pngs: dict[str, bytes] = {}
+        self.seconds = 0.0
+
+    def __call__(self, key: str, r: StudyResult) -> None:
+        t0 = time.perf_counter()
+        out = self.out
         written = []
         if r.figure is not None:
-            paths, pngs[key] = save(r.figure, out / key)
+            paths, self.pngs[key] = save(r.figure, out / key)
             written += [Path(p).name for p in paths]
         write_netcdf(r.data, out / f"{key}.nc")
         written.append(f"{key}.nc")
@@ -286,8 +304,27 @@ def write_outputs(run: ReproduceRun, out: str | Path) -> Outputs:
             name = f"{key}_knee_{reading.partition('=')[2] or 'default'}.toml"
             (out / name).write_text(text, encoding="utf-8")
             written.append(name)
-        files[key] = written
-    run.timings["write"] = time.perf_counter() - t0
+        self.files[key] = written
+        self.seconds += time.perf_counter() - t0
+
+
+def write_outputs(run: ReproduceRun, out: str | Path, *,
+                  writer: ResultWriter | None = None) -> Outputs:
+    """Write every figure (PNG, SVG), dataset (netCDF), ``table2.csv`` and ``findings.json`` to
+    ``out`` (created if needed); with ``writer`` (a :class:`ResultWriter` on the same folder,
+    which wrote some results already) only the results it has not written. The HTML report is
+    the shell's: :func:`labriform.report.write_report` takes the returned :class:`Outputs`."""
+    if writer is None:
+        writer = ResultWriter(out)
+    elif writer.out != Path(out):
+        raise ValueError(f"the writer writes into {writer.out}, not {out}")
+    for key, r in run.results.items():
+        if key not in writer.files:
+            writer(key, r)
+    out = writer.out
+    files = {k: writer.files[k] for k in run.results}
+    pngs = {k: writer.pngs[k] for k in run.results if k in writer.pngs}
+    run.timings["write"] = writer.seconds
     (out / "findings.json").write_text(json.dumps({
         "labriform_version": run.version, "resolution": run.resolution.name,
         "engine": run.engine, "options": options_text(run.options),
