@@ -144,9 +144,8 @@ def _run_reproduce(args) -> int:
     if args.engine == "fast":
         _compile_announced(quiet=args.quiet)
     animation = _AnimationChild()
-    # each study's figures and data are written as its stage ends: the paper's are drawn
-    # while the fin stage waits for the segmented fin's first compile (~10 s of the report's
-    # time on a 2-core machine, measured), not after it
+    # each study's figures and data are written as its stage ends (~12 s of drawing in all
+    # on a 2-core machine), beside the segmented fin's first compile, not after the fin stage
     writer = ResultWriter(args.out)
     try:
         run = run_all(resolution, options=options, engine=args.engine, progress=progress,
