@@ -62,10 +62,10 @@ from .layout import (
 from .march import body_window
 from .step import segment
 
-__all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "R_TIP", "accumulate", "chain_advance",
-           "chain_segment", "chain_setup", "falsi_point", "falsi_update", "held_moment",
-           "liftoff_fraction", "relative_march", "reset_chain", "tip_of", "track_step",
-           "window_start"]
+__all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "N_TRACK", "R_TIP", "T_TIP", "T_TIP_OK",
+           "accumulate", "chain_advance", "chain_segment", "chain_setup", "falsi_point",
+           "falsi_update", "held_moment", "liftoff_fraction", "relative_march", "reset_chain",
+           "tip_of", "track_step", "window_start"]
 
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
@@ -74,6 +74,14 @@ IMPACT, LIFT = 1, 2
 #: output ``max_tip_deflection`` [m], appended to the rigid engine's raw row
 R_TIP = K.N_OUT
 N_OUT = K.N_OUT + 1
+
+#: ``track`` of :func:`chain_advance`: ``[max Lambda, max |tip|, on]`` and, from
+#: :data:`T_TIP`, the tip and its rate at the last step's end (:func:`tip_of`: the next step's
+#: start, not computed twice), valid where ``track[T_TIP_OK]`` is nonzero
+N_TRACK = 6
+T_TIP = 3
+T_TIP_OK = 5
+
 
 @kernel(_nrt=False)
 def tip_of(G, q, qd):
@@ -218,7 +226,8 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
     ``mode[0]``: FREE, AT_STOP or AT_LIMIT (on the upper stop, ``q[0] = max_feathering``,
     ``prm[P_LMAX]``, inf without one); ``forced``: held whatever the moment (reset stopper in the
     power stroke, or a rigid joint). ``acc``: ``[fin work (positive water power), thrust
-    impulse, energy removed at the stop]``; ``track``: ``[max Lambda, max |tip|, on]``. Sub-steps
+    impulse, energy removed at the stop]``; ``track`` (:data:`N_TRACK`): ``[max Lambda, max |tip|,
+    on, the last step's end tip and its rate, whether those hold]``. Sub-steps
     are appended to ``tab`` (rows ``[h, F(stage 0..3, channels 0..5)]``) when it has rows.
     ``bd``: the body marched with the chain (:func:`.chainstep.chain_step`; no rows: not coupled),
     its state ``bd[0]`` advanced with the chain's.
@@ -292,10 +301,21 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
                     track[0] = max(track[0], hermite_max(q[0], qd[0], q1[0], qd1[0], h))
                 elif mode[0] == AT_LIMIT:
                     track[0] = max(track[0], q[0])
-                d0, dd0 = tip_of(G, q, qd)
+                # the step's start is the last step's end (the same numbers: q = q1) unless
+                # an impulse or a reset came between (they clear track[T_TIP_OK])
+                if track[T_TIP_OK] != 0.0:
+                    d0 = track[T_TIP]
+                    dd0 = track[T_TIP + 1]
+                else:
+                    d0, dd0 = tip_of(G, q, qd)
                 d1, dd1 = tip_of(G, q1, qd1)
                 tm = max(hermite_max(d0, dd0, d1, dd1, h), hermite_max(-d0, -dd0, -d1, -dd1, h))
                 track[1] = max(track[1], tm)
+                track[T_TIP_OK] = 1.0
+                track[T_TIP] = d1
+                track[T_TIP + 1] = dd1
+            else:
+                track[T_TIP_OK] = 0.0
             h6 = h / 6.0
             acc[0] += h6 * (Fst[0, F_PW] + 2.0 * Fst[1, F_PW] + 2.0 * Fst[2, F_PW] + Fst[3, F_PW])
             acc[1] += h6 * (Fst[0, F_TH] + 2.0 * Fst[1, F_TH] + 2.0 * Fst[2, F_TH] + Fst[3, F_TH])
@@ -320,6 +340,7 @@ def chain_advance(G, prm, opts, stroke, forced, tau0, H, sysd, coefH, coefF, q, 
             q[0] = 0.0 if stop == AT_STOP else prm[P_LMAX]
             mass_matrix(G, prm[P_L1], q, Mm, ws[4], ws[5])
             acc[2] += stop_impulse(Mm, qd, N + 1, rhs, dx, Lw)
+            track[T_TIP_OK] = 0.0
             if ((forced and stop == AT_STOP)
                     or held(stop, held_moment(G, prm, opts, stroke, tau0 + done, q, qd, ws, mult,
                                               bd, 0))):
@@ -356,6 +377,7 @@ def chain_segment(G, prm, opts, seg, sysd, coefs, q, qd, mode, acc, track, tab, 
     forced = (reset and stroke == POWER) or not flex
     if seg == 2 and reset and flex:
         reset_chain(G, prm, q, qd, mode, acc, ws)
+        track[T_TIP_OK] = 0.0
     H = dur / nst
     cH = coefs[0] if stroke == POWER else coefs[1]
     cF = coefs[2] if stroke == POWER else coefs[3]

@@ -257,16 +257,15 @@ def add_channels(G, opts, cp, ch, sgn, mult, F, r):
 
 
 @kernel(fastmath=FASTMATH, _nrt=False)
-def eval_stage(G, prm, opts, stroke, t, free, qs, qds, ws, F, r, mult, coupled, pxb):
+def eval_stage(G, prm, opts, stroke, gd, gdd, cg, sg, free, qs, qds, ws, F, r, mult, coupled,
+               pxb):
     """Everything at one stage: the accelerations ``qdd`` (in ``ws``) and the body forcing
     channels ``F[r, :]`` (:mod:`.layout`; ``mult = 2``: the mirrored pair, one fin counted
-    twice). ``coupled``: the fins see the body's surge, from its momentum ``pxb`` [kg m/s] at
-    this stage (:func:`body_surge`)."""
+    twice). The servo at the stage's time: its rate and acceleration ``gd, gdd`` [rad/s,
+    rad/s^2], ``cg, sg`` the cosine and sine of its angle. ``coupled``: the fins see the
+    body's surge, from its momentum ``pxb`` [kg m/s] at this stage (:func:`body_surge`)."""
     Mm, f, qdd, Lw, wk, eg, sums, ch, _X, _Nst, _qa, _qb, _rhs, _dx = ws
     N = int(G[G_N])
-    g, gd, gdd = stroke_servo(stroke, t, prm[P_AMP], prm[P_TP], prm[P_TR])
-    cg = math.cos(g)
-    sg = math.sin(g)
     mass_matrix(G, prm[P_L1], qs, Mm, wk, eg)
     ssign = -1.0 if stroke == 0 else 1.0
     ub = body_surge(G, prm, cg, sg, gd, qs, qds, wk, mult, coupled, pxb)
@@ -411,16 +410,26 @@ def chain_step(G, prm, opts, stroke, tau, h, free, Phi, Psi, mu, cd, coef, q, qd
     off = 0 if free else 1
     n = N + 1 - off
     modal_in(Psi, q, qd, off, n, X)
+    gd = 0.0
+    gdd = 0.0
+    cg = 1.0
+    sg = 0.0
     for st in range(4):
         modal_stage(st, h, coef, X, Nst, n)
         # held: Lambda at the stop's angle (0 or max_feathering); free: from the modes
         _from_modal(Phi, X[4], X[5], off, n, q[0], qs, qds)
-        ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
+        if st != 2:
+            # (stages 1 and 2 share their time, tau + h/2, and so the servo)
+            ts = tau if st == 0 else (tau + h if st == 3 else tau + 0.5 * h)
+            g, gd, gdd = stroke_servo(stroke, ts, prm[P_AMP], prm[P_TP], prm[P_TR])
+            cg = math.cos(g)
+            sg = math.sin(g)
         pxb = 0.0
         if coupled:
             body_stage(bd, st, h)
             pxb = bd[6, B_PX]
-        eval_stage(G, prm, opts, stroke, ts, free, qs, qds, ws, Fst, st, mult, coupled, pxb)
+        eval_stage(G, prm, opts, stroke, gd, gdd, cg, sg, free, qs, qds, ws, Fst, st, mult,
+                   coupled, pxb)
         if coupled:
             body_rhs(bd[6], Fst, st, prm, bd[2:6], st)
         modal_rates(Psi, qdd, mu, cd, off, n, X, Nst, st)

@@ -104,8 +104,8 @@ from .chain import (
     N_MAX,
 )
 from .chainrow import chain_row, design_rows, segment_rule
-from .chainmarch import (MAX_EVENTS, N_OUT, R_TIP, chain_segment, chain_setup, relative_march,
-                         window_start)
+from .chainmarch import (MAX_EVENTS, N_OUT, N_TRACK, R_TIP, chain_segment, chain_setup,
+                         relative_march, window_start)
 from .chainpair import pair_march
 from .threads import run_rows_threaded
 from .jit import kernel
@@ -250,7 +250,7 @@ def run_design(prm, G, opts, out):
     Fst = np.zeros((4, N_CH))
     mode = np.full(1, AT_STOP, dtype=np.int64)
     acc = np.zeros(3)
-    track = np.zeros(3)
+    track = np.zeros(N_TRACK)
     exp = opts[O_EXPERIMENT]
     T0 = prm[P_T0]
     Nw = opts[O_NCYCLES]
