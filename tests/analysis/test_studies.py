@@ -280,6 +280,9 @@ def test_results_written_as_their_stages_end(fake_engine, tmp_path):
         p.name for p in (tmp_path / "whole").iterdir())
     with pytest.raises(ValueError, match="writes into"):
         lf.studies.write_outputs(run, tmp_path / "elsewhere", writer=writer)
+    # the same folder spelt another way is the writer's
+    again = lf.studies.write_outputs(run, tmp_path / "whole" / ".." / "streamed", writer=writer)
+    assert again.files == streamed.files and len(calls) == n_before
 
 
 def test_design_stage_without_the_optimiser_is_skipped_not_fatal(fake_engine, monkeypatch):

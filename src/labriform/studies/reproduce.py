@@ -9,9 +9,8 @@ computed once: the joint-by-frequency sweep serves figs 10, 13, 14, 15 and Table
 sweep figs 11 and 12.
 
 A :class:`ResultWriter` passed as ``run_all(on_result=...)`` writes each study's files as soon
-as its stage ends (the CLI's: the figures of the paper's stages are drawn while the fin stage
-waits for the segmented fin's first compile, not after it), and :func:`write_outputs` then
-writes only what is left.
+as its stage ends (the CLI's: the paper's figures are drawn beside the segmented fin's first
+compile, not after the fin stage), and :func:`write_outputs` then writes only what is left.
 """
 
 from __future__ import annotations
@@ -316,7 +315,7 @@ def write_outputs(run: ReproduceRun, out: str | Path, *,
     the shell's: :func:`labriform.report.write_report` takes the returned :class:`Outputs`."""
     if writer is None:
         writer = ResultWriter(out)
-    elif writer.out != Path(out):
+    elif writer.out.resolve() != Path(out).resolve():
         raise ValueError(f"the writer writes into {writer.out}, not {out}")
     for key, r in run.results.items():
         if key not in writer.files:
