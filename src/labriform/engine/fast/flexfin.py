@@ -164,8 +164,10 @@ __all__ = [
     "design_rows",
     "evaluate_points",
     "pair_needed",
+    "relative_entry",
     "run_design",
     "run_pair_rows",
+    "run_relative",
     "run_rows",
     "segment_rule",
     "step_settings",
@@ -237,8 +239,9 @@ def run_design(prm, G, opts, out):
     into ``out`` (:data:`.layout.OUT_NAMES` + ``max_tip_deflection``)."""
     for k in range(out.shape[0]):
         out[k] = np.nan
-    if prm[P_OK] != 1.0 or pair_needed(prm, opts):
-        # (both fins' chains with the body: the pair's own entry point, run_pair_rows)
+    if prm[P_OK] != 1.0 or relative_entry(prm, opts):
+        # (the fins that see the body's motion: the relative flow's own entry point,
+        # run_pair_rows)
         out[R_PATH] = PATH_INVALID
         return
     N = int(G[G_N])
@@ -258,7 +261,6 @@ def run_design(prm, G, opts, out):
     ntab = np.zeros(1, dtype=np.int64)
     nobody = np.zeros((0, K.N_BODY))       # (no body marched with the chain)
     current = prm[P_UX] != 0.0 or prm[P_UY] != 0.0
-    relative = opts[O_FLOW] == FLOW_RELATIVE
     if exp == EXP_ANCHORED:
         # the reference protocol: Nw cycles from rest, the last one from its recovery start
         for c in range(Nw + 1):
@@ -277,13 +279,6 @@ def run_design(prm, G, opts, out):
         return
     turn = exp == EXP_TURN
     mult = 1.0 if turn else 2.0
-    if relative:
-        # the relative flow, forward in still water (the mirrored pair): the fins see the
-        # body's surge, so the body is marched with the chain, stage by stage, through the
-        # whole protocol (no orbit of the fin alone exists)
-        relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track,
-                       out)
-        return
     # an ambient current (it breaks the straight line's symmetry and drives the body's drift)
     # or the crossflow lift in a turn: the fins still do not see the body (anchored flow), but
     # the body's shortcuts assume still water and the paper's lift, so the planar body is
@@ -428,21 +423,56 @@ def pair_needed(prm, opts):
                                               or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
 
 
+@kernel(_nrt=False)
+def relative_entry(prm, opts):
+    """Whether a design is :func:`run_pair_rows`'s: the relative flow, but for the anchored
+    experiment in still water (the anchored flow's: a held body, the fins see nothing more).
+    Its marches (:func:`.chainmarch.relative_march`, :func:`.chainpair.pair_march`) are kept
+    out of :func:`run_rows`, whose compile the report waits for: numba generates the code of
+    a kernel's callees again in each caller, and the relative march cost 2.7 s of that compile
+    (34.6 s against 37.3 s, two alternating runs each, a 2-core machine)."""
+    return opts[O_FLOW] == FLOW_RELATIVE and (opts[O_EXPERIMENT] != EXP_ANCHORED
+                                              or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
+
+
+@kernel
+def run_relative(prm, G, opts, out):
+    """The forward run under ``flow = "relative"`` in still water (the mirrored pair): the fins
+    see the body's surge, so the body is marched with the chain, stage by stage, through the
+    whole protocol (no orbit of the fin alone exists; :func:`.chainmarch.relative_march`)."""
+    for k in range(out.shape[0]):
+        out[k] = np.nan
+    N = int(G[G_N])
+    ws, sysd, coefs = chain_setup(G, prm)
+    q = np.zeros(N + 1)
+    qd = np.zeros(N + 1)
+    q1 = np.zeros(N + 1)
+    qd1 = np.zeros(N + 1)
+    Fst = np.zeros((4, N_CH))
+    mode = np.full(1, AT_STOP, dtype=np.int64)
+    acc = np.zeros(3)
+    track = np.zeros(N_TRACK)
+    relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out)
+
+
 @kernel(nogil=True)
 def run_pair_rows(P, G, opts, out):
-    """:func:`run_rows` for a batch with designs that need both chains
-    (:func:`pair_needed`): those by :func:`.chainpair.pair_march`, the others by
-    :func:`run_design`, so each design's result is still independent of the batch. (Its own
-    entry point, compiled on first use: the report's fin study never needs it. With
-    ``METHOD_INTEGRATE`` a mirrored relative-flow run is marched as a pair too: the twin the
-    tests compare with the mirrored march.)"""
+    """:func:`run_rows` for a batch under the relative flow (:func:`relative_entry`): the
+    designs that need both chains (:func:`pair_needed`) by :func:`.chainpair.pair_march`, a
+    straight run in still water by :func:`run_relative`, the others by :func:`run_design`, so
+    each design's result is still independent of the batch. (Its own entry point, compiled on
+    first use: the report's fin study never needs it. With ``METHOD_INTEGRATE`` a mirrored
+    relative-flow run is marched as a pair too: the twin the tests compare with the mirrored
+    march.)"""
+    twin = opts[O_FLOW] == FLOW_RELATIVE and opts[O_METHOD] == METHOD_INTEGRATE
     for d in range(P.shape[0]):
         prm = P[d]
         o = out[d]
-        pair = pair_needed(prm, opts) or (opts[O_FLOW] == FLOW_RELATIVE
-                                          and opts[O_METHOD] == METHOD_INTEGRATE)
-        if prm[P_OK] != 1.0 or not pair:
+        if prm[P_OK] != 1.0 or not (relative_entry(prm, opts) or twin):
             run_design(prm, G[d], opts, o)
+            continue
+        if not (pair_needed(prm, opts) or twin):
+            run_relative(prm, G[d], opts, o)
             continue
         for k in range(o.shape[0]):
             o[k] = np.nan
@@ -488,8 +518,8 @@ def evaluate_points(cols: Mapping[str, np.ndarray], n: int, *, fish: Fish, gait:
     st[(~valid) & (st == STATUS_CODES["ok"])] = STATUS_CODES["invalid_parameter"]
     raw = np.full((n, N_OUT), np.nan)
     # every process runs numba's cached code (.warm: fastmath sums bitwise across processes);
-    # both fins' chains (the relative flow in a turn or a current) have their own entry point
-    pair = options.flow == "relative" and (experiment == "turn" or bool(
+    # the relative flow's marches (relative_entry) have their own entry point
+    pair = options.flow == "relative" and (experiment != "anchored" or bool(
         np.any(P[:, K.P_UX] != 0.0) or np.any(P[:, K.P_UY] != 0.0)))
     ensure_compiled("chainpair" if pair else "chain")
     run_rows_threaded(run_pair_rows if pair else run_rows,
