@@ -428,9 +428,9 @@ def relative_entry(prm, opts):
     """Whether a design is :func:`run_pair_rows`'s: the relative flow, but for the anchored
     experiment in still water (the anchored flow's: a held body, the fins see nothing more).
     Its marches (:func:`.chainmarch.relative_march`, :func:`.chainpair.pair_march`) are kept
-    out of :func:`run_rows`, whose compile the report waits for: numba generates the code of
-    a kernel's callees again in each caller, and the relative march cost 2.7 s of that compile
-    (34.6 s against 37.3 s, two alternating runs each, a 2-core machine)."""
+    out of :func:`run_rows`, whose compile the report waits for: the relative march cost 2.7
+    s of that compile (34.6 s against 37.3 s, two alternating runs each, a 2-core machine;
+    numba's code generation of a kernel grows with the tree of kernels it calls)."""
     return opts[O_FLOW] == FLOW_RELATIVE and (opts[O_EXPERIMENT] != EXP_ANCHORED
                                               or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
 

@@ -50,8 +50,8 @@ _CHILD_CODE = {
         "from labriform.params import Fish, Gait, ModelOptions\n"
         "flexfin.evaluate_points({'freq': np.array([1.0])}, 1, fish=Fish(), gait=Gait(),\n"
         "                        options=ModelOptions(fin_segments=1), experiment='forward')\n"),
-    # both fins' chains with the body (.chainpair: the relative flow in a turn or a current),
-    # compiled on first use
+    # the segmented fin under the relative flow (.flexfin.run_pair_rows: one chain with the
+    # body's surge, or both chains with the planar body, .chainpair), compiled on first use
     "chainpair": (
         "import numpy as np\n"
         "from labriform.engine.fast import flexfin\n"
