@@ -61,7 +61,14 @@ def test_both_chains_marched_equal_the_mirrored_pair(exp, stopper):
     mirrored = _raw({"freq": freq}, exp, opt, **proto)
     both = _raw({"freq": freq}, exp, opt, method=K.METHOD_INTEGRATE, **proto)
     cols = _COLS[exp]
-    np.testing.assert_allclose(both[:, cols], mirrored[:, cols], rtol=1e-12, atol=0.0)
+    # to 1e-12 of each metric's scale over the designs (the engines' convention): round-off
+    # apart, which the contact stopper's impacts amplify (2e-17 m/s on a 1.8e-5 m/s speed,
+    # 1.1e-12 of it, once both paths were compiled into the relative flow's entry point)
+    got, want = both[:, cols], mirrored[:, cols]
+    scale = np.abs(want).max(axis=0)
+    assert np.all(scale > 0.0)
+    err = np.abs(got - want) / scale
+    assert err.max() <= 1e-12, err.max(axis=0)
     if exp == "forward":
         assert np.all(both[:, K.R_DPSI] == 0.0)
 

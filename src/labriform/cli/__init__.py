@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         watcher, previous = _watch_sigint()
         status = _main(argv, watcher)
     except KeyboardInterrupt:  # before _main's own guard: while installing the watcher
-        status = _interrupted()
+        status = _interrupted(process=argv is None)
     finally:
         _restore_sigint(previous)
     if status == EXIT_INTERRUPT and argv is None:
@@ -196,10 +196,18 @@ def _main(argv, watcher) -> int:
                 return 1
             raise KeyboardInterrupt from e  # Ctrl-C swallowed by an extension's import
     except KeyboardInterrupt:
-        return _interrupted()
+        return _interrupted(process=argv is None)
 
 
-def _interrupted() -> int:
+def _interrupted(process: bool = False) -> int:
+    """The one line of an interrupted command. Run as the process (``process``: it ends at
+    once, :func:`_exit_now`), Python's warnings are silenced first: a library's worker thread
+    cut off mid-write (zarr's asyncio I/O loop) can warn of a coroutine never awaited between
+    this line and the exit (seen once in CI: ``RuntimeWarning: Enable tracemalloc ...`` after
+    the line)."""
+    if process:
+        import warnings
+        warnings.simplefilter("ignore")
     try:
         print("labriform: interrupted", file=sys.stderr)
     except (OSError, ValueError, KeyboardInterrupt):
