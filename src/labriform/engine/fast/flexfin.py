@@ -234,6 +234,15 @@ def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
 # the kernels (one chain's cycle: .chainmarch; both fins' chains with the body: .chainpair)
 
 @kernel
+def chain_state(N):
+    """A run's chain at rest on its stopper and its accumulators: ``(q, qd, q1, qd1, Fst,
+    mode, acc, track)`` (:func:`.chainmarch.chain_advance`'s arguments)."""
+    return (np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1),
+            np.zeros((4, N_CH)), np.full(1, AT_STOP, dtype=np.int64), np.zeros(3),
+            np.zeros(N_TRACK))
+
+
+@kernel
 def run_design(prm, G, opts, out):
     """Evaluate one design (rows ``prm`` of :data:`.layout.PARAM_NAMES`, ``G`` of :mod:`.chain`)
     into ``out`` (:data:`.layout.OUT_NAMES` + ``max_tip_deflection``)."""
@@ -246,14 +255,7 @@ def run_design(prm, G, opts, out):
         return
     N = int(G[G_N])
     ws, sysd, coefs = chain_setup(G, prm)
-    q = np.zeros(N + 1)
-    qd = np.zeros(N + 1)
-    q1 = np.zeros(N + 1)
-    qd1 = np.zeros(N + 1)
-    Fst = np.zeros((4, N_CH))
-    mode = np.full(1, AT_STOP, dtype=np.int64)
-    acc = np.zeros(3)
-    track = np.zeros(N_TRACK)
+    q, qd, q1, qd1, Fst, mode, acc, track = chain_state(N)
     exp = opts[O_EXPERIMENT]
     T0 = prm[P_T0]
     Nw = opts[O_NCYCLES]
@@ -444,14 +446,7 @@ def run_relative(prm, G, opts, out):
         out[k] = np.nan
     N = int(G[G_N])
     ws, sysd, coefs = chain_setup(G, prm)
-    q = np.zeros(N + 1)
-    qd = np.zeros(N + 1)
-    q1 = np.zeros(N + 1)
-    qd1 = np.zeros(N + 1)
-    Fst = np.zeros((4, N_CH))
-    mode = np.full(1, AT_STOP, dtype=np.int64)
-    acc = np.zeros(3)
-    track = np.zeros(N_TRACK)
+    q, qd, q1, qd1, Fst, mode, acc, track = chain_state(N)
     relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out)
 
 
