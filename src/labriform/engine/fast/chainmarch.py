@@ -36,6 +36,7 @@ from .layout import (
     F_PW,
     F_TH,
     N_BODY,
+    N_CH,
     N_TAB,
     N_TAB_CH,
     O_NCYCLES,
@@ -63,9 +64,9 @@ from .march import body_window
 from .step import segment
 
 __all__ = ["IMPACT", "LIFT", "MAX_EVENTS", "N_OUT", "N_TRACK", "R_TIP", "T_TIP", "T_TIP_OK",
-           "accumulate", "chain_advance", "chain_segment", "chain_setup", "falsi_point",
-           "falsi_update", "held_moment", "liftoff_fraction", "relative_march", "reset_chain",
-           "tip_of", "track_step", "window_start"]
+           "accumulate", "chain_advance", "chain_segment", "chain_setup", "chain_state",
+           "falsi_point", "falsi_update", "held_moment", "liftoff_fraction", "relative_march",
+           "reset_chain", "tip_of", "track_step", "window_start"]
 
 #: events per regular step before the step is finished without them (chattering guard)
 MAX_EVENTS = 40
@@ -412,6 +413,15 @@ def chain_setup(G, prm):
     coefs = (modal_coefficients(muH, cdH, hp, N), modal_coefficients(muH, cdH, hr, N),
              modal_coefficients(muF, cdF, hp, N + 1), modal_coefficients(muF, cdF, hr, N + 1))
     return ws, (PhiH, PsiH, muH, cdH, PhiF, PsiF, muF, cdF), coefs
+
+
+@kernel
+def chain_state(N):
+    """A run's chain at rest on its stopper and its accumulators: ``(q, qd, q1, qd1, Fst,
+    mode, acc, track)`` (:func:`chain_advance`'s arguments)."""
+    return (np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1),
+            np.zeros((4, N_CH)), np.full(1, AT_STOP, dtype=np.int64), np.zeros(3),
+            np.zeros(N_TRACK))
 
 
 @kernel

@@ -96,7 +96,6 @@ import numpy as np
 from ... import metrics as mt
 from ... import planform as pf
 from ...designspace import STATUS_CODES
-from ...joint import AT_STOP
 from ...params import Fish, Gait, ModelOptions, ParameterError
 from . import layout as K
 from .chain import (
@@ -104,9 +103,10 @@ from .chain import (
     N_MAX,
 )
 from .chainrow import chain_row, design_rows, segment_rule
-from .chainmarch import (MAX_EVENTS, N_OUT, N_TRACK, R_TIP, chain_segment, chain_setup,
-                         relative_march, window_start)
+from .chainmarch import (MAX_EVENTS, N_OUT, R_TIP, chain_segment, chain_setup, chain_state,
+                         window_start)
 from .chainpair import pair_march
+from .flexrel import pair_needed, relative_entry, run_relative
 from .threads import run_rows_threaded
 from .jit import kernel
 from .layout import (
@@ -118,7 +118,6 @@ from .layout import (
     FLOW_RELATIVE,
     METHOD_AUTO,
     METHOD_INTEGRATE,
-    N_CH,
     N_TAB,
     O_EXPERIMENT,
     O_FLOW,
@@ -232,15 +231,6 @@ def supports(fish: Fish, options: ModelOptions, experiment: str) -> bool:
 
 # ----------------------------------------------------------------------------------------------
 # the kernels (one chain's cycle: .chainmarch; both fins' chains with the body: .chainpair)
-
-@kernel
-def chain_state(N):
-    """A run's chain at rest on its stopper and its accumulators: ``(q, qd, q1, qd1, Fst,
-    mode, acc, track)`` (:func:`.chainmarch.chain_advance`'s arguments)."""
-    return (np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1), np.zeros(N + 1),
-            np.zeros((4, N_CH)), np.full(1, AT_STOP, dtype=np.int64), np.zeros(3),
-            np.zeros(N_TRACK))
-
 
 @kernel
 def run_design(prm, G, opts, out):
@@ -415,39 +405,6 @@ def run_rows(P, G, opts, out):
     independent of the batch and the threads."""
     for d in range(P.shape[0]):
         run_design(P[d], G[d], opts, out[d])
-
-
-@kernel(_nrt=False)
-def pair_needed(prm, opts):
-    """Whether a design needs both fins' chains with the body (:mod:`.chainpair`): the
-    relative flow in a turn or a current, where the two fins' flows differ."""
-    return opts[O_FLOW] == FLOW_RELATIVE and (opts[O_EXPERIMENT] == EXP_TURN
-                                              or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
-
-
-@kernel(_nrt=False)
-def relative_entry(prm, opts):
-    """Whether a design is :func:`run_pair_rows`'s: the relative flow, but for the anchored
-    experiment in still water (the anchored flow's: a held body, the fins see nothing more).
-    Its marches (:func:`.chainmarch.relative_march`, :func:`.chainpair.pair_march`) are kept
-    out of :func:`run_rows`, whose compile the report waits for: the relative march cost 2.7
-    s of that compile (34.6 s against 37.3 s, two alternating runs each, a 2-core machine;
-    numba's code generation of a kernel grows with the tree of kernels it calls)."""
-    return opts[O_FLOW] == FLOW_RELATIVE and (opts[O_EXPERIMENT] != EXP_ANCHORED
-                                              or prm[P_UX] != 0.0 or prm[P_UY] != 0.0)
-
-
-@kernel
-def run_relative(prm, G, opts, out):
-    """The forward run under ``flow = "relative"`` in still water (the mirrored pair): the fins
-    see the body's surge, so the body is marched with the chain, stage by stage, through the
-    whole protocol (no orbit of the fin alone exists; :func:`.chainmarch.relative_march`)."""
-    for k in range(out.shape[0]):
-        out[k] = np.nan
-    N = int(G[G_N])
-    ws, sysd, coefs = chain_setup(G, prm)
-    q, qd, q1, qd1, Fst, mode, acc, track = chain_state(N)
-    relative_march(G, prm, opts, ws, sysd, coefs, q, qd, q1, qd1, Fst, mode, acc, track, out)
 
 
 @kernel(nogil=True)
