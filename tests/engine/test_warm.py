@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from labriform.engine.fast import jit, table, warm
 
@@ -41,6 +42,44 @@ def test_the_engine_compiles_in_parts_that_name_its_paths():
         mod, fn = name.split(".")
         assert hasattr(importlib.import_module(f"labriform.engine.fast.{mod}"), fn), name
     assert set(warm._PARTS["serial"]) == set(warm.COMPILE_PARTS)
+
+
+def test_a_core_freed_by_the_first_part_is_offered_at_once(monkeypatch):
+    """``then`` runs as soon as the first side-by-side part ends, not after the slower one
+    (which left a core idle for ~14 s of the report's compile), and every part is still
+    waited for, also when ``then`` fails."""
+    events = []
+
+    class Part:                     # a compile part's process: ends after `polls` polls
+        def __init__(self, args, **kw):
+            self.name = args[-1].split("compile_part(")[1].rstrip(")\n")
+            self.polls = 2 if "coupled" in self.name else 50
+
+        def poll(self):
+            self.polls -= 1
+            if self.polls <= 0:
+                events.append(("ended", self.name))
+                return 0
+            return None
+
+        def wait(self):
+            events.append(("waited", self.name))
+            return 0
+
+    monkeypatch.setattr(warm.subprocess, "Popen", Part)
+    monkeypatch.setattr(warm.time, "sleep", lambda s: None)
+    monkeypatch.setattr(warm, "_cores", lambda: 2)
+    warm._compile_parts("serial", {}, lambda: events.append(("then",)))
+    assert events.index(("then",)) < events.index(("waited", "'held'"))
+    assert ("ended", "'held'") not in events[:events.index(("then",))]
+    assert {e for e in events if e[0] == "waited"} == {("waited", repr(p)) for p in warm.COMPILE_PARTS}
+
+    def fails():
+        raise RuntimeError("no process")
+    events.clear()
+    with pytest.raises(RuntimeError, match="no process"):
+        warm._compile_parts("serial", {}, fails)
+    assert {e for e in events if e[0] == "waited"} == {("waited", repr(p)) for p in warm.COMPILE_PARTS}
 
 
 def test_two_processes_give_bitwise_the_same_numbers():

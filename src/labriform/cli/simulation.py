@@ -77,7 +77,7 @@ def _announce_compile():
         if done.wait(1.5):
             return
         tty = sys.stderr.isatty()
-        print("compiling the fast engine (once per install, about half a minute)...", end="" if tty else "\n",
+        print("compiling the fast engine (once per install, about a minute)...", end="" if tty else "\n",
               file=sys.stderr, flush=True)
         while not done.wait(5.0 if tty else 15.0):
             s = f" {time.perf_counter() - t0:.0f} s"
@@ -159,7 +159,7 @@ def _simulate(args, experiment: str):
         # engine's kernels compile in the background, for the next command
         from ..engine.reference import QUICK
         print("labriform: note: the fast engine's kernels are not compiled yet: they compile "
-              "in the background after this answer (once per install, about half a minute); this answer is "
+              "in the background after this answer (once per install, about a minute); this answer is "
               "from the reference path "
               f"({QUICK['method']}, rtol {QUICK['rtol']:g}), within the engines' agreement",
               file=sys.stderr)

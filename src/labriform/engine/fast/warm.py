@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 
 import numba
 
@@ -81,27 +82,35 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _compile_parts(entry: str, env: dict) -> None:
+def _compile_parts(entry: str, env: dict, free_core) -> None:
     """The parts of ``entry`` (:data:`_PARTS`) in children side by side; a part that fails is
     left to the whole entry's compile, which compiles what it needs and reports errors.
-    (numba's cache saves are serialised across processes, :mod:`.jit`.)"""
+    (numba's cache saves are serialised across processes, :mod:`.jit`.)
+
+    ``free_core()`` is called as soon as the first part ends: the parts take unequal times
+    (41 and 55 s on a 2-core VM), and waiting for both left a core idle for the difference."""
     parts = _PARTS.get(entry, ())
     if len(parts) < 2 or _cores() < 2:
         return
     procs = [subprocess.Popen([sys.executable, "-c", _PART_CODE.format(p)], env=env,
                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL) for p in parts]
-    for proc in procs:
-        proc.wait()
+    try:
+        while all(proc.poll() is None for proc in procs):
+            time.sleep(0.1)
+        free_core()
+    finally:
+        for proc in procs:
+            proc.wait()
 
 
 def ensure_compiled(entry: str = "serial", *, then=None) -> bool:
     """Make sure numba's cache holds the kernel entry point ``entry`` (``"serial"``,
     ``"stepping"``, ``"chain"`` or ``"chainpair"``) for the current sources; True if it compiled it.
 
-    ``then``: called once a core is free for other work -- after the side-by-side parts of
-    the compile, or at once where there is nothing (more) to compile (``labriform reproduce``
-    starts the segmented fin's compile there).
+    ``then``: called once a core is free for other work -- once the first of the compile's
+    side-by-side parts has ended, or at once where there is nothing (more) to compile
+    (``labriform reproduce`` starts the segmented fin's compile there).
 
     Raises RuntimeError if the child fails (its last line of stderr says why).
     """
@@ -142,7 +151,7 @@ def _ensure_compiled(entry: str, free_core) -> bool:
             _done.add(entry)
             return False
         env = dict(os.environ, **{_CHILD: "1"})
-        _compile_parts(entry, env)
+        _compile_parts(entry, env, free_core)
         free_core()
         r = subprocess.run([sys.executable, "-c", _CHILD_CODE[entry]], env=env,
                            capture_output=True, text=True)
