@@ -382,8 +382,10 @@ def anchored_frames(fish: Fish, gait: Gait, options: ModelOptions | None = None,
     return fin_frames(res, fish, options, n, fins=fins, title=title)
 
 
-def write_animation(frames: Frames, path, *, fps: float = 12.0, dpi: float = 100.0) -> None:
+def write_animation(frames: Frames, path, *, fps: float = 12.0, dpi: float = 100.0,
+                    progress=None) -> None:
     """Write the frames as a GIF (Pillow) or an MP4 (ffmpeg), by the path's suffix; drawn by
-    :func:`labriform.plots.animate_fins` (which only draws these arrays)."""
+    :func:`labriform.plots.animate_fins` (which only draws these arrays; ``progress(done, n)``
+    after each frame; a GIF over :data:`labriform.plots.GIF_MEMORY_LIMIT` is refused)."""
     from . import plots
-    plots.animate_fins(frames, path, fps=fps, dpi=dpi)
+    plots.animate_fins(frames, path, fps=fps, dpi=dpi, progress=progress)

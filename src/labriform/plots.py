@@ -290,7 +290,22 @@ def animation_writer_available(suffix: str) -> bool:
     return name is not None and animation.writers.is_available(name)
 
 
-def fin_animation_figure(frames, dpi: float = 100.0, size=(6.4, 4.8)):
+#: the animation's figure size [in]: 640 x 480 pixels at 100 dpi
+ANIMATION_SIZE = (6.4, 4.8)
+#: the most memory [bytes] a GIF's frames may take: Pillow holds every frame until the file is
+#: written, so 1000 frames at 600 dpi would take ~55 GB
+GIF_MEMORY_LIMIT = 2 * 2 ** 30
+#: bytes per pixel and frame a GIF takes at its peak: the RGB frames (3) and their palette
+#: copies made on saving (measured: 500 frames of 1280 x 960 px peaked 3.1 GB above start-up)
+GIF_BYTES_PER_PIXEL = 5
+
+
+def gif_memory(n_frames: int, dpi: float, size=ANIMATION_SIZE) -> int:
+    """The peak bytes a GIF of ``n_frames`` frames at ``dpi`` holds before it is written."""
+    return int(n_frames) * round(size[0] * dpi) * round(size[1] * dpi) * GIF_BYTES_PER_PIXEL
+
+
+def fin_animation_figure(frames, dpi: float = 100.0, size=ANIMATION_SIZE):
     """A 3-D figure of the fins and its frame setter: ``(fig, show)``, where ``show(k)`` puts
     frame ``k`` on the figure and returns its artists by fin side (``"arm"``, ``"span"``,
     ``"outline"``, ``"hinges"``, ``"tip"`` lines, ``"surface"``) and ``"label"``.
@@ -358,9 +373,13 @@ def fin_animation_figure(frames, dpi: float = 100.0, size=(6.4, 4.8)):
     return fig, show
 
 
-def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0) -> None:
+def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0,
+                 progress=None) -> None:
     """Write the fin animation of ``frames`` (see :func:`fin_animation_figure`) to ``path``: a
-    GIF (Pillow) or an MP4 (ffmpeg), one image per frame, ``fps`` frames per second."""
+    GIF (Pillow) or an MP4 (ffmpeg), one image per frame, ``fps`` frames per second;
+    ``progress(done, n)`` after each frame. A GIF whose frames would take more than
+    :data:`GIF_MEMORY_LIMIT` in memory is refused (ValueError) before anything is drawn; an
+    MP4 streams its frames to ffmpeg."""
     from pathlib import Path
 
     from matplotlib import animation
@@ -372,6 +391,8 @@ def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0) -> None
     if not animation_writer_available(suffix):
         raise ValueError(f"path {str(path)!r} is invalid: writing {suffix} needs ffmpeg, which "
                          "is not installed; write a .gif instead")
+    if suffix == ".gif" and gif_memory(frames.n_frames, dpi) > GIF_MEMORY_LIMIT:
+        raise ValueError(gif_memory_error(frames.n_frames, dpi, "frames", "dpi"))
     fig, show = fin_animation_figure(frames, dpi=dpi)
     try:
         writer = (animation.PillowWriter(fps=fps) if suffix == ".gif"
@@ -380,5 +401,19 @@ def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0) -> None
             for k in range(frames.n_frames):
                 show(k)
                 writer.grab_frame()
+                if progress is not None:
+                    progress(k + 1, frames.n_frames)
     finally:
         plt.close(fig)
+
+
+def gif_memory_error(n_frames: int, dpi: float, frames_name: str, dpi_name: str) -> str:
+    """The refusal of a GIF over :data:`GIF_MEMORY_LIMIT`, naming the two inputs as the caller
+    spelt them, with the most frames its ``dpi`` allows."""
+    w, h = round(ANIMATION_SIZE[0] * dpi), round(ANIMATION_SIZE[1] * dpi)
+    most = GIF_MEMORY_LIMIT // (w * h * GIF_BYTES_PER_PIXEL)
+    return (f"{frames_name} {n_frames} with {dpi_name} {dpi:g} is invalid: a GIF holds every "
+            f"frame in memory until it is written, {n_frames} frames of {w} x {h} px "
+            f"{gif_memory(n_frames, dpi) / 1e9:.1f} GB, at most {GIF_MEMORY_LIMIT / 1e9:.1f} GB "
+            f"(at {dpi:g} dpi at most {most} frames): lower {frames_name} or {dpi_name}, or write "
+            f"an .mp4 (ffmpeg streams it)")

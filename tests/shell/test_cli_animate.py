@@ -73,6 +73,9 @@ CASES = [
     ("frames-neg", ["--frames", "-5"], ["--frames '-5'", "2 to 1000"]),
     ("frames-fullwidth", ["--frames", "２４"], ["--frames", "2 to 1000"]),
     ("frames-twice", ["--frames", "4", "--frames", "5"], ["--frames given twice"]),
+    # each in range, but a GIF of them would hold ~55 GB of frames in memory
+    ("gif-memory", ["--frames", "1000", "--dpi", "600"],
+     ["--frames 1000 with --dpi 600", "at most 38 frames", ".mp4"]),
     ("cycles-0", ["--cycles", "0"], ["--cycles '0'", "1 to 100"]),
     ("cycles-big", ["--cycles", "101"], ["--cycles '101'", "1 to 100"]),
     ("cycles-float", ["--cycles", "1.5"], ["--cycles '1.5'", "integer"]),
@@ -130,3 +133,37 @@ def test_every_animate_flag_has_a_bad_case():
              if s not in ("-h", "--help")}
     used = {a.split("=")[0] for _, argv, _ in CASES for a in argv if a.startswith("--")}
     assert flags <= used, sorted(flags - used)
+
+
+def test_a_gif_too_big_for_memory_is_refused_before_drawing(tmp_path):
+    """The API's refusal (the CLI's is a bad-input case above): the frames' count and the dpi
+    that would hold more than GIF_MEMORY_LIMIT, before a figure is made; the default dpi
+    allows the most frames the CLI takes."""
+    import types
+
+    import labriform.plots as plots
+    assert plots.gif_memory(1000, 100.0) <= plots.GIF_MEMORY_LIMIT
+    too_many = plots.GIF_MEMORY_LIMIT // plots.gif_memory(1, 300.0) + 1
+    assert plots.gif_memory(too_many - 1, 300.0) <= plots.GIF_MEMORY_LIMIT
+    frames = types.SimpleNamespace(n_frames=too_many)   # nothing else is read before refusing
+    with pytest.raises(ValueError, match=f"frames {too_many} with dpi 300 is invalid.*at most "
+                                         f"{too_many - 1} frames"):
+        plots.animate_fins(frames, tmp_path / "a.gif", dpi=300.0)
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_a_long_render_reports_its_frames_and_a_short_one_nothing(monkeypatch, capsys):
+    from labriform.cli import animate
+    clock = iter([0.0, 1.0, 2.0, 3.0])            # a short render: 3 frames in 3 s
+    monkeypatch.setattr(animate.time, "perf_counter", lambda: next(clock))
+    p = animate._FrameProgress(animate.time.perf_counter(), "a.gif")
+    for k in (1, 2, 3):
+        p(k, 3)
+    assert capsys.readouterr().err == ""
+    clock = iter([0.0, 4.0, 6.0, 7.0, 8.0])         # a line at 6 s, then the last one at 8 s
+    p = animate._FrameProgress(next(clock), "a.gif")
+    for k in (1, 2, 3, 4):
+        p(k, 4)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and "2/4 frames" in lines[0], lines
+    assert "4/4 frames drawn, writing a.gif" in lines[1], lines

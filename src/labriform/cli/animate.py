@@ -72,9 +72,29 @@ def _number(flag: str, v, lo: float, hi: float) -> float:
     return x
 
 
+class _FrameProgress:
+    """Frames drawn, on stderr at most every :attr:`every` seconds, and the last one where a
+    line was printed before it (a long render: 1000 frames at a high dpi take minutes, and
+    encoding a GIF about as long again; a short one prints nothing)."""
+    every = 5.0
+
+    def __init__(self, t0: float, out):
+        self.t0 = self.last = t0
+        self.out, self.said = out, False
+
+    def __call__(self, done: int, n: int) -> None:
+        now = time.perf_counter()
+        if now - self.last >= self.every or (done == n and self.said):
+            self.last, self.said = now, True
+            then = f", writing {self.out}" if done == n else ""
+            print(f"[{now - self.t0:6.1f} s] animate: {done}/{n} frames drawn{then}",
+                  file=sys.stderr, flush=True)
+
+
 def _animate(args) -> int:
     from ..animation import DEFAULT_FRAMES
-    from ..plots import animation_writer_available
+    from ..plots import (GIF_MEMORY_LIMIT, animation_writer_available, gif_memory,
+                         gif_memory_error)
 
     n = DEFAULT_FRAMES
     if args.frames is not None:
@@ -87,6 +107,8 @@ def _animate(args) -> int:
     if not animation_writer_available(suffix):
         raise ParameterError(f"--out {str(args.out)!r} is invalid: writing {suffix} needs "
                              "ffmpeg, which is not installed; write a .gif instead")
+    if suffix == ".gif" and gif_memory(n, dpi) > GIF_MEMORY_LIMIT:
+        raise ParameterError(gif_memory_error(n, dpi, "--frames", "--dpi"))
     fish, gait, options = design_from_args(args)
     from .. import animation
     from .. import experiments as ex
@@ -98,7 +120,7 @@ def _animate(args) -> int:
     t0 = time.perf_counter()
     frames = animation.anchored_frames(fish, gait, options, n, fins=args.fins, n_cycles=cycles,
                                        title=title)
-    animation.write_animation(frames, out, fps=fps, dpi=dpi)
+    animation.write_animation(frames, out, fps=fps, dpi=dpi, progress=_FrameProgress(t0, out))
     took = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"path": str(out), "frames": frames.n_frames, "fins": args.fins,
