@@ -23,7 +23,8 @@ if TYPE_CHECKING:
 
 __all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "plot_sensitivity",
            "plot_episode", "new_figure", "fin_animation_figure", "animate_fins",
-           "animation_writer_available"]
+           "animation_writer_available", "gif_memory", "gif_memory_error", "ANIMATION_SIZE",
+           "GIF_MEMORY_LIMIT"]
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, size=(7.0, 4.5), fig=None):
@@ -413,7 +414,7 @@ def gif_memory_error(n_frames: int, dpi: float, frames_name: str, dpi_name: str)
     w, h = round(ANIMATION_SIZE[0] * dpi), round(ANIMATION_SIZE[1] * dpi)
     most = GIF_MEMORY_LIMIT // (w * h * GIF_BYTES_PER_PIXEL)
     return (f"{frames_name} {n_frames} with {dpi_name} {dpi:g} is invalid: a GIF holds every "
-            f"frame in memory until it is written, {n_frames} frames of {w} x {h} px "
-            f"{gif_memory(n_frames, dpi) / 1e9:.1f} GB, at most {GIF_MEMORY_LIMIT / 1e9:.1f} GB "
-            f"(at {dpi:g} dpi at most {most} frames): lower {frames_name} or {dpi_name}, or write "
-            f"an .mp4 (ffmpeg streams it)")
+            f"frame in memory until it is written: {n_frames} frames of {w} x {h} px would take "
+            f"{gif_memory(n_frames, dpi) / 1e9:.1f} GB, allowed at most "
+            f"{GIF_MEMORY_LIMIT / 1e9:.1f} GB (at {dpi:g} dpi at most {most} frames): lower "
+            f"{frames_name} or {dpi_name}, or write an .mp4 (ffmpeg streams it)")
