@@ -74,6 +74,7 @@ CASES = [
     ("frames-fullwidth", ["--frames", "２４"], ["--frames", "2 to 1000"]),
     ("frames-twice", ["--frames", "4", "--frames", "5"], ["--frames given twice"]),
     # each in range, but a GIF of them would hold ~55 GB of frames in memory
+    ("progress-value", ["--progress=yes"], ["--progress"]),
     ("gif-memory", ["--frames", "1000", "--dpi", "600"],
      ["--frames 1000 with --dpi 600", "at most 38 frames", ".mp4"]),
     ("cycles-0", ["--cycles", "0"], ["--cycles '0'", "1 to 100"]),
@@ -152,18 +153,12 @@ def test_a_gif_too_big_for_memory_is_refused_before_drawing(tmp_path):
     assert not (tmp_path / "a.gif").exists()
 
 
-def test_a_long_render_reports_its_frames_and_a_short_one_nothing(monkeypatch, capsys):
-    from labriform.cli import animate
-    clock = iter([0.0, 1.0, 2.0, 3.0])            # a short render: 3 frames in 3 s
-    monkeypatch.setattr(animate.time, "perf_counter", lambda: next(clock))
-    p = animate._FrameProgress(animate.time.perf_counter(), "a.gif")
-    for k in (1, 2, 3):
-        p(k, 3)
-    assert capsys.readouterr().err == ""
-    clock = iter([0.0, 4.0, 6.0, 7.0, 8.0])         # a line at 6 s, then the last one at 8 s
-    p = animate._FrameProgress(next(clock), "a.gif")
-    for k in (1, 2, 3, 4):
-        p(k, 4)
-    lines = capsys.readouterr().err.splitlines()
-    assert len(lines) == 2 and "2/4 frames" in lines[0], lines
-    assert "4/4 frames drawn, writing a.gif" in lines[1], lines
+def test_progress_shows_a_bar_of_the_frames(tmp_path, capsys):
+    out = tmp_path / "fin.gif"
+    rc = main(["animate", "--frames", "4", "--dpi", "25", "--cycles", "1", "--progress",
+               "--out", str(out)])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "animate: [" in cap.err and "4/4 frames" in cap.err, cap.err
+    assert cap.err.rstrip().endswith(f"animate: writing {out}"), cap.err
+    assert len(cap.out.splitlines()) == 1                # stdout: the one result line

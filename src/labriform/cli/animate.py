@@ -46,6 +46,9 @@ def register(subparsers) -> None:
     p.add_argument("--dpi", default=None,
                    help=f"resolution, {DPI_RANGE[0]:g} to {DPI_RANGE[1]:g} dots per inch "
                         "(default 100: 640 x 480 pixels)")
+    p.add_argument("--progress", action="store_true",
+                   help="show a progress bar of the frames on stderr (default: only when stderr "
+                        "is a terminal)")
     p.add_argument("--out", default="fin.gif", metavar="FILE",
                    help="the animation file, .gif (Pillow) or .mp4 (needs ffmpeg); default "
                         "fin.gif")
@@ -70,25 +73,6 @@ def _number(flag: str, v, lo: float, hi: float) -> float:
     if not (math.isfinite(x) and lo <= x <= hi):
         raise ParameterError(f"{flag} {v!r} is invalid: must be a number in [{lo:g}, {hi:g}]")
     return x
-
-
-class _FrameProgress:
-    """Frames drawn, on stderr at most every :attr:`every` seconds, and the last one where a
-    line was printed before it (a long render: 1000 frames at a high dpi take minutes, and
-    encoding a GIF about as long again; a short one prints nothing)."""
-    every = 5.0
-
-    def __init__(self, t0: float, out):
-        self.t0 = self.last = t0
-        self.out, self.said = out, False
-
-    def __call__(self, done: int, n: int) -> None:
-        now = time.perf_counter()
-        if now - self.last >= self.every or (done == n and self.said):
-            self.last, self.said = now, True
-            then = f", writing {self.out}" if done == n else ""
-            print(f"[{now - self.t0:6.1f} s] animate: {done}/{n} frames drawn{then}",
-                  file=sys.stderr, flush=True)
 
 
 def _animate(args) -> int:
@@ -120,7 +104,16 @@ def _animate(args) -> int:
     t0 = time.perf_counter()
     frames = animation.anchored_frames(fish, gait, options, n, fins=args.fins, n_cycles=cycles,
                                        title=title)
-    animation.write_animation(frames, out, fps=fps, dpi=dpi, progress=_FrameProgress(t0, out))
+    progress = None
+    if args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
+        from .sweep import ProgressBar
+        bar = ProgressBar(label="animate", unit="frames")
+
+        def progress(done, n):
+            bar(done, n)
+            if done == n:       # encoding a GIF takes about as long as drawing its frames
+                print(f"animate: writing {out}", file=sys.stderr, flush=True)
+    animation.write_animation(frames, out, fps=fps, dpi=dpi, progress=progress)
     took = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"path": str(out), "frames": frames.n_frames, "fins": args.fins,

@@ -73,10 +73,12 @@ class ProgressBar:
     before printing a line of its own, so messages never land in the middle of the bar.
     """
 
-    def __init__(self, stream=None, width: int = 30, label: str = "sweep"):
+    def __init__(self, stream=None, width: int = 30, label: str = "sweep",
+                 unit: str = "designs"):
         self.stream = stream or sys.stderr
         self.width = width
         self.label = label
+        self.unit = unit
         self.t0 = time.perf_counter()
         self._start: int | None = None
         self._last = -1
@@ -96,7 +98,7 @@ class ProgressBar:
         eta = (total - done) * el / work if work > 0 and el > 0 else math.inf
         bar = "#" * filled + "-" * (self.width - filled)
         resumed = f" ({self._start} done before)" if self._start else ""
-        msg = (f"\r{self.label}: [{bar}] {100 * frac:5.1f}% {done}/{total} designs{resumed}, "
+        msg = (f"\r{self.label}: [{bar}] {100 * frac:5.1f}% {done}/{total} {self.unit}{resumed}, "
                f"{el:.1f} s" + (f", ~{eta:.0f} s left" if done < total and math.isfinite(eta)
                                 else ""))
         self.stream.write(msg)
