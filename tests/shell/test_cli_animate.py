@@ -160,5 +160,6 @@ def test_progress_shows_a_bar_of_the_frames(tmp_path, capsys):
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     assert "animate: [" in cap.err and "4/4 frames" in cap.err, cap.err
+    assert "done before" not in cap.err, cap.err         # every frame is this run's
     assert cap.err.rstrip().endswith(f"animate: writing {out}"), cap.err
     assert len(cap.out.splitlines()) == 1                # stdout: the one result line

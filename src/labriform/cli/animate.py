@@ -108,6 +108,7 @@ def _animate(args) -> int:
     if args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
         from .sweep import ProgressBar
         bar = ProgressBar(label="animate", unit="frames")
+        bar(0, frames.n_frames)          # its first call is where the count starts
 
         def progress(done, n):
             bar(done, n)
