@@ -104,17 +104,22 @@ def _animate(args) -> int:
     t0 = time.perf_counter()
     frames = animation.anchored_frames(fish, gait, options, n, fins=args.fins, n_cycles=cycles,
                                        title=title)
-    progress = None
+    bar = None
     if args.progress or (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
         from .sweep import ProgressBar
         bar = ProgressBar(label="animate", unit="frames")
         bar(0, frames.n_frames)          # its first call is where the count starts
 
-        def progress(done, n):
-            bar(done, n)
-            if done == n:       # encoding a GIF takes about as long as drawing its frames
-                print(f"animate: writing {out}", file=sys.stderr, flush=True)
-    animation.write_animation(frames, out, fps=fps, dpi=dpi, progress=progress)
+    def progress(done, n):
+        bar(done, n)
+        if done == n:           # encoding a GIF takes about as long as drawing its frames
+            print(f"animate: writing {out}", file=sys.stderr, flush=True)
+    try:
+        animation.write_animation(frames, out, fps=fps, dpi=dpi,
+                                  progress=progress if bar is not None else None)
+    finally:                    # an error or Ctrl-C: its line starts on a line of its own
+        if bar is not None:
+            bar.close()
     took = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"path": str(out), "frames": frames.n_frames, "fins": args.fins,
