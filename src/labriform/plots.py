@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 __all__ = ["plot_swim", "plot_turn", "plot_anchored", "plot_identification", "plot_sensitivity",
            "plot_episode", "new_figure", "fin_animation_figure", "animate_fins",
-           "animation_writer_available", "gif_memory", "gif_memory_error", "ANIMATION_SIZE",
+           "animation_writer_available", "gif_memory", "gif_memory_refusal", "ANIMATION_SIZE",
            "GIF_MEMORY_LIMIT"]
 
 
@@ -392,8 +392,9 @@ def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0,
     if not animation_writer_available(suffix):
         raise ValueError(f"path {str(path)!r} is invalid: writing {suffix} needs ffmpeg, which "
                          "is not installed; write a .gif instead")
-    if suffix == ".gif" and gif_memory(frames.n_frames, dpi) > GIF_MEMORY_LIMIT:
-        raise ValueError(gif_memory_error(frames.n_frames, dpi, "frames", "dpi"))
+    why = gif_memory_refusal(suffix, frames.n_frames, dpi, "frames", "dpi")
+    if why is not None:
+        raise ValueError(why)
     fig, show = fin_animation_figure(frames, dpi=dpi)
     try:
         writer = (animation.PillowWriter(fps=fps) if suffix == ".gif"
@@ -408,9 +409,13 @@ def animate_fins(frames, path, *, fps: float = 12.0, dpi: float = 100.0,
         plt.close(fig)
 
 
-def gif_memory_error(n_frames: int, dpi: float, frames_name: str, dpi_name: str) -> str:
-    """The refusal of a GIF over :data:`GIF_MEMORY_LIMIT`, naming the two inputs as the caller
-    spelt them, with the most frames its ``dpi`` allows."""
+def gif_memory_refusal(suffix: str, n_frames: int, dpi: float, frames_name: str,
+                       dpi_name: str) -> str | None:
+    """Why an animation file of ``suffix`` with ``n_frames`` at ``dpi`` is refused -- a GIF
+    over :data:`GIF_MEMORY_LIMIT`, naming the two inputs as the caller spelt them, with the
+    most frames its ``dpi`` allows -- or None (an MP4 is streamed: never refused here)."""
+    if suffix.lower() != ".gif" or gif_memory(n_frames, dpi) <= GIF_MEMORY_LIMIT:
+        return None
     w, h = round(ANIMATION_SIZE[0] * dpi), round(ANIMATION_SIZE[1] * dpi)
     most = GIF_MEMORY_LIMIT // (w * h * GIF_BYTES_PER_PIXEL)
     return (f"{frames_name} {n_frames} with {dpi_name} {dpi:g} is invalid: a GIF holds every "

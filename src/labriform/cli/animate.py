@@ -77,8 +77,7 @@ def _number(flag: str, v, lo: float, hi: float) -> float:
 
 def _animate(args) -> int:
     from ..animation import DEFAULT_FRAMES
-    from ..plots import (GIF_MEMORY_LIMIT, animation_writer_available, gif_memory,
-                         gif_memory_error)
+    from ..plots import animation_writer_available, gif_memory_refusal
 
     n = DEFAULT_FRAMES
     if args.frames is not None:
@@ -91,8 +90,9 @@ def _animate(args) -> int:
     if not animation_writer_available(suffix):
         raise ParameterError(f"--out {str(args.out)!r} is invalid: writing {suffix} needs "
                              "ffmpeg, which is not installed; write a .gif instead")
-    if suffix == ".gif" and gif_memory(n, dpi) > GIF_MEMORY_LIMIT:
-        raise ParameterError(gif_memory_error(n, dpi, "--frames", "--dpi"))
+    why = gif_memory_refusal(suffix, n, dpi, "--frames", "--dpi")
+    if why is not None:
+        raise ParameterError(why)
     fish, gait, options = design_from_args(args)
     from .. import animation
     from .. import experiments as ex
